@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.22)
+project(rover_bench VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Simulation-in-the-loop test bench for rover terrain assessment")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(ROVER_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+option(ROVER_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(ROVER_BUILD_BENCH "Build the rover-bench command and micro-benchmarks" ON)
+
+# Warnings for the project's own targets (not for third-party headers).
+add_library(rover_warnings INTERFACE)
+target_compile_options(rover_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                       -Wnon-virtual-dtor
+                       $<$<BOOL:${ROVER_WERROR}>:-Werror>)
+
+# The version string recorded in every result file.
+execute_process(COMMAND git describe --always --dirty --tags
+                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE ROVER_GIT_VERSION OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET)
+if(NOT ROVER_GIT_VERSION)
+  set(ROVER_GIT_VERSION "${PROJECT_VERSION}-unknown")
+endif()
+
+add_subdirectory(core)
+if(ROVER_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(ROVER_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

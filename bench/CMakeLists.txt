@@ -1,0 +1,44 @@
+# bench/: the rover-bench command, readers and writers of user files, pictures and reports
+# (OpenCV lives here), and the Google Benchmark micro-benchmarks.
+
+# Debian ships OpenCV's modules as separate -dev packages; only the full libopencv-dev carries
+# OpenCVConfig.cmake, so the three modules used here are found directly.
+find_path(OPENCV_INCLUDE_DIR opencv2/imgcodecs.hpp PATH_SUFFIXES opencv4 REQUIRED)
+foreach(module core imgproc imgcodecs)
+  find_library(OPENCV_${module}_LIBRARY opencv_${module} REQUIRED)
+  add_library(opencv::${module} UNKNOWN IMPORTED)
+  set_target_properties(opencv::${module} PROPERTIES
+    IMPORTED_LOCATION ${OPENCV_${module}_LIBRARY}
+    INTERFACE_INCLUDE_DIRECTORIES ${OPENCV_INCLUDE_DIR})
+endforeach()
+find_package(TIFF REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+configure_file(common/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/rover/bench/version.h)
+
+add_library(rover_bench_lib
+  cli/map_command.cc
+  common/output_dir.cc
+  io/point_cloud.cc
+  io/raster_io.cc
+  report/map_image.cc
+)
+target_include_directories(rover_bench_lib PUBLIC
+  ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(rover_bench_lib
+  PUBLIC rover::core nlohmann_json::nlohmann_json
+  PRIVATE opencv::imgcodecs opencv::imgproc opencv::core TIFF::TIFF rover_warnings)
+# Pictures are OpenCV images in the report API.
+target_link_libraries(rover_bench_lib PUBLIC opencv::core)
+
+add_executable(rover-bench cli/main.cc)
+target_link_libraries(rover-bench PRIVATE rover_bench_lib CLI11::CLI11 rover_warnings)
+
+add_executable(example_dem tools/example_dem.cc)
+target_link_libraries(example_dem PRIVATE rover_bench_lib rover_warnings)
+
+find_package(benchmark REQUIRED)
+add_executable(rover_micro_bench micro/core_bench.cc)
+target_link_libraries(rover_micro_bench PRIVATE rover::core benchmark::benchmark rover_warnings)
