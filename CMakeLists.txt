@@ -16,10 +16,10 @@ option(ROVER_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(ROVER_BUILD_BENCH "Build the rover-bench command and micro-benchmarks" ON)
 
 # Warnings for the project's own targets (not for third-party headers).
-add_library(rover_warnings INTERFACE)
-target_compile_options(rover_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
-                       -Wnon-virtual-dtor
-                       $<$<BOOL:${ROVER_WERROR}>:-Werror>)
+function(rover_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
+                         $<$<BOOL:${ROVER_WERROR}>:-Werror>)
+endfunction()
 
 # The version string recorded in every result file.
 execute_process(COMMAND git describe --always --dirty --tags

@@ -28,17 +28,20 @@ add_library(rover_bench_lib
 target_include_directories(rover_bench_lib PUBLIC
   ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(rover_bench_lib
-  PUBLIC rover::core nlohmann_json::nlohmann_json
-  PRIVATE opencv::imgcodecs opencv::imgproc opencv::core TIFF::TIFF rover_warnings)
-# Pictures are OpenCV images in the report API.
-target_link_libraries(rover_bench_lib PUBLIC opencv::core)
+  PUBLIC rover::core nlohmann_json::nlohmann_json opencv::core  # pictures are cv::Mat
+  PRIVATE opencv::imgcodecs opencv::imgproc TIFF::TIFF)
 
 add_executable(rover-bench cli/main.cc)
-target_link_libraries(rover-bench PRIVATE rover_bench_lib CLI11::CLI11 rover_warnings)
+target_link_libraries(rover-bench PRIVATE rover_bench_lib CLI11::CLI11)
 
 add_executable(example_dem tools/example_dem.cc)
-target_link_libraries(example_dem PRIVATE rover_bench_lib rover_warnings)
+target_link_libraries(example_dem PRIVATE rover_bench_lib)
 
 find_package(benchmark REQUIRED)
 add_executable(rover_micro_bench micro/core_bench.cc)
-target_link_libraries(rover_micro_bench PRIVATE rover::core benchmark::benchmark rover_warnings)
+target_link_libraries(rover_micro_bench PRIVATE rover::core benchmark::benchmark)
+
+rover_warnings(example_dem)
+rover_warnings(rover-bench)
+rover_warnings(rover_bench_lib)
+rover_warnings(rover_micro_bench)

@@ -3,6 +3,7 @@
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 add_library(rover_core
+  src/chunked_grid.cc
   src/roughness.cc
   src/pta.cc
 )
@@ -10,7 +11,7 @@ add_library(rover::core ALIAS rover_core)
 target_include_directories(rover_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(rover_core PUBLIC Eigen3::Eigen PRIVATE rover_warnings)
+target_link_libraries(rover_core PUBLIC Eigen3::Eigen)
 target_compile_features(rover_core PUBLIC cxx_std_20)
 set_target_properties(rover_core PROPERTIES EXPORT_NAME core POSITION_INDEPENDENT_CODE ON)
 
@@ -31,3 +32,5 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/RoverCoreConfigVers
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/RoverCoreConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/RoverCoreConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/RoverCore)
+
+rover_warnings(rover_core)

@@ -4,12 +4,13 @@ include(GoogleTest)
 
 add_library(rover_test_support STATIC support/analytic_terrain.cc)
 target_include_directories(rover_test_support PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(rover_test_support PUBLIC rover::core GTest::gtest PRIVATE rover_warnings)
+target_link_libraries(rover_test_support PUBLIC rover::core GTest::gtest)
+rover_warnings(rover_test_support)
 
 file(GLOB core_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*_test.cc)
 add_executable(rover_core_tests ${core_test_sources})
-target_link_libraries(rover_core_tests PRIVATE rover_test_support GTest::gmock GTest::gtest_main
-                      rover_warnings)
+target_link_libraries(rover_core_tests PRIVATE rover_test_support GTest::gmock GTest::gtest_main)
+rover_warnings(rover_core_tests)
 gtest_discover_tests(rover_core_tests DISCOVERY_TIMEOUT 60)
 
 if(ROVER_BUILD_BENCH)
@@ -17,11 +18,12 @@ if(ROVER_BUILD_BENCH)
   add_executable(rover_bench_tests ${bench_test_sources})
   target_link_libraries(rover_bench_tests PRIVATE rover_bench_lib rover_test_support
                         opencv::imgcodecs opencv::core TIFF::TIFF
-                        GTest::gmock GTest::gtest_main rover_warnings)
+                        GTest::gmock GTest::gtest_main)
   target_compile_definitions(rover_bench_tests PRIVATE
     ROVER_BENCH_EXE="$<TARGET_FILE:rover-bench>"
     ROVER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_dependencies(rover_bench_tests rover-bench)
   gtest_discover_tests(rover_bench_tests DISCOVERY_TIMEOUT 60
                        WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  rover_warnings(rover_bench_tests)
 endif()

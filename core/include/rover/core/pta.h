@@ -1,0 +1,120 @@
+// The PTA baseline: Probabilistic Terrain Analysis (Thrun et al., "Stanley", 2006) as the
+// roughness paper compares against it (ALGORITHMS.md §7). A cell is an obstacle when two
+// points in it or its 3 x 3 neighbourhood differ in height by more than the obstacle height
+// plus a margin that grows with the time between them (pose error grows with time).
+#ifndef ROVER_CORE_PTA_H_
+#define ROVER_CORE_PTA_H_
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "rover/core/chunked_grid.h"
+#include "rover/core/grid_index.h"
+#include "rover/core/point.h"
+#include "rover/core/raster.h"
+
+namespace rover {
+
+// Parameters of ALGORITHMS.md §7. Names follow the section's symbols (hence M).
+struct PtaParams {
+  double cell_size = 0.2;     // m, side of a square cell (§1)
+  double delta = 0.3;         // m, obstacle height (the paper's comparison)
+  double alpha = 0.05;        // false-positive rate of the test: z_(1-alpha) in the margin
+  double sigma0 = 0.02;       // m, height noise of one point: sigma(0)^2 = 2 sigma0^2
+  double b = 0.004;           // m^2/s, growth of the pose-error variance with |dt|
+  int M = 10;                 // scans kept per cell (the newest M that hit it), 1..64
+  double scan_period = 0.1;   // s, length of one scan (revolution): points with
+                              //   floor(t / scan_period) equal belong to one scan
+
+  // Throws std::invalid_argument naming the parameter, its value and the valid range.
+  void Validate() const;
+};
+
+// Standard normal quantile: z with Phi(z) = p, for 0 < p < 1 (|error| < 1e-12).
+double NormalQuantile(double p);
+
+// sigma(dt) = sqrt(2 sigma0^2 + b |dt|): the standard deviation of the height difference of two
+// points taken |dt| apart (a first-order Markov pose-error model, §7).
+double PtaSigma(const PtaParams& params, double dt);
+// P(dz > delta) for dz ~ N(|observed_dz|, sigma(dt)): the obstacle probability of one pair;
+// it exceeds 1 - alpha exactly when |observed_dz| > delta + z_(1-alpha) sigma(dt).
+double PtaPairScore(const PtaParams& params, double observed_dz, double dt);
+
+enum class PtaLayer : int {
+  kScore,      // largest pair score (PtaPairScore) over the kept extremes of the 3 x 3 cells
+  kObstacle,   // 1 obstacle (score > 1 - alpha), 0 drivable, NaN unknown (no points)
+  kMinZ,       // m, lowest point kept for the cell
+  kMaxZ,       // m, highest point kept for the cell
+  kPointCount, // points received by the cell
+};
+
+struct PtaUpdateStats {
+  int64_t cells_evaluated = 0;
+};
+
+class PtaMap {
+ public:
+  explicit PtaMap(const PtaParams& params);
+
+  const PtaParams& params() const { return params_; }
+  // z_(1-alpha) of the test.
+  double z_quantile() const { return z_; }
+
+  // O(1) per point; non-finite points are dropped and counted.
+  void AddPoint(const Point& p);
+  void AddPoints(std::span<const Point> points);
+
+  // Re-evaluates the cells whose 3 x 3 neighbourhood received points since the last update.
+  PtaUpdateStats Update();
+  PtaUpdateStats RecomputeAll();
+
+  double Value(PtaLayer layer, CellIndex cell) const;
+  Raster Rasterize(PtaLayer layer, const CellBox& box) const;
+  CellBox DataBounds() const;
+
+  int64_t points_added() const { return points_added_; }
+  int64_t points_dropped() const { return points_dropped_; }
+  size_t chunk_count() const { return grid_.size(); }
+  size_t MemoryBytes() const;
+
+ private:
+  // One scan's extremes in one cell. z relative to the cell's z0, t relative to the map's t0
+  // (floats keep a cell of M = 10 scans at about 200 bytes; both are small numbers).
+  struct Extremes {
+    int64_t scan = 0;
+    float z_min = 0, z_max = 0;
+    float t_min = 0, t_max = 0;
+  };
+  struct ChunkData {
+    std::vector<Extremes> slots;       // kChunkCells * M, the newest M scans per cell
+    std::array<uint8_t, kChunkCells> used{};   // slots in use per cell (<= M)
+    std::array<uint8_t, kChunkCells> newest{};  // index of the newest slot
+    std::array<double, kChunkCells> z0{};
+    std::array<float, kChunkCells> count{};
+    std::array<float, kChunkCells> score{};  // NaN = unknown
+    ChunkMask has_points;
+    ChunkMask dirty;
+    ChunkMask eval_mark;
+    bool queued_dirty = false;
+    bool queued_eval = false;
+  };
+  using Grid = ChunkedGrid<ChunkData>;
+
+  void AddPointToCell(const Point& p);
+  double ValueAt(PtaLayer layer, const ChunkData& d, int offset) const;
+  float EvaluateCell(const Grid::Neighborhood& nb, int offset) const;
+
+  PtaParams params_;
+  double z_ = 0;        // z_(1-alpha)
+  double t0_ = 0;       // time origin of stored times: the first point's t
+  bool have_t0_ = false;
+  Grid grid_;
+  std::vector<Grid::Chunk*> dirty_chunks_;
+  int64_t points_added_ = 0;
+  int64_t points_dropped_ = 0;
+};
+
+}  // namespace rover
+
+#endif  // ROVER_CORE_PTA_H_

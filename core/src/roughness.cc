@@ -1,0 +1,354 @@
+#include "rover/core/roughness.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "rover/core/param_check.h"
+
+namespace rover {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+constexpr double kPi = 3.14159265358979323846;
+
+constexpr std::array<std::string_view, kNumRoughnessLayers> kLayerNames = {
+    "point_count", "plane_height",     "plane_a",  "plane_b",   "normal_x",
+    "normal_y",    "normal_z",         "residual", "residual_quality", "coverage",
+    "slope",       "slope_smoothness", "beta",     "gamma",     "normal_agreement",
+    "s_center",    "smoothness",       "roughness"};
+
+}  // namespace
+
+void RoughnessParams::Validate() const {
+  const char* s = "RoughnessParams";
+  CheckRange(s, "cell_size", cell_size, 1e-3, 100.0, "m");
+  CheckRange(s, "K", K, 1, static_cast<int>(kChunkSide), "cells");
+  const double omega_max = cell_size * cell_size / 12.0;
+  if (!(omega >= 0.0 && omega < omega_max)) {
+    std::ostringstream m;
+    m << s << ".omega = " << omega << " m^2 is out of range: expected 0 <= omega < "
+      << "cell_size^2 / 12 = " << omega_max
+      << " m^2 (the (x, y) variance of a uniformly covered cell)";
+    throw std::invalid_argument(m.str());
+  }
+  CheckRangeOpen(s, "roll_limit", roll_limit, 0.0, kPi / 2, "rad");
+  CheckRangeOpen(s, "pitch_limit", pitch_limit, 0.0, kPi / 2, "rad");
+  CheckRangeOpen(s, "eta", eta, 0.0, 1e6, "");
+  CheckRangeOpen(s, "delta", delta, 0.0, 1e3, "m");
+  const double alpha_min = 1.0 / ((2.0 * K + 1) * (2.0 * K + 1));
+  CheckRange(s, "alpha", alpha, alpha_min, 1.0, "");
+  if (!(psi > 1.0 && psi < 1e6)) {
+    std::ostringstream m;
+    m << s << ".psi = " << psi << " is out of range: expected psi > 1 (Eq. 22)";
+    throw std::invalid_argument(m.str());
+  }
+  CheckRangeOpen(s, "residual_scale", residual_scale, 0.0, 1e6, "");
+  CheckRange(s, "singular_tolerance", singular_tolerance, 0.0, 1.0, "");
+  CheckRange(s, "forget_time_constant", forget_time_constant, 0.0, 1e12, "s");
+}
+
+std::string_view LayerName(RoughnessLayer layer) {
+  return kLayerNames[static_cast<size_t>(layer)];
+}
+
+std::optional<RoughnessLayer> ParseRoughnessLayer(std::string_view name) {
+  for (int i = 0; i < kNumRoughnessLayers; ++i) {
+    if (kLayerNames[i] == name) return static_cast<RoughnessLayer>(i);
+  }
+  return std::nullopt;
+}
+
+RoughnessMap::RoughnessMap(const RoughnessParams& params) : params_(params) {
+  params_.Validate();
+  tan_roll_limit_ = std::tan(params_.roll_limit);
+  tan_pitch_limit_ = std::tan(params_.pitch_limit);
+  const double uniform_var = params_.cell_size * params_.cell_size / 12.0;
+  min_det_ = params_.singular_tolerance * uniform_var * uniform_var;
+  ChunkData prototype;
+  prototype.layers.fill(kNaN);
+  grid_ = Grid(std::move(prototype));
+}
+
+inline void RoughnessMap::AddPointToCell(const Point& p) {
+  if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z) ||
+      !std::isfinite(p.t)) {
+    ++points_dropped_;
+    return;
+  }
+  const double cs = params_.cell_size;
+  const int64_t i = AxisIndex(p.x, cs);
+  const int64_t j = AxisIndex(p.y, cs);
+  Grid::Chunk& chunk = grid_.FindOrCreate(ChunkOf(i), ChunkOf(j));
+  ChunkData& d = chunk.data;
+  const int o = LocalOffset(LocalOf(i), LocalOf(j));
+  CellSums& s = d.sums[o];
+  if (s.n == 0.0) {
+    s.z0 = p.z;
+    s.t_last = p.t;
+    d.has_points.Set(o);
+    ++cells_with_points_;
+  } else if (params_.forget_time_constant > 0.0 && p.t > s.t_last) {
+    const double f = std::exp(-(p.t - s.t_last) / params_.forget_time_constant);
+    s.n *= f, s.sx *= f, s.sy *= f, s.sz *= f, s.sxx *= f;
+    s.sxy *= f, s.syy *= f, s.sxz *= f, s.syz *= f, s.szz *= f;
+    s.t_last = p.t;
+  }
+  const double x = p.x - CellCenter(i, cs);
+  const double y = p.y - CellCenter(j, cs);
+  const double z = p.z - s.z0;
+  s.n += 1.0;
+  s.sx += x, s.sy += y, s.sz += z;
+  s.sxx += x * x, s.sxy += x * y, s.syy += y * y;
+  s.sxz += x * z, s.syz += y * z, s.szz += z * z;
+  d.dirty.Set(o);
+  if (!d.queued_dirty) {
+    d.queued_dirty = true;
+    dirty_chunks_.push_back(&chunk);
+  }
+  ++points_added_;
+}
+
+void RoughnessMap::AddPoint(const Point& p) { AddPointToCell(p); }
+
+void RoughnessMap::AddPoints(std::span<const Point> points) {
+  for (const Point& p : points) AddPointToCell(p);
+}
+
+void RoughnessMap::FitCell(ChunkData& d, int o) const {
+  const CellSums& s = d.sums[o];
+  auto set = [&](RoughnessLayer l, double v) { Stored(d, l, o) = static_cast<float>(v); };
+  // Centred moments: solving Eq. 2 through the covariance is the same least-squares plane,
+  // without the cancellation of the raw 3 x 3 normal matrix. |det F| = n^3 det(cov), so
+  // "F singular" is tested on det(cov), relative to a uniformly covered cell.
+  const double n = s.n;
+  bool plane = n >= 3.0;
+  double cxx = 0, cxy = 0, cyy = 0, det = 0, a = 0, b = 0, c = 0, residual = 0;
+  if (plane) {
+    const double mx = s.sx / n, my = s.sy / n, mz = s.sz / n;
+    cxx = s.sxx / n - mx * mx;
+    cxy = s.sxy / n - mx * my;
+    cyy = s.syy / n - my * my;
+    const double cxz = s.sxz / n - mx * mz;
+    const double cyz = s.syz / n - my * mz;
+    const double czz = s.szz / n - mz * mz;
+    det = cxx * cyy - cxy * cxy;
+    plane = det > min_det_;
+    if (plane) {
+      a = (cyy * cxz - cxy * cyz) / det;
+      b = (cxx * cyz - cxy * cxz) / det;
+      c = mz - a * mx - b * my;
+      // SSE / n at the least-squares solution [resolved: residual = mean squared error];
+      // rounding can leave a tiny negative.
+      residual = std::max(0.0, czz - a * cxz - b * cyz);
+    }
+  }
+  if (!plane) {
+    d.has_plane.Reset(o);
+    for (int l = kFirstStored; l < kNumRoughnessLayers; ++l) {
+      Stored(d, static_cast<RoughnessLayer>(l), o) = kNaN;
+    }
+    return;
+  }
+  d.has_plane.Set(o);
+  d.a[o] = a;
+  d.b[o] = b;
+  d.height[o] = c + s.z0;
+  const double inv_norm = 1.0 / std::sqrt(a * a + b * b + 1.0);  // Eq. 3
+  d.nx[o] = -a * inv_norm;
+  d.ny[o] = -b * inv_norm;
+  d.nz[o] = inv_norm;
+
+  // Eq. 6-7: log-scaled residual quality; a perfect fit is 1.
+  const double q = residual > 0.0 ? std::log10(1.0 / residual) / params_.residual_scale : 1.0;
+  const double residual_quality = std::clamp(q, 0.0, 1.0);
+  // Eq. 8-9: both eigenvalues of the (x, y) covariance must exceed omega.
+  const double half_trace = 0.5 * (cxx + cyy);
+  const double lambda_min =
+      half_trace - std::sqrt(std::max(0.0, half_trace * half_trace - det));
+  const double coverage = lambda_min > params_.omega ? 1.0 : 0.0;
+  // Eq. 10-11 [resolved: the limits are angles, compared as gradients].
+  const double slope = std::max(std::abs(a) / tan_roll_limit_, std::abs(b) / tan_pitch_limit_);
+  const double s_slope = slope >= 1.0 ? 0.0 : 1.0 - std::pow(slope, params_.eta);
+
+  set(RoughnessLayer::kResidual, residual);
+  set(RoughnessLayer::kResidualQuality, residual_quality);
+  set(RoughnessLayer::kCoverage, coverage);
+  set(RoughnessLayer::kSlope, slope);
+  set(RoughnessLayer::kSlopeSmoothness, s_slope);
+  set(RoughnessLayer::kBeta, n * residual_quality * coverage);        // Eq. 19
+  set(RoughnessLayer::kGamma, residual_quality * coverage * s_slope);  // Eq. 17
+}
+
+void RoughnessMap::ScoreCell(const Grid::Neighborhood& nb, int o) const {
+  ChunkData& d = nb.at(0, 0)->data;
+  if (!d.has_plane.Test(o)) {
+    Stored(d, RoughnessLayer::kSCenter, o) = kNaN;
+    Stored(d, RoughnessLayer::kNormalAgreement, o) = kNaN;
+    return;
+  }
+  const int K = params_.K;
+  const double cs = params_.cell_size;
+  const int li = o & static_cast<int>(kChunkSide - 1);
+  const int lj = o >> kChunkShift;
+  const double nx = d.nx[o], ny = d.ny[o], nz = d.nz[o];
+  const double a = d.a[o], b = d.b[o], h = d.height[o];
+  double weighted = 0.0, beta_star = 0.0, normal_sum = 0.0;
+  int normal_count = 0;
+  for (int dj = -K; dj <= K; ++dj) {
+    for (int di = -K; di <= K; ++di) {
+      if (di == 0 && dj == 0) continue;
+      auto [chunk, no] = nb.Resolve(li + di, lj + dj);
+      if (chunk == nullptr) continue;
+      const ChunkData& e = chunk->data;
+      if (!e.has_plane.Test(no)) continue;  // no plane: beta = 0, contributes nothing
+      const double s_n = std::abs(nx * e.nx[no] + ny * e.ny[no] + nz * e.nz[no]);  // Eq. 4
+      normal_sum += s_n;
+      ++normal_count;
+      const double beta = Stored(e, RoughnessLayer::kBeta, no);
+      if (beta <= 0.0) continue;
+      // Eq. 12-15: the centre plane evaluated at the neighbour's centre against the
+      // neighbour's own height there.
+      const double mu_proj = a * (di * cs) + b * (dj * cs) + h;
+      const double s_mu = 1.0 - std::min(std::abs(mu_proj - e.height[no]) / params_.delta, 1.0);
+      const double s_slope = Stored(e, RoughnessLayer::kSlopeSmoothness, no);
+      weighted += s_n * s_mu * s_slope * beta;
+      beta_star += beta;  // Eq. 18
+    }
+  }
+  const double gamma = Stored(d, RoughnessLayer::kGamma, o);
+  // Eq. 16 [resolved: no weighted neighbour (beta* = 0) leaves s_center unknown].
+  Stored(d, RoughnessLayer::kSCenter, o) =
+      beta_star > 0.0 ? static_cast<float>(gamma * weighted / beta_star) : kNaN;
+  Stored(d, RoughnessLayer::kNormalAgreement, o) =
+      normal_count > 0 ? static_cast<float>(normal_sum / normal_count) : kNaN;
+}
+
+void RoughnessMap::SmoothCell(const Grid::Neighborhood& nb, int o) const {
+  ChunkData& d = nb.at(0, 0)->data;
+  const float s_center = Stored(d, RoughnessLayer::kSCenter, o);
+  if (std::isnan(s_center)) {
+    Stored(d, RoughnessLayer::kSmoothness, o) = kNaN;
+    Stored(d, RoughnessLayer::kRoughness, o) = kNaN;
+    return;
+  }
+  const int K = params_.K;
+  const int li = o & static_cast<int>(kChunkSide - 1);
+  const int lj = o >> kChunkShift;
+  double sum = 0.0;
+  int count = 0;
+  for (int dj = -K; dj <= K; ++dj) {
+    for (int di = -K; di <= K; ++di) {
+      if (di == 0 && dj == 0) continue;
+      auto [chunk, no] = nb.Resolve(li + di, lj + dj);
+      if (chunk == nullptr) continue;
+      const float v = Stored(chunk->data, RoughnessLayer::kSCenter, no);
+      if (std::isnan(v)) continue;
+      sum += v;
+      ++count;
+    }
+  }
+  // Eq. 20-21 over the neighbours whose s_center is known. alpha is bounded below by
+  // 1 / (n + 1) for the n neighbours actually present, so the centre never weighs less than
+  // an equal share [resolved: the paper's bound uses the full window].
+  double s = s_center;
+  if (count > 0) {
+    const double alpha = std::max(params_.alpha, 1.0 / (count + 1));
+    s = alpha * s_center + (1.0 - alpha) * (sum / count);
+  }
+  s = std::clamp(s, 0.0, 1.0);
+  Stored(d, RoughnessLayer::kSmoothness, o) = static_cast<float>(s);
+  Stored(d, RoughnessLayer::kRoughness, o) =
+      static_cast<float>(1.0 - std::pow(s, params_.psi));  // Eq. 22-23
+}
+
+RoughnessUpdateStats RoughnessMap::Update() {
+  RoughnessUpdateStats stats;
+  // 1. Refit the cells that received points (§2-3).
+  for (Grid::Chunk* c : dirty_chunks_) {
+    c->data.dirty.ForEach([&](int o) { FitCell(c->data, o); });
+    stats.cells_fitted += c->data.dirty.Count();
+  }
+  // 2. s_center depends on the planes within K: rescore the dirty cells' K-neighbourhoods.
+  std::vector<Grid::Chunk*> score_queue;
+  for (Grid::Chunk* c : dirty_chunks_) {
+    grid_.Spread(*c, c->data.dirty, params_.K, &ChunkData::score_mark,
+                 &ChunkData::queued_score, score_queue);
+    c->data.dirty.Clear();
+    c->data.queued_dirty = false;
+  }
+  dirty_chunks_.clear();
+  std::vector<Grid::Chunk*> smooth_queue;
+  for (Grid::Chunk* c : score_queue) {
+    const Grid::Neighborhood nb = grid_.NeighborhoodOf(*c);
+    c->data.score_mark.ForEach([&](int o) { ScoreCell(nb, o); });
+    stats.cells_scored += c->data.score_mark.Count();
+  }
+  // 3. s and r depend on s_center within K: smooth the rescored cells' K-neighbourhoods.
+  for (Grid::Chunk* c : score_queue) {
+    grid_.Spread(*c, c->data.score_mark, params_.K, &ChunkData::smooth_mark,
+                 &ChunkData::queued_smooth, smooth_queue);
+    c->data.score_mark.Clear();
+    c->data.queued_score = false;
+  }
+  for (Grid::Chunk* c : smooth_queue) {
+    const Grid::Neighborhood nb = grid_.NeighborhoodOf(*c);
+    c->data.smooth_mark.ForEach([&](int o) { SmoothCell(nb, o); });
+    stats.cells_smoothed += c->data.smooth_mark.Count();
+    c->data.smooth_mark.Clear();
+    c->data.queued_smooth = false;
+  }
+  return stats;
+}
+
+RoughnessUpdateStats RoughnessMap::RecomputeAll() {
+  for (Grid::Chunk* c : grid_.chunks()) {
+    c->data.dirty = c->data.has_points;
+    if (!c->data.queued_dirty) {
+      c->data.queued_dirty = true;
+      dirty_chunks_.push_back(c);
+    }
+  }
+  return Update();
+}
+
+double RoughnessMap::Value(RoughnessLayer layer, CellIndex cell) const {
+  const Grid::Chunk* chunk = grid_.Find(ChunkOf(cell.i), ChunkOf(cell.j));
+  if (chunk == nullptr) return layer == RoughnessLayer::kPointCount ? 0.0 : kNaN;
+  return ValueAt(layer, chunk->data, LocalOffset(LocalOf(cell.i), LocalOf(cell.j)));
+}
+
+double RoughnessMap::ValueAt(RoughnessLayer layer, const ChunkData& d, int o) const {
+  if (layer == RoughnessLayer::kPointCount) return d.sums[o].n;
+  if (static_cast<int>(layer) >= kFirstStored) return Stored(d, layer, o);
+  if (!d.has_plane.Test(o)) return kNaN;
+  switch (layer) {
+    case RoughnessLayer::kPlaneHeight: return d.height[o];
+    case RoughnessLayer::kPlaneA: return d.a[o];
+    case RoughnessLayer::kPlaneB: return d.b[o];
+    case RoughnessLayer::kNormalX: return d.nx[o];
+    case RoughnessLayer::kNormalY: return d.ny[o];
+    case RoughnessLayer::kNormalZ: return d.nz[o];
+    default: return kNaN;
+  }
+}
+
+Raster RoughnessMap::Rasterize(RoughnessLayer layer, const CellBox& box) const {
+  Raster r = Raster::Unknown(box, params_.cell_size);
+  if (layer == RoughnessLayer::kPointCount) r.values.setZero();
+  grid_.FillRaster(&r, [&](const Grid::Chunk& c, int o) {
+    return static_cast<float>(ValueAt(layer, c.data, o));
+  });
+  return r;
+}
+
+CellBox RoughnessMap::DataBounds() const { return grid_.MaskBounds(&ChunkData::has_points); }
+
+size_t RoughnessMap::MemoryBytes() const {
+  return grid_.size() * sizeof(Grid::Chunk) + dirty_chunks_.capacity() * sizeof(void*);
+}
+
+}  // namespace rover

@@ -1,0 +1,250 @@
+#include "rover/core/pta.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <random>
+#include <vector>
+
+#include "tests/support/analytic_terrain.h"
+
+namespace rover {
+namespace {
+
+using ::rover::testing::Box;
+using ::rover::testing::Bumps;
+using ::rover::testing::Plane;
+using ::rover::testing::RastersNear;
+using ::rover::testing::SampleGrid;
+using ::testing::HasSubstr;
+
+double Phi(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
+
+TEST(PtaMathTest, NormalQuantileMatchesKnownValues) {
+  EXPECT_NEAR(NormalQuantile(0.5), 0.0, 1e-12);
+  EXPECT_NEAR(NormalQuantile(0.95), 1.6448536269514722, 1e-10);
+  EXPECT_NEAR(NormalQuantile(0.975), 1.959963984540054, 1e-10);
+  EXPECT_NEAR(NormalQuantile(0.01), -2.3263478740408408, 1e-10);
+}
+
+TEST(PtaMathTest, PairScoreIsTheGaussianExceedanceProbability) {
+  const PtaParams p;
+  for (double dz : {0.0, 0.1, 0.3, 0.35, 0.5, -0.4}) {
+    for (double dt : {0.0, 0.05, 1.0, 20.0}) {
+      const double sigma = std::sqrt(2 * 0.02 * 0.02 + 0.004 * dt);
+      const double d = std::abs(dz);
+      EXPECT_NEAR(PtaPairScore(p, dz, dt), Phi((d - 0.3) / sigma), 1e-12);
+    }
+  }
+}
+
+TEST(PtaMathTest, ObstacleLabelIsTheThresholdTest) {
+  // score > 1 - alpha  <=>  |dz| > delta + z_(1-alpha) sigma(dt), at any dt.
+  const PtaParams p;
+  const double z = NormalQuantile(0.95);
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> udz(0.0, 1.0), udt(0.0, 30.0);
+  for (int k = 0; k < 20000; ++k) {
+    const double dz = udz(rng), dt = udt(rng);
+    const double threshold = 0.3 + z * PtaSigma(p, dt);
+    if (std::abs(dz - threshold) < 1e-9) continue;
+    EXPECT_EQ(PtaPairScore(p, dz, dt) > 0.95, dz > threshold) << dz << " " << dt;
+  }
+}
+
+Point At(double x, double y, double z, double t) { return {x, y, z, t}; }
+
+TEST(PtaMapTest, ThresholdGrowsWithTheTimeBetweenTwoPoints) {
+  const PtaParams p;
+  const double z = NormalQuantile(0.95);
+  const double margin0 = 0.3 + z * PtaSigma(p, 0.0);  // 0.3465 m
+  const double dz = margin0 + 0.01;
+  for (double dt : {0.0, 0.01, 10.0}) {
+    PtaMap map(p);
+    map.AddPoint(At(0.05, 0.05, 0.0, 100.0));
+    map.AddPoint(At(0.15, 0.12, dz, 100.0 + dt));
+    map.Update();
+    const bool expect_obstacle = dz > 0.3 + z * PtaSigma(p, dt);
+    EXPECT_EQ(map.Value(PtaLayer::kObstacle, {0, 0}), expect_obstacle ? 1.0f : 0.0f) << dt;
+    EXPECT_NEAR(map.Value(PtaLayer::kScore, {0, 0}), PtaPairScore(p, dz, dt), 1e-6);
+  }
+  // The same pair 10 s apart is explained by pose drift: sigma(10 s) = 0.2 m.
+  EXPECT_GT(0.3 + z * PtaSigma(p, 10.0), dz);
+}
+
+TEST(PtaMapTest, NeighbourhoodIsTheImmediateThreeByThree) {
+  PtaMap map({});
+  // Flat ground over cells 0..9 x 0..9, one post 0.5 m tall in cell (5, 5).
+  map.AddPoints(SampleGrid(Plane(0, 0, 0), 0.0, 0.0, 40, 40, 0.05));
+  map.AddPoint(At(1.1, 1.1, 0.5, 0.0));
+  map.Update();
+  for (int64_t j = 0; j < 10; ++j) {
+    for (int64_t i = 0; i < 10; ++i) {
+      const bool near = std::abs(i - 5) <= 1 && std::abs(j - 5) <= 1;
+      EXPECT_EQ(map.Value(PtaLayer::kObstacle, {i, j}), near ? 1.0f : 0.0f) << i << "," << j;
+    }
+  }
+  EXPECT_TRUE(std::isnan(map.Value(PtaLayer::kObstacle, {20, 20})));  // no points: unknown
+  EXPECT_EQ(map.Value(PtaLayer::kMaxZ, {5, 5}), 0.5f);
+  EXPECT_EQ(map.Value(PtaLayer::kMinZ, {5, 5}), 0.0f);
+}
+
+TEST(PtaMapTest, RockIsAnObstacleAndBumpsAreNot) {
+  PtaMap rock({}), bumps({});
+  rock.AddPoints(SampleGrid(Box(2.03, 1.94, 0.6, 0.6, 0.4572), 0, 0, 80, 80, 0.05));
+  bumps.AddPoints(SampleGrid(Bumps(0.15, 0.6), 0, 0, 80, 80, 0.05));
+  rock.Update();
+  bumps.Update();
+  int rock_obstacles = 0;
+  for (int64_t j = 0; j < 20; ++j) {
+    for (int64_t i = 0; i < 20; ++i) {
+      rock_obstacles += rock.Value(PtaLayer::kObstacle, {i, j}) == 1.0f;
+      ASSERT_EQ(bumps.Value(PtaLayer::kObstacle, {i, j}), 0.0f);
+      ASSERT_LT(bumps.Value(PtaLayer::kScore, {i, j}), 1e-6);
+    }
+  }
+  // The rock spans 3 x 3 or 4 x 4 cells; its edge cells and their 3 x 3 ring are obstacles.
+  EXPECT_GE(rock_obstacles, 25);
+  EXPECT_EQ(rock.Value(PtaLayer::kObstacle, {10, 9}), 1.0f);
+  EXPECT_EQ(rock.Value(PtaLayer::kObstacle, {2, 2}), 0.0f);
+}
+
+TEST(PtaMapTest, KeepsOnlyTheNewestScansOfEachCell) {
+  PtaParams p;
+  p.M = 2;
+  PtaMap map(p);
+  // Scan 0 sees a 0.6 m object in cell (0, 0); scans 1 and 2 see flat ground there (it moved).
+  map.AddPoint(At(0.05, 0.05, 0.0, 0.01));
+  map.AddPoint(At(0.1, 0.1, 0.6, 0.02));
+  map.Update();
+  EXPECT_EQ(map.Value(PtaLayer::kObstacle, {0, 0}), 1.0f);
+  map.AddPoint(At(0.05, 0.05, 0.0, 0.11));
+  map.AddPoint(At(0.1, 0.1, 0.0, 0.12));
+  map.Update();
+  EXPECT_EQ(map.Value(PtaLayer::kObstacle, {0, 0}), 1.0f);  // scans 0 and 1 kept
+  map.AddPoint(At(0.05, 0.05, 0.0, 0.21));
+  map.Update();
+  EXPECT_EQ(map.Value(PtaLayer::kObstacle, {0, 0}), 0.0f);  // scans 1 and 2 kept
+  EXPECT_EQ(map.Value(PtaLayer::kMaxZ, {0, 0}), 0.0f);
+}
+
+// Independent oracle: keep, per cell, the min and max of each of its newest M scans from the
+// raw points, then try every pair of those extremes over the 3 x 3 neighbourhood.
+double BruteForceScore(const std::vector<Point>& pts, const PtaParams& p, CellIndex q) {
+  struct Ext {
+    double zmin = 1e300, tmin = 0, zmax = -1e300, tmax = 0;
+  };
+  std::map<std::pair<int64_t, int64_t>, std::map<int64_t, Ext>> cells;
+  for (const Point& pt : pts) {
+    auto& scans = cells[{AxisIndex(pt.x, p.cell_size), AxisIndex(pt.y, p.cell_size)}];
+    Ext& e = scans[static_cast<int64_t>(std::floor(pt.t / p.scan_period))];
+    if (pt.z < e.zmin) e.zmin = pt.z, e.tmin = pt.t;
+    if (pt.z > e.zmax) e.zmax = pt.z, e.tmax = pt.t;
+  }
+  std::vector<std::pair<double, double>> recs;
+  for (int64_t dj = -1; dj <= 1; ++dj) {
+    for (int64_t di = -1; di <= 1; ++di) {
+      auto it = cells.find({q.i + di, q.j + dj});
+      if (it == cells.end()) continue;
+      int kept = 0;
+      for (auto s = it->second.rbegin(); s != it->second.rend() && kept < p.M; ++s, ++kept) {
+        recs.push_back({s->second.zmin, s->second.tmin});
+        recs.push_back({s->second.zmax, s->second.tmax});
+      }
+    }
+  }
+  double best = 0.0;
+  for (size_t a = 0; a < recs.size(); ++a) {
+    for (size_t b = 0; b < recs.size(); ++b) {
+      best = std::max(best, PtaPairScore(p, recs[a].first - recs[b].first,
+                                         recs[a].second - recs[b].second));
+    }
+  }
+  return best;
+}
+
+TEST(PtaMapTest, ScoreEqualsBruteForceOverAllPairs) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> ux(0.0, 1.0), uz(0.0, 0.45), ut(0.0, 3.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    PtaParams p;
+    p.M = 1 + trial % 5;
+    std::vector<Point> pts(300);
+    for (Point& pt : pts) pt = At(ux(rng), ux(rng), uz(rng), ut(rng));
+    std::sort(pts.begin(), pts.end(), [](const Point& a, const Point& b) { return a.t < b.t; });
+    PtaMap map(p);
+    map.AddPoints(pts);
+    map.Update();
+    for (int64_t j = 0; j < 5; ++j) {
+      for (int64_t i = 0; i < 5; ++i) {
+        ASSERT_NEAR(map.Value(PtaLayer::kScore, {i, j}), BruteForceScore(pts, p, {i, j}), 1e-6)
+            << "trial " << trial << " cell " << i << "," << j;
+      }
+    }
+  }
+}
+
+TEST(PtaMapTest, IncrementalUpdatesEqualAFullRecompute) {
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> ux(-2.0, 2.0), uz(0.0, 0.5);
+  std::vector<Point> pts(5000);
+  for (size_t k = 0; k < pts.size(); ++k) pts[k] = At(ux(rng), ux(rng), uz(rng), 0.001 * k);
+  PtaMap incremental({}), batch({});
+  for (size_t k = 0; k < pts.size(); k += 250) {
+    incremental.AddPoints(std::span(pts).subspan(k, 250));
+    incremental.Update();
+  }
+  batch.AddPoints(pts);
+  batch.Update();
+  const CellBox box = batch.DataBounds();
+  EXPECT_TRUE(RastersNear(batch.Rasterize(PtaLayer::kScore, box),
+                          incremental.Rasterize(PtaLayer::kScore, box), 0.0));
+  incremental.RecomputeAll();
+  EXPECT_TRUE(RastersNear(batch.Rasterize(PtaLayer::kScore, box),
+                          incremental.Rasterize(PtaLayer::kScore, box), 0.0));
+}
+
+TEST(PtaMapTest, NonFinitePointsAreDroppedAndCounted) {
+  PtaMap map({});
+  map.AddPoint(At(0.1, 0.1, 0.0, 0.0));
+  map.AddPoint(At(0.1, 0.1, std::nan(""), 0.0));
+  map.AddPoint(At(0.1, std::numeric_limits<double>::infinity(), 0.0, 0.0));
+  map.Update();
+  EXPECT_EQ(map.points_added(), 1);
+  EXPECT_EQ(map.points_dropped(), 2);
+  EXPECT_EQ(map.Value(PtaLayer::kObstacle, {0, 0}), 0.0f);
+}
+
+TEST(PtaParamsTest, BadValuesAreRejectedByName) {
+  struct Case {
+    const char* name;
+    void (*set)(PtaParams&);
+  };
+  const Case cases[] = {
+      {"cell_size", [](PtaParams& p) { p.cell_size = -1.0; }},
+      {"delta", [](PtaParams& p) { p.delta = 0.0; }},
+      {"alpha", [](PtaParams& p) { p.alpha = 0.0; }},
+      {"alpha", [](PtaParams& p) { p.alpha = 0.7; }},
+      {"sigma0", [](PtaParams& p) { p.sigma0 = 0.0; }},
+      {"b", [](PtaParams& p) { p.b = -0.1; }},
+      {"M", [](PtaParams& p) { p.M = 0; }},
+      {"M", [](PtaParams& p) { p.M = 65; }},
+      {"scan_period", [](PtaParams& p) { p.scan_period = 0.0; }},
+  };
+  for (const Case& c : cases) {
+    PtaParams p;
+    c.set(p);
+    try {
+      PtaMap map(p);
+      ADD_FAILURE() << c.name << ": no error";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_THAT(e.what(), HasSubstr(std::string("PtaParams.") + c.name + " = "));
+    }
+  }
+}
+
+}  // namespace
+}  // namespace rover

@@ -1,0 +1,83 @@
+#include "tests/support/analytic_terrain.h"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+namespace rover::testing {
+
+HeightFn Plane(double a, double b, double c) {
+  return [=](double x, double y) { return a * x + b * y + c; };
+}
+
+HeightFn TiltedPlane(double tilt_rad, double azimuth_rad, double c) {
+  const double g = std::tan(tilt_rad);
+  return Plane(g * std::cos(azimuth_rad), g * std::sin(azimuth_rad), c);
+}
+
+HeightFn Step(double x0, double y0, double yaw_rad, double height) {
+  const double ux = std::cos(yaw_rad), uy = std::sin(yaw_rad);
+  return [=](double x, double y) {
+    return (x - x0) * ux + (y - y0) * uy >= 0.0 ? height : 0.0;
+  };
+}
+
+HeightFn Bumps(double height, double wavelength) {
+  const double k = 2.0 * std::numbers::pi / wavelength;
+  return [=](double x, double y) { return 0.5 * height * std::sin(k * x) * std::sin(k * y); };
+}
+
+HeightFn Box(double cx, double cy, double lx, double ly, double height) {
+  return [=](double x, double y) {
+    return std::abs(x - cx) < 0.5 * lx && std::abs(y - cy) < 0.5 * ly ? height : 0.0;
+  };
+}
+
+std::vector<Point> SampleGrid(const HeightFn& f, double x0, double y0, int nx, int ny,
+                              double resolution) {
+  std::vector<Point> points;
+  points.reserve(static_cast<size_t>(nx) * ny);
+  for (int r = 0; r < ny; ++r) {
+    for (int c = 0; c < nx; ++c) {
+      const double x = x0 + (c + 0.5) * resolution;
+      const double y = y0 + (r + 0.5) * resolution;
+      points.push_back({x, y, f(x, y), 0.0});
+    }
+  }
+  return points;
+}
+
+std::vector<Point> LidarRing(double sx, double sy, double height, double elevation_rad,
+                             int firings) {
+  const double range_xy = height / std::tan(-elevation_rad);
+  std::vector<Point> points;
+  for (int k = 0; k < firings; ++k) {
+    const double az = 2.0 * std::numbers::pi * k / firings;
+    points.push_back({sx + range_xy * std::cos(az), sy + range_xy * std::sin(az), 0.0, 0.0});
+  }
+  return points;
+}
+
+::testing::AssertionResult RastersNear(const Raster& expected, const Raster& actual,
+                                       double tolerance) {
+  if (!(expected.box == actual.box)) {
+    return ::testing::AssertionFailure() << "boxes differ";
+  }
+  int mismatches = 0;
+  std::ostringstream first;
+  for (int64_t r = 0; r < expected.rows(); ++r) {
+    for (int64_t c = 0; c < expected.cols(); ++c) {
+      const float e = expected.values(r, c), a = actual.values(r, c);
+      const bool bad = std::isnan(e) != std::isnan(a) ||
+                       (!std::isnan(e) && !(std::abs(e - a) <= tolerance));
+      if (bad && mismatches++ < 5) {
+        first << " (row " << r << ", col " << c << "): expected " << e << " got " << a << ";";
+      }
+    }
+  }
+  if (mismatches == 0) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << mismatches << " cells differ beyond " << tolerance
+                                       << ":" << first.str();
+}
+
+}  // namespace rover::testing

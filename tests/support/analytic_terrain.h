@@ -1,0 +1,50 @@
+// Analytic terrains with known planes, normals and steps, sampled the way a DEM is (one point
+// per pixel centre) or the way a LiDAR ring is, plus NaN-aware raster comparisons.
+#ifndef ROVER_TESTS_SUPPORT_ANALYTIC_TERRAIN_H_
+#define ROVER_TESTS_SUPPORT_ANALYTIC_TERRAIN_H_
+
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "rover/core/point.h"
+#include "rover/core/raster.h"
+
+namespace rover::testing {
+
+// A height field z = f(x, y), metres.
+using HeightFn = std::function<double(double x, double y)>;
+
+// z = a x + b y + c.
+HeightFn Plane(double a, double b, double c);
+// A plane tilted by `tilt_rad` towards azimuth `azimuth_rad` (0 = rising towards +x).
+HeightFn TiltedPlane(double tilt_rad, double azimuth_rad, double c = 0.0);
+// Flat at 0, `height` where the signed distance along direction `yaw_rad` from (x0, y0) is
+// >= 0 (a straight ledge; yaw 0 puts the ledge edge on the line x = x0).
+HeightFn Step(double x0, double y0, double yaw_rad, double height);
+// Egg-crate bumps: (height / 2) * sin(2 pi x / wavelength) * sin(2 pi y / wavelength), so the
+// peak-to-trough height is `height`.
+HeightFn Bumps(double height, double wavelength);
+// A rectangular block of `height` on flat ground at 0, centred at (cx, cy), side lengths
+// (lx, ly), axis-aligned.
+HeightFn Box(double cx, double cy, double lx, double ly, double height);
+
+// One point at the centre of every pixel of a DEM of `resolution` covering
+// [x0, x0 + nx * resolution) x [y0, y0 + ny * resolution), row by row, t = 0.
+std::vector<Point> SampleGrid(const HeightFn& f, double x0, double y0, int nx, int ny,
+                              double resolution);
+
+// One LiDAR ring over flat ground z = 0: a sensor at (sx, sy, height) firing at elevation
+// `elevation_rad` (< 0), `firings` azimuths evenly over 360 degrees; points on the ground.
+std::vector<Point> LidarRing(double sx, double sy, double height, double elevation_rad,
+                             int firings);
+
+// Equal shape, equal NaN positions, and finite values within `tolerance`.
+::testing::AssertionResult RastersNear(const Raster& expected, const Raster& actual,
+                                       double tolerance);
+
+}  // namespace rover::testing
+
+#endif  // ROVER_TESTS_SUPPORT_ANALYTIC_TERRAIN_H_
