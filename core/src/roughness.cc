@@ -21,6 +21,17 @@ constexpr std::array<std::string_view, kNumRoughnessLayers> kLayerNames = {
     "slope",       "slope_smoothness", "beta",     "gamma",     "normal_agreement",
     "s_center",    "smoothness",       "roughness"};
 
+// x^e for x >= 0; the paper's integer exponents (eta = 4, psi = 2) by multiplication, which
+// is exact where std::pow is merely close, and several times faster.
+double Power(double x, double e) {
+  if (e == 2.0) return x * x;
+  if (e == 4.0) {
+    const double x2 = x * x;
+    return x2 * x2;
+  }
+  return std::pow(x, e);
+}
+
 }  // namespace
 
 void RoughnessParams::Validate() const {
@@ -68,6 +79,7 @@ RoughnessMap::RoughnessMap(const RoughnessParams& params) : params_(params) {
   tan_pitch_limit_ = std::tan(params_.pitch_limit);
   const double uniform_var = params_.cell_size * params_.cell_size / 12.0;
   min_det_ = params_.singular_tolerance * uniform_var * uniform_var;
+  well_fit_residual_ = std::pow(10.0, -params_.residual_scale);
   ChunkData prototype;
   prototype.layers.fill(kNaN);
   grid_ = Grid(std::move(prototype));
@@ -148,6 +160,7 @@ void RoughnessMap::FitCell(ChunkData& d, int o) const {
   }
   if (!plane) {
     d.has_plane.Reset(o);
+    d.terms[o] = NeighborTerms{};  // nz = 0 marks "no plane" to the neighbours' window visits
     for (int l = kFirstStored; l < kNumRoughnessLayers; ++l) {
       Stored(d, static_cast<RoughnessLayer>(l), o) = kNaN;
     }
@@ -156,15 +169,18 @@ void RoughnessMap::FitCell(ChunkData& d, int o) const {
   d.has_plane.Set(o);
   d.a[o] = a;
   d.b[o] = b;
-  d.height[o] = c + s.z0;
+  NeighborTerms& terms = d.terms[o];
+  terms.height = c + s.z0;
   const double inv_norm = 1.0 / std::sqrt(a * a + b * b + 1.0);  // Eq. 3
-  d.nx[o] = -a * inv_norm;
-  d.ny[o] = -b * inv_norm;
-  d.nz[o] = inv_norm;
+  terms.nx = static_cast<float>(-a * inv_norm);
+  terms.ny = static_cast<float>(-b * inv_norm);
+  terms.nz = static_cast<float>(inv_norm);
 
-  // Eq. 6-7: log-scaled residual quality; a perfect fit is 1.
-  const double q = residual > 0.0 ? std::log10(1.0 / residual) / params_.residual_scale : 1.0;
-  const double residual_quality = std::clamp(q, 0.0, 1.0);
+  // Eq. 6-7: log-scaled residual quality; q >= 1 (quality 1) for residual <= 10^-scale.
+  const double residual_quality =
+      residual <= well_fit_residual_
+          ? 1.0
+          : std::clamp(std::log10(1.0 / residual) / params_.residual_scale, 0.0, 1.0);
   // Eq. 8-9: both eigenvalues of the (x, y) covariance must exceed omega.
   const double half_trace = 0.5 * (cxx + cyy);
   const double lambda_min =
@@ -172,14 +188,17 @@ void RoughnessMap::FitCell(ChunkData& d, int o) const {
   const double coverage = lambda_min > params_.omega ? 1.0 : 0.0;
   // Eq. 10-11 [resolved: the limits are angles, compared as gradients].
   const double slope = std::max(std::abs(a) / tan_roll_limit_, std::abs(b) / tan_pitch_limit_);
-  const double s_slope = slope >= 1.0 ? 0.0 : 1.0 - std::pow(slope, params_.eta);
+  const double s_slope = slope >= 1.0 ? 0.0 : 1.0 - Power(slope, params_.eta);
 
   set(RoughnessLayer::kResidual, residual);
   set(RoughnessLayer::kResidualQuality, residual_quality);
   set(RoughnessLayer::kCoverage, coverage);
   set(RoughnessLayer::kSlope, slope);
   set(RoughnessLayer::kSlopeSmoothness, s_slope);
-  set(RoughnessLayer::kBeta, n * residual_quality * coverage);        // Eq. 19
+  const double beta = n * residual_quality * coverage;  // Eq. 19
+  terms.beta = static_cast<float>(beta);
+  terms.beta_slope = static_cast<float>(beta * s_slope);
+  set(RoughnessLayer::kBeta, beta);
   set(RoughnessLayer::kGamma, residual_quality * coverage * s_slope);  // Eq. 17
 }
 
@@ -190,35 +209,28 @@ void RoughnessMap::ScoreCell(const Grid::Neighborhood& nb, int o) const {
     Stored(d, RoughnessLayer::kNormalAgreement, o) = kNaN;
     return;
   }
-  const int K = params_.K;
   const double cs = params_.cell_size;
-  const int li = o & static_cast<int>(kChunkSide - 1);
-  const int lj = o >> kChunkShift;
-  const double nx = d.nx[o], ny = d.ny[o], nz = d.nz[o];
-  const double a = d.a[o], b = d.b[o], h = d.height[o];
+  const NeighborTerms& c = d.terms[o];
+  const double a = d.a[o], b = d.b[o];
+  const double inv_delta = 1.0 / params_.delta;
   double weighted = 0.0, beta_star = 0.0, normal_sum = 0.0;
   int normal_count = 0;
-  for (int dj = -K; dj <= K; ++dj) {
-    for (int di = -K; di <= K; ++di) {
-      if (di == 0 && dj == 0) continue;
-      auto [chunk, no] = nb.Resolve(li + di, lj + dj);
-      if (chunk == nullptr) continue;
-      const ChunkData& e = chunk->data;
-      if (!e.has_plane.Test(no)) continue;  // no plane: beta = 0, contributes nothing
-      const double s_n = std::abs(nx * e.nx[no] + ny * e.ny[no] + nz * e.nz[no]);  // Eq. 4
-      normal_sum += s_n;
-      ++normal_count;
-      const double beta = Stored(e, RoughnessLayer::kBeta, no);
-      if (beta <= 0.0) continue;
-      // Eq. 12-15: the centre plane evaluated at the neighbour's centre against the
-      // neighbour's own height there.
-      const double mu_proj = a * (di * cs) + b * (dj * cs) + h;
-      const double s_mu = 1.0 - std::min(std::abs(mu_proj - e.height[no]) / params_.delta, 1.0);
-      const double s_slope = Stored(e, RoughnessLayer::kSlopeSmoothness, no);
-      weighted += s_n * s_mu * s_slope * beta;
-      beta_star += beta;  // Eq. 18
-    }
-  }
+  nb.ForEachInWindow(o, params_.K, [&](const ChunkData& e, int no, int di, int dj) {
+    const NeighborTerms& n = e.terms[no];
+    if (!(n.nz > 0.0f)) return;  // no plane (zeroed terms): contributes nothing
+    const double s_n = std::abs(static_cast<double>(c.nx) * n.nx +
+                                static_cast<double>(c.ny) * n.ny +
+                                static_cast<double>(c.nz) * n.nz);  // Eq. 4
+    normal_sum += s_n;
+    ++normal_count;
+    if (n.beta <= 0.0f) return;
+    // Eq. 12-15: the centre plane evaluated at the neighbour's centre against the
+    // neighbour's own height there.
+    const double mu_proj = a * (di * cs) + b * (dj * cs) + c.height;
+    const double s_mu = 1.0 - std::min(std::abs(mu_proj - n.height) * inv_delta, 1.0);
+    weighted += s_n * s_mu * n.beta_slope;
+    beta_star += n.beta;  // Eq. 18
+  });
   const double gamma = Stored(d, RoughnessLayer::kGamma, o);
   // Eq. 16 [resolved: no weighted neighbour (beta* = 0) leaves s_center unknown].
   Stored(d, RoughnessLayer::kSCenter, o) =
@@ -235,22 +247,14 @@ void RoughnessMap::SmoothCell(const Grid::Neighborhood& nb, int o) const {
     Stored(d, RoughnessLayer::kRoughness, o) = kNaN;
     return;
   }
-  const int K = params_.K;
-  const int li = o & static_cast<int>(kChunkSide - 1);
-  const int lj = o >> kChunkShift;
   double sum = 0.0;
   int count = 0;
-  for (int dj = -K; dj <= K; ++dj) {
-    for (int di = -K; di <= K; ++di) {
-      if (di == 0 && dj == 0) continue;
-      auto [chunk, no] = nb.Resolve(li + di, lj + dj);
-      if (chunk == nullptr) continue;
-      const float v = Stored(chunk->data, RoughnessLayer::kSCenter, no);
-      if (std::isnan(v)) continue;
-      sum += v;
-      ++count;
-    }
-  }
+  nb.ForEachInWindow(o, params_.K, [&](const ChunkData& e, int no, int, int) {
+    const float v = Stored(e, RoughnessLayer::kSCenter, no);
+    if (std::isnan(v)) return;
+    sum += v;
+    ++count;
+  });
   // Eq. 20-21 over the neighbours whose s_center is known. alpha is bounded below by
   // 1 / (n + 1) for the n neighbours actually present, so the centre never weighs less than
   // an equal share [resolved: the paper's bound uses the full window].
@@ -262,7 +266,7 @@ void RoughnessMap::SmoothCell(const Grid::Neighborhood& nb, int o) const {
   s = std::clamp(s, 0.0, 1.0);
   Stored(d, RoughnessLayer::kSmoothness, o) = static_cast<float>(s);
   Stored(d, RoughnessLayer::kRoughness, o) =
-      static_cast<float>(1.0 - std::pow(s, params_.psi));  // Eq. 22-23
+      static_cast<float>(1.0 - Power(s, params_.psi));  // Eq. 22-23
 }
 
 RoughnessUpdateStats RoughnessMap::Update() {
@@ -326,12 +330,12 @@ double RoughnessMap::ValueAt(RoughnessLayer layer, const ChunkData& d, int o) co
   if (static_cast<int>(layer) >= kFirstStored) return Stored(d, layer, o);
   if (!d.has_plane.Test(o)) return kNaN;
   switch (layer) {
-    case RoughnessLayer::kPlaneHeight: return d.height[o];
+    case RoughnessLayer::kPlaneHeight: return d.terms[o].height;
     case RoughnessLayer::kPlaneA: return d.a[o];
     case RoughnessLayer::kPlaneB: return d.b[o];
-    case RoughnessLayer::kNormalX: return d.nx[o];
-    case RoughnessLayer::kNormalY: return d.ny[o];
-    case RoughnessLayer::kNormalZ: return d.nz[o];
+    case RoughnessLayer::kNormalX: return d.terms[o].nx;
+    case RoughnessLayer::kNormalY: return d.terms[o].ny;
+    case RoughnessLayer::kNormalZ: return d.terms[o].nz;
     default: return kNaN;
   }
 }

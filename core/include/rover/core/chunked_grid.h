@@ -84,6 +84,30 @@ class ChunkedGrid {
       const int dy = lj < 0 ? -1 : (lj >= side ? 1 : 0);
       return {at(dx, dy), LocalOffset(li - dx * side, lj - dy * side)};
     }
+    // Calls f(neighbour_data, neighbour_offset, di, dj) for every cell (di, dj) != (0, 0) of
+    // the (2k+1)^2 window around `offset` of the centre chunk that lies in an existing chunk.
+    // Windows inside the centre chunk (most of them) index it directly.
+    template <typename F>
+    void ForEachInWindow(int offset, int k, F&& f) const {
+      const int side = static_cast<int>(kChunkSide);
+      const int li = offset & (side - 1), lj = offset >> kChunkShift;
+      if (li >= k && li < side - k && lj >= k && lj < side - k) {
+        const Data& d = at(0, 0)->data;
+        for (int dj = -k; dj <= k; ++dj) {
+          for (int di = -k; di <= k; ++di) {
+            if (di != 0 || dj != 0) f(d, offset + dj * side + di, di, dj);
+          }
+        }
+        return;
+      }
+      for (int dj = -k; dj <= k; ++dj) {
+        for (int di = -k; di <= k; ++di) {
+          if (di == 0 && dj == 0) continue;
+          auto [chunk, o] = Resolve(li + di, lj + dj);
+          if (chunk != nullptr) f(chunk->data, o, di, dj);
+        }
+      }
+    }
   };
 
   explicit ChunkedGrid(Data prototype = Data()) : prototype_(std::move(prototype)) {}

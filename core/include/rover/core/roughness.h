@@ -132,12 +132,21 @@ class RoughnessMap {
     double z0 = 0;
     double t_last = 0;  // time of the newest point (forgetting only)
   };
+  // What the s_center of a neighbour reads of a cell, packed in one 32-byte record so that a
+  // window visit touches one cache line per neighbour.
+  struct NeighborTerms {
+    double height = 0;             // m, world height of the plane at the cell centre (C + z0)
+    float nx = 0, ny = 0, nz = 0;  // unit normal (Eq. 3); nz = 0 where the cell has no plane
+    float beta = 0;                // Eq. 19
+    float beta_slope = 0;          // beta * s_slope (Eq. 16's neighbour weight)
+    float unused = 0;
+  };
   // The chunk payload: sums for ingest, then per-cell results (structure of arrays).
   struct ChunkData {
     std::array<CellSums, kChunkCells> sums{};
-    // Plane z = a x + b y + c in cell-local x, y; height = world height at the cell centre.
-    std::array<double, kChunkCells> a{}, b{}, height{};
-    std::array<double, kChunkCells> nx{}, ny{}, nz{};
+    // Plane z = a x + b y + c in cell-local x, y.
+    std::array<double, kChunkCells> a{}, b{};
+    std::array<NeighborTerms, kChunkCells> terms{};
     // The layers from kResidual on, [layer - kResidual][offset]; NaN where unknown.
     std::array<float, kNumStoredLayers * kChunkCells> layers{};
     ChunkMask has_points;
@@ -168,7 +177,9 @@ class RoughnessMap {
   void SmoothCell(const Grid::Neighborhood& nb, int offset) const;   // §5
 
   RoughnessParams params_;
-  double tan_roll_limit_ = 0, tan_pitch_limit_ = 0, min_det_ = 0;
+  double tan_roll_limit_ = 0, tan_pitch_limit_ = 0;
+  double min_det_ = 0;            // m^4, det(cov) below which a cell has no plane
+  double well_fit_residual_ = 0;  // m^2, residuals up to this have quality 1 (Eq. 6-7)
   Grid grid_;
   std::vector<Grid::Chunk*> dirty_chunks_;
   int64_t points_added_ = 0;

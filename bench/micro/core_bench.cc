@@ -1,0 +1,202 @@
+// Micro-benchmarks of core/: point ingest, the update after one LiDAR revolution, a full
+// recompute, and how the cost scales. Run: build/bin/rover_micro_bench
+// (--benchmark_filter=... to pick; counters report points/s and cells touched).
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <vector>
+
+#include "rover/core/pta.h"
+#include "rover/core/roughness.h"
+
+namespace rover {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr int kLasers = 32;
+constexpr int kFirings = 2170;  // per revolution: 69,440 points
+
+// Gently rolling ground with small bumps, m.
+double Ground(double x, double y) {
+  return 0.5 * std::sin(0.1 * x) * std::cos(0.13 * y) + 0.05 * std::sin(3.0 * x + 2.0 * y);
+}
+
+// One HDL-32E revolution from a sensor 2 m above (sx, sy): 32 lasers from -30.67 to +10.67
+// degrees, 2170 firings each, in firing order (azimuth-major, as the sensor emits them).
+// Downward lasers hit the rolling ground within 70 m (17 lasers: 36,890 points). With
+// `hills`, the lasers that would reach beyond 70 m or point up return from a hillside 40-60 m
+// away instead of nothing, so every firing gives a point (69,440), as on a hilly site.
+std::vector<Point> Revolution(double sx, double sy, double t0, bool hills = true) {
+  std::vector<Point> pts;
+  pts.reserve(kLasers * kFirings);
+  for (int f = 0; f < kFirings; ++f) {
+    const double az = 2.0 * std::numbers::pi * f / kFirings;
+    const double t = t0 + 0.1 * f / kFirings;
+    for (int l = 0; l < kLasers; ++l) {
+      const double el = (-30.67 + l * 4.0 / 3.0) * kDeg;
+      double range_xy = el < 0 ? 2.0 / std::tan(-el) : 1e9;
+      double z = 0.0;
+      if (range_xy > 70.0) {
+        if (!hills) continue;
+        range_xy = 40.0 + 20.0 * l / kLasers;
+        z = 2.0 + range_xy * std::tan(el);
+      } else {
+        z = Ground(sx + range_xy * std::cos(az), sy + range_xy * std::sin(az));
+      }
+      pts.push_back({sx + range_xy * std::cos(az), sy + range_xy * std::sin(az), z, t});
+    }
+  }
+  return pts;
+}
+
+// A DEM of the rolling ground at 5 cm over a side x side m square: 16 points per 0.2 m cell.
+std::vector<Point> Dem(double side) {
+  std::vector<Point> pts;
+  const int n = static_cast<int>(side / 0.05);
+  pts.reserve(static_cast<size_t>(n) * n);
+  for (int r = 0; r < n; ++r) {
+    for (int c = 0; c < n; ++c) {
+      const double x = (c + 0.5) * 0.05, y = (r + 0.5) * 0.05;
+      pts.push_back({x, y, Ground(x, y), 0.0});
+    }
+  }
+  return pts;
+}
+
+void BM_RoughnessIngest(benchmark::State& state) {
+  std::vector<Point> pts = Revolution(0, 0, 0);
+  if (state.range(0) == 1) std::shuffle(pts.begin(), pts.end(), std::mt19937(1));
+  RoughnessMap map({});
+  for (auto _ : state) {
+    map.AddPoints(pts);
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(pts.size()));
+  state.SetLabel(state.range(0) == 1 ? "shuffled points" : "firing order");
+  state.counters["x_hdl32e_rate"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * pts.size() / 694400.0, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_RoughnessIngest)->Arg(0)->Arg(1);
+
+// The steady state of a rover at 2 m/s: each revolution is taken 0.2 m further along x; the
+// timed part is the Update() after AddPoints() of one revolution.
+// Arg 0: flat ground (17 lasers return); arg 1: hills (all 32 lasers return).
+template <typename Map>
+void UpdateAfterRevolution(benchmark::State& state) {
+  const bool hills = state.range(0) == 1;
+  typename std::conditional_t<std::is_same_v<Map, RoughnessMap>, RoughnessParams, PtaParams>
+      params;
+  Map map(params);
+  std::vector<std::vector<Point>> revs;
+  for (int k = 0; k < 20; ++k) revs.push_back(Revolution(0.2 * k, 0.0, 0.1 * k, hills));
+  for (int k = 0; k < 20; ++k) {  // warm the map up with 2 s of driving
+    map.AddPoints(revs[k]);
+    map.Update();
+  }
+  int k = 0;
+  int64_t touched = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    std::vector<Point> rev = revs[k % 20];
+    for (Point& p : rev) p.x += 4.0 + 0.2 * k, p.t += 2.0 + 0.1 * k;
+    map.AddPoints(rev);
+    ++k;
+    state.ResumeTiming();
+    const auto stats = map.Update();
+    if constexpr (std::is_same_v<Map, RoughnessMap>) {
+      touched += stats.cells_fitted;
+    } else {
+      touched += stats.cells_evaluated;
+    }
+  }
+  state.counters["cells_touched"] =
+      benchmark::Counter(static_cast<double>(touched) / state.iterations());
+  state.counters["points"] = static_cast<double>(revs[0].size());
+  state.SetLabel(hills ? "hills: all lasers return" : "flat: ground lasers only");
+}
+void BM_RoughnessUpdateAfterRevolution(benchmark::State& state) {
+  UpdateAfterRevolution<RoughnessMap>(state);
+}
+void BM_PtaUpdateAfterRevolution(benchmark::State& state) {
+  UpdateAfterRevolution<PtaMap>(state);
+}
+BENCHMARK(BM_RoughnessUpdateAfterRevolution)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PtaUpdateAfterRevolution)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// Full recompute of a side x side m map at 0.2 m cells (side 100: 250,000 cells). Cost per
+// cell should stay flat across sizes: linear in the number of cells.
+void BM_RoughnessRecomputeAll(benchmark::State& state) {
+  const double side = static_cast<double>(state.range(0));
+  RoughnessMap map({});
+  map.AddPoints(Dem(side));
+  map.Update();
+  for (auto _ : state) map.RecomputeAll();
+  const double cells = static_cast<double>(map.cells_with_points());
+  state.counters["cells"] = cells;
+  state.counters["ns_per_cell"] = benchmark::Counter(
+      cells * state.iterations() * 1e-9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["map_MB"] = static_cast<double>(map.MemoryBytes()) / 1e6;
+}
+BENCHMARK(BM_RoughnessRecomputeAll)->Arg(12)->Arg(25)->Arg(50)->Arg(100)
+    ->Unit(benchmark::kMillisecond);
+
+// An incremental update of a fixed patch of n x n cells inside maps of growing size: the cost
+// follows the cells touched, not the map size. Args: {patch cells per side, map side in m}.
+void BM_RoughnessUpdatePatch(benchmark::State& state) {
+  const int patch = static_cast<int>(state.range(0));
+  const double side = static_cast<double>(state.range(1));
+  RoughnessMap map({});
+  map.AddPoints(Dem(side));
+  map.Update();
+  std::vector<Point> bump;
+  for (int j = 0; j < patch; ++j) {
+    for (int i = 0; i < patch; ++i) {
+      const double x = 5.0 + (i + 0.5) * 0.2, y = 5.0 + (j + 0.5) * 0.2;
+      bump.push_back({x, y, Ground(x, y) + 0.01, 0.0});
+    }
+  }
+  int64_t scored = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    map.AddPoints(bump);
+    state.ResumeTiming();
+    scored += map.Update().cells_scored;
+  }
+  state.counters["cells_touched"] = static_cast<double>(patch) * patch;
+  state.counters["cells_scored"] =
+      benchmark::Counter(static_cast<double>(scored) / state.iterations());
+  state.counters["ns_per_touched_cell"] = benchmark::Counter(
+      static_cast<double>(patch) * patch * state.iterations() * 1e-9,
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_RoughnessUpdatePatch)
+    ->Args({8, 30})->Args({16, 30})->Args({32, 30})->Args({64, 30})->Args({128, 30})
+    ->Args({32, 60})->Args({32, 120})
+    ->Unit(benchmark::kMicrosecond);
+
+void BM_PtaIngest(benchmark::State& state) {
+  const std::vector<Point> pts = Revolution(0, 0, 0);
+  PtaMap map({});
+  for (auto _ : state) {
+    map.AddPoints(pts);
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(pts.size()));
+}
+BENCHMARK(BM_PtaIngest);
+
+void BM_PtaRecomputeAll(benchmark::State& state) {
+  PtaMap map({});
+  map.AddPoints(Dem(static_cast<double>(state.range(0))));
+  map.Update();
+  for (auto _ : state) map.RecomputeAll();
+}
+BENCHMARK(BM_PtaRecomputeAll)->Arg(25)->Arg(100)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace rover
+
+BENCHMARK_MAIN();
