@@ -16,8 +16,11 @@ option(ROVER_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(ROVER_BUILD_BENCH "Build the rover-bench command and micro-benchmarks" ON)
 
 # Warnings for the project's own targets (not for third-party headers).
+# -Wno-restrict: GCC 12 reports std::string concatenation at -O3 as overlapping memcpy, a
+# known false positive (GCC bug 105329).
 function(rover_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
+                         $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
                          $<$<BOOL:${ROVER_WERROR}>:-Werror>)
 endfunction()
 

@@ -6,7 +6,7 @@
 find_path(OPENCV_INCLUDE_DIR opencv2/imgcodecs.hpp PATH_SUFFIXES opencv4 REQUIRED)
 foreach(module core imgproc imgcodecs)
   find_library(OPENCV_${module}_LIBRARY opencv_${module} REQUIRED)
-  add_library(opencv::${module} UNKNOWN IMPORTED)
+  add_library(opencv::${module} UNKNOWN IMPORTED GLOBAL)
   set_target_properties(opencv::${module} PROPERTIES
     IMPORTED_LOCATION ${OPENCV_${module}_LIBRARY}
     INTERFACE_INCLUDE_DIRECTORIES ${OPENCV_INCLUDE_DIR})
@@ -20,10 +20,12 @@ configure_file(common/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/rover/b
 
 add_library(rover_bench_lib
   cli/map_command.cc
+  common/params_table.cc
   common/output_dir.cc
   io/point_cloud.cc
   io/raster_io.cc
   report/map_image.cc
+  report/regions.cc
 )
 target_include_directories(rover_bench_lib PUBLIC
   ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)

@@ -1,5 +1,8 @@
 # GoogleTest suites, mirroring the modules: tests/core tests core/, tests/bench tests bench/.
 find_package(GTest REQUIRED)
+if(ROVER_BUILD_BENCH)
+  find_package(TIFF REQUIRED)
+endif()
 include(GoogleTest)
 
 add_library(rover_test_support STATIC support/analytic_terrain.cc)

@@ -1,0 +1,92 @@
+// rover-bench: the command line of the bench (INTERFACE.md). Exit codes: 0 done, 1 regression
+// found (check), 2 bad input, 3 internal failure.
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+#include <string>
+#include <unistd.h>
+
+#include "bench/cli/map_command.h"
+#include "bench/common/input_error.h"
+#include "rover/bench/version.h"
+
+namespace {
+
+// KEY=VALUE of --set.
+std::pair<std::string, std::string> SplitSetting(const std::string& s) {
+  const size_t eq = s.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw rover::bench::InputError("--set " + s + ": expected KEY=VALUE, e.g. map.K=2");
+  }
+  return {s.substr(0, eq), s.substr(eq + 1)};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string command_line;
+  for (int k = 0; k < argc; ++k) command_line += (k ? " " : "") + std::string(argv[k]);
+
+  CLI::App app{"rover-bench: simulation-in-the-loop test bench for rover terrain assessment "
+               "(roughness map of Loh et al. vs PTA)"};
+  app.set_version_flag("--version", std::string(ROVER_BENCH_VERSION));
+  app.require_subcommand(1);
+
+  rover::bench::MapOptions map;
+  std::vector<std::string> map_sets;
+  double cell = 0.0;
+  CLI::App* map_cmd = app.add_subcommand(
+      "map", "Roughness and PTA maps of a DEM or a point cloud, offline (no simulator)");
+  auto* dem_opt = map_cmd->add_option("--dem", map.dem,
+                                      "DEM: 16-bit PNG (height = value * z-scale + z-offset) or "
+                                      "32-bit float TIFF in metres; north-up, lower-left corner "
+                                      "at the world origin");
+  map_cmd->add_option("--resolution", map.resolution, "DEM pixel spacing, m")->needs(dem_opt);
+  map_cmd->add_option("--z-scale", map.z_scale, "m per DEM count (16-bit input)")
+      ->default_val(0.001)->needs(dem_opt);
+  map_cmd->add_option("--z-offset", map.z_offset, "m added to every height (16-bit input)")
+      ->default_val(0.0)->needs(dem_opt);
+  auto* points_opt = map_cmd->add_option("--points", map.points,
+                                         "point cloud: PCD (ascii, binary, binary_compressed), "
+                                         "PLY (ascii, binary), or text 'x y z [t]' per line");
+  dem_opt->excludes(points_opt);
+  auto* cell_opt = map_cmd->add_option("--cell", cell, "cell size, m (default 0.2)");
+  map_cmd->add_option("--set", map_sets,
+                      "KEY=VALUE: any parameter, map.<name> (ALGORITHMS.md 1-6) or pta.<name> "
+                      "(7), e.g. --set map.K=2 --set pta.delta=0.25");
+  map_cmd->add_option("--layers", map.layers,
+                      "extra roughness layers to write as layers/<name>.tif: 'all' or names "
+                      "(s_center, plane_height, normal_z, residual_quality, coverage, slope, "
+                      "point_count, ...)")->delimiter(',');
+  map_cmd->add_option("--features", map.features,
+                      "JSON of named regions to label on the pictures and score in map.json");
+  map_cmd->add_option("--out", map.out, "output directory")->required();
+  map_cmd->add_flag("--quiet", map.quiet, "print nothing on success");
+
+  try {
+    try {
+      app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+      return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+      return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+      std::cerr << "rover-bench: " << e.what() << "\n"
+                << "Run with --help for the usage.\n";
+      return 2;
+    }
+    if (map_cmd->parsed()) {
+      if (cell_opt->count() > 0) map.cell = cell;
+      for (const std::string& s : map_sets) map.sets.push_back(SplitSetting(s));
+      map.command_line = command_line;
+      return rover::bench::RunMap(map);
+    }
+  } catch (const rover::bench::InputError& e) {
+    std::cerr << "rover-bench: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "rover-bench: internal error: " << e.what() << "\n";
+    return 3;
+  }
+  return 3;
+}

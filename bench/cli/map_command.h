@@ -1,0 +1,35 @@
+// `rover-bench map`: the roughness map and PTA of a DEM or a point cloud, offline, without the
+// simulator (INTERFACE.md).
+#ifndef ROVER_BENCH_CLI_MAP_COMMAND_H_
+#define ROVER_BENCH_CLI_MAP_COMMAND_H_
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace rover::bench {
+
+struct MapOptions {
+  std::filesystem::path dem;     // a 16-bit PNG or float TIFF, or empty
+  double resolution = 0.0;       // m per DEM pixel (required with dem)
+  double z_scale = 0.001;        // m per DEM count (16-bit input)
+  double z_offset = 0.0;         // m added to every DEM height (16-bit input)
+  std::filesystem::path points;  // a PCD, PLY or text cloud, or empty
+  std::optional<double> cell;    // m; sets map.cell_size and pta.cell_size
+  std::vector<std::pair<std::string, std::string>> sets;  // --set KEY=VALUE, in order
+  std::vector<std::string> layers;  // extra roughness layers to write ("all" for every one)
+  std::filesystem::path features;   // optional JSON of named regions to label and score
+  std::filesystem::path out;
+  std::string command_line;         // recorded in map.json
+  bool quiet = false;
+};
+
+// Runs the command. Returns 0; throws InputError on bad input (exit 2) and lets other
+// exceptions through (exit 3). Writes nothing unless everything succeeded.
+int RunMap(const MapOptions& options);
+
+}  // namespace rover::bench
+
+#endif  // ROVER_BENCH_CLI_MAP_COMMAND_H_

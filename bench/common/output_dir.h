@@ -1,0 +1,39 @@
+// All-or-nothing output: files are written into a hidden staging folder beside the target and
+// moved into place only when the command succeeded, so a failed command leaves nothing
+// half-written behind (INTERFACE.md, exit codes).
+#ifndef ROVER_BENCH_COMMON_OUTPUT_DIR_H_
+#define ROVER_BENCH_COMMON_OUTPUT_DIR_H_
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace rover::bench {
+
+class StagedOutput {
+ public:
+  // Creates `dir` if needed and a staging folder inside it. Throws InputError if `dir` cannot
+  // be created or written.
+  explicit StagedOutput(std::filesystem::path dir);
+  // Removes the staging folder and whatever is still in it (everything, without Commit()).
+  ~StagedOutput();
+  StagedOutput(const StagedOutput&) = delete;
+  StagedOutput& operator=(const StagedOutput&) = delete;
+
+  // Where to write the file that will become dir/relative.
+  std::filesystem::path Path(const std::filesystem::path& relative);
+  // Moves every staged file into dir, replacing files of the same name.
+  void Commit();
+
+  const std::filesystem::path& dir() const { return dir_; }
+  const std::vector<std::filesystem::path>& files() const { return files_; }
+
+ private:
+  std::filesystem::path dir_;
+  std::filesystem::path staging_;
+  std::vector<std::filesystem::path> files_;
+};
+
+}  // namespace rover::bench
+
+#endif  // ROVER_BENCH_COMMON_OUTPUT_DIR_H_
