@@ -34,6 +34,7 @@ if(NOT ROVER_GIT_VERSION)
 endif()
 
 add_subdirectory(core)
+add_subdirectory(sim)
 if(ROVER_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -37,7 +37,7 @@ add_executable(rover-bench cli/main.cc)
 target_link_libraries(rover-bench PRIVATE rover_bench_lib CLI11::CLI11)
 
 add_executable(example_dem tools/example_dem.cc)
-target_link_libraries(example_dem PRIVATE rover_bench_lib)
+target_link_libraries(example_dem PRIVATE rover_bench_lib rover_terrain opencv::imgcodecs)
 
 find_package(benchmark REQUIRED)
 add_executable(rover_micro_bench micro/core_bench.cc)

@@ -1,4 +1,5 @@
-# GoogleTest suites, mirroring the modules: tests/core tests core/, tests/bench tests bench/.
+# GoogleTest suites, mirroring the modules: tests/core tests core/, tests/sim sim/, tests/bench
+# bench/.
 find_package(GTest REQUIRED)
 if(ROVER_BUILD_BENCH)
   find_package(TIFF REQUIRED)
@@ -16,6 +17,12 @@ target_link_libraries(rover_core_tests PRIVATE rover_test_support GTest::gmock G
 rover_warnings(rover_core_tests)
 gtest_discover_tests(rover_core_tests DISCOVERY_TIMEOUT 60)
 
+file(GLOB sim_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*_test.cc)
+add_executable(rover_sim_tests ${sim_test_sources})
+target_link_libraries(rover_sim_tests PRIVATE rover_terrain GTest::gtest_main)
+rover_warnings(rover_sim_tests)
+gtest_discover_tests(rover_sim_tests DISCOVERY_TIMEOUT 60)
+
 if(ROVER_BUILD_BENCH)
   file(GLOB bench_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_test.cc)
   add_executable(rover_bench_tests ${bench_test_sources})
@@ -24,8 +31,9 @@ if(ROVER_BUILD_BENCH)
                         GTest::gmock GTest::gtest_main)
   target_compile_definitions(rover_bench_tests PRIVATE
     ROVER_BENCH_EXE="$<TARGET_FILE:rover-bench>"
+    ROVER_EXAMPLE_DEM_EXE="$<TARGET_FILE:example_dem>"
     ROVER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  add_dependencies(rover_bench_tests rover-bench)
+  add_dependencies(rover_bench_tests rover-bench example_dem)
   gtest_discover_tests(rover_bench_tests DISCOVERY_TIMEOUT 60
                        WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   rover_warnings(rover_bench_tests)

@@ -97,7 +97,14 @@ void DrawRegions(cv::Mat& panel, const PanelLayout& layout, const Raster& raster
                      layout.map.y + static_cast<int>(std::lround(row * px_per_cell)));
   };
   for (const Region& g : regions) {
-    const cv::Point a = to_px(g.x_min, g.y_max), b = to_px(g.x_max, g.y_min);
+    // Clipped to the map: a region may reach past the raster's edge.
+    const cv::Rect m = layout.map;
+    auto clip = [&](cv::Point p) {
+      return cv::Point(std::clamp(p.x, m.x, m.x + m.width - 1),
+                       std::clamp(p.y, m.y, m.y + m.height - 1));
+    };
+    const cv::Point a = clip(to_px(g.x_min, g.y_max)), b = clip(to_px(g.x_max, g.y_min));
+    if (a.x >= b.x || a.y >= b.y) continue;
     cv::rectangle(panel, a, b, cv::Scalar(255, 255, 255), 3, cv::LINE_AA);
     cv::rectangle(panel, a, b, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
     int baseline = 0;

@@ -1,0 +1,285 @@
+#include "sim/terrain.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace rover::sim {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kDeg = kPi / 180.0;
+
+// SplitMix64: a tiny, portable generator, so the same seed gives the same terrain on every
+// platform (std:: distributions are implementation-defined).
+class Random {
+ public:
+  explicit Random(uint64_t seed) : state_(seed) {}
+  uint64_t Next() {
+    uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }  // [0, 1)
+  double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
+
+ private:
+  uint64_t state_;
+};
+
+uint64_t FeatureSeed(uint64_t seed, size_t index) {
+  return seed * 0x100000001B3ull + 0x51ED270B27D1A3ull * (index + 1);
+}
+
+// Rotates (x - cx, y - cy) into the feature's frame: u along yaw, v to its left.
+void ToLocal(double x, double y, double cx, double cy, double yaw, double* u, double* v) {
+  const double c = std::cos(yaw), s = std::sin(yaw), dx = x - cx, dy = y - cy;
+  *u = c * dx + s * dy;
+  *v = -s * dx + c * dy;
+}
+
+// 1 inside [-half, half], easing to 0 over `ramp` beyond (C1-continuous).
+double Window(double t, double half, double ramp) {
+  const double a = std::abs(t) - half;
+  if (a <= 0) return 1.0;
+  if (a >= ramp) return 0.0;
+  const double c = std::cos(0.5 * kPi * a / ramp);
+  return c * c;
+}
+
+void Require(bool ok, const Feature& f, const std::string& what) {
+  if (!ok) throw std::invalid_argument("terrain feature '" + f.name + "': " + what);
+}
+
+}  // namespace
+
+Terrain::Terrain(TerrainSpec spec) : spec_(std::move(spec)) {
+  if (!(spec_.size_x > 0 && spec_.size_y > 0 && spec_.resolution > 0)) {
+    throw std::invalid_argument("terrain: size and resolution must be > 0");
+  }
+  Random base(FeatureSeed(spec_.seed, 1u << 20));
+  for (double& p : hills_phase_) p = base.Uniform(0, 2 * kPi);
+  noise_.resize(spec_.features.size());
+  for (size_t n = 0; n < spec_.features.size(); ++n) {
+    const Feature& f = spec_.features[n];
+    const double yaw = f.yaw_deg * kDeg;
+    FeatureExtent e{f.name, f.type};
+    auto box_extent = [&](double lx, double ly, double margin) {
+      const double hx = 0.5 * (std::abs(lx * std::cos(yaw)) + std::abs(ly * std::sin(yaw)));
+      const double hy = 0.5 * (std::abs(lx * std::sin(yaw)) + std::abs(ly * std::cos(yaw)));
+      e.x_min = f.center_x - hx - margin, e.x_max = f.center_x + hx + margin;
+      e.y_min = f.center_y - hy - margin, e.y_max = f.center_y + hy + margin;
+    };
+    switch (f.type) {
+      case FeatureType::kHill:
+        Require(f.radius > 0, f, "radius must be > 0");
+        box_extent(2 * f.radius, 2 * f.radius, 0);
+        break;
+      case FeatureType::kCrater:
+        Require(f.radius > 0 && f.depth >= 0 && f.rim_height >= 0, f,
+                "radius must be > 0, depth and rim_height >= 0");
+        box_extent(2 * f.radius, 2 * f.radius, 0.3 * f.radius);
+        break;
+      case FeatureType::kBumps:
+        Require(f.size_x > 0 && f.size_y > 0 && f.wavelength > 0, f,
+                "size and wavelength must be > 0");
+        box_extent(f.size_x, f.size_y, 0);
+        break;
+      case FeatureType::kRoughSlope: {
+        Require(f.size_x > 0 && f.size_y > 0 && f.slope_deg >= 0 && f.slope_deg < 80 &&
+                    f.roughness >= 0,
+                f, "size must be > 0, 0 <= slope < 80 deg, roughness >= 0");
+        box_extent(f.size_x, f.size_y, 0);
+        // Roughness: a sum of plane waves of random direction and phase, wavelengths 0.3 to
+        // 2 m, scaled to the requested RMS.
+        Random rng(FeatureSeed(spec_.seed, n));
+        const int waves = 48;
+        for (int w = 0; w < waves; ++w) {
+          const double lambda = 0.3 * std::pow(2.0 / 0.3, rng.Uniform());
+          const double dir = rng.Uniform(0, 2 * kPi);
+          const double k = 2 * kPi / lambda;
+          noise_[n].push_back({k * std::cos(dir), k * std::sin(dir), rng.Uniform(0, 2 * kPi),
+                               f.roughness * std::sqrt(2.0 / waves)});
+        }
+        break;
+      }
+      case FeatureType::kStep:
+        Require(f.size_x > 0 && f.size_y > 0, f, "size must be > 0");
+        box_extent(f.size_x, f.size_y, 0);
+        break;
+      case FeatureType::kRock:
+        Require(f.size_x > 0 && f.size_y > 0 && f.height > 0, f, "size must be > 0");
+        box_extent(f.size_x, f.size_y, 0);
+        break;
+      case FeatureType::kRockField:
+        Require(f.radius > 0 && f.k > 0 && f.k < 1 && f.min_diameter > 0 &&
+                    f.max_diameter > f.min_diameter,
+                f, "radius > 0, 0 < k < 1 and 0 < min_diameter < max_diameter expected");
+        box_extent(2 * f.radius, 2 * f.radius, 0);
+        break;
+    }
+    extents_.push_back(e);
+  }
+  // Rocks stand on the ground (all non-rock features), so they are placed after it exists.
+  for (size_t n = 0; n < spec_.features.size(); ++n) {
+    const Feature& f = spec_.features[n];
+    if (f.type == FeatureType::kRock) {
+      rocks_.push_back({f.name, f.center_x, f.center_y, f.yaw_deg * kDeg, f.size_x, f.size_y,
+                        f.height, GroundHeight(f.center_x, f.center_y), f.shape});
+    } else if (f.type == FeatureType::kRockField) {
+      PlaceRockField(f, n);
+    }
+  }
+}
+
+double Terrain::FeatureHeight(const Feature& f, size_t index, double x, double y) const {
+  const double dx = x - f.center_x, dy = y - f.center_y;
+  switch (f.type) {
+    case FeatureType::kHill: {
+      // A raised cosine: flat at the summit and at the foot.
+      const double r = std::hypot(dx, dy);
+      return r < f.radius ? 0.5 * f.height * (1.0 + std::cos(kPi * r / f.radius)) : 0.0;
+    }
+    case FeatureType::kCrater: {
+      // A parabolic bowl of `depth` inside `radius` and a Gaussian raised rim on its edge.
+      const double r = std::hypot(dx, dy), t = r / f.radius;
+      const double bowl = t < 1.0 ? -f.depth * (1.0 - t * t) : 0.0;
+      const double w = (r - f.radius) / (0.25 * f.radius);
+      return bowl + f.rim_height * std::exp(-w * w);
+    }
+    case FeatureType::kBumps: {
+      // Egg-crate bumps, peak to trough `height`, easing out over half a wavelength.
+      double u, v;
+      ToLocal(x, y, f.center_x, f.center_y, 0.0, &u, &v);
+      const double w = Window(u, 0.5 * f.size_x - 0.5 * f.wavelength, 0.5 * f.wavelength) *
+                       Window(v, 0.5 * f.size_y - 0.5 * f.wavelength, 0.5 * f.wavelength);
+      if (w == 0.0) return 0.0;
+      const double k = 2 * kPi / f.wavelength;
+      return w * 0.5 * f.height * std::sin(k * dx) * std::sin(k * dy);
+    }
+    case FeatureType::kRoughSlope: {
+      // A hillside: the ground rises along yaw across the footprint's length L by
+      // H = tan(slope) L / 1.5 on a smoothstep, whose steepest gradient is tan(slope) at the
+      // footprint's centre line, to a terrace beyond; the sides ease down over L (about as
+      // steep). Inside the footprint, roughness of `roughness` RMS.
+      double u, v;
+      ToLocal(x, y, f.center_x, f.center_y, f.yaw_deg * kDeg, &u, &v);
+      const double t = std::clamp(u / f.size_x + 0.5, 0.0, 1.0);
+      const double rise = std::tan(f.slope_deg * kDeg) * f.size_x / 1.5;
+      const double ramp = rise * t * t * (3.0 - 2.0 * t);
+      const double side = Window(v, 0.5 * f.size_y, f.size_x);
+      double noise = 0.0;
+      const double inside =
+          Window(u, 0.5 * f.size_x - 0.5, 0.5) * Window(v, 0.5 * f.size_y - 0.5, 0.5);
+      if (inside > 0.0) {
+        for (const Wave& w : noise_[index]) {
+          noise += w.amplitude * std::sin(w.kx * x + w.ky * y + w.phase);
+        }
+      }
+      return ramp * side + inside * noise;
+    }
+    case FeatureType::kStep: {
+      // A raised platform: its edges are ledges of `height`.
+      double u, v;
+      ToLocal(x, y, f.center_x, f.center_y, f.yaw_deg * kDeg, &u, &v);
+      return std::abs(u) < 0.5 * f.size_x && std::abs(v) < 0.5 * f.size_y ? f.height : 0.0;
+    }
+    case FeatureType::kRock:
+    case FeatureType::kRockField:
+      return 0.0;  // solids, not ground
+  }
+  return 0.0;
+}
+
+double Terrain::GroundHeight(double x, double y) const {
+  double z = 0.0;
+  if (spec_.hills) {
+    const double k = 2 * kPi / spec_.hills_wavelength;
+    z = spec_.hills_amplitude *
+        (0.7 * std::sin(k * x + hills_phase_[0]) * std::cos(0.8 * k * y + hills_phase_[1]) +
+         0.3 * std::sin(2.3 * k * x + 1.7 * k * y + hills_phase_[2]) *
+             std::cos(1.9 * k * y + hills_phase_[3]));
+  }
+  for (size_t n = 0; n < spec_.features.size(); ++n) {
+    z += FeatureHeight(spec_.features[n], n, x, y);
+  }
+  return z;
+}
+
+double Terrain::RockTop(const Rock& r, double x, double y) const {
+  double u, v;
+  ToLocal(x, y, r.x, r.y, r.yaw, &u, &v);
+  const double a = 0.5 * r.length, b = 0.5 * r.width;
+  if (std::abs(u) >= a || std::abs(v) >= b) return -std::numeric_limits<double>::infinity();
+  if (r.shape == RockShape::kBox) return r.base_z + r.height;
+  const double q = (u / a) * (u / a) + (v / b) * (v / b);
+  if (q >= 1.0) return -std::numeric_limits<double>::infinity();
+  return r.base_z + r.height * std::sqrt(1.0 - q);
+}
+
+double Terrain::SurfaceHeight(double x, double y) const {
+  double z = GroundHeight(x, y);
+  for (const Rock& r : rocks_) {
+    const double reach = 0.5 * std::hypot(r.length, r.width);
+    if (std::abs(x - r.x) > reach || std::abs(y - r.y) > reach) continue;
+    z = std::max(z, RockTop(r, x, y));
+  }
+  return z;
+}
+
+void Terrain::PlaceRockField(const Feature& f, size_t index) {
+  // Golombek-Rapp: the fraction of area covered by rocks of diameter >= D is
+  // F_k(D) = k exp(-q D), q = 1.79 + 0.152 / k. Rocks of diameter in [D, D + dD] cover
+  // k q exp(-q D) dD of the area, i.e. that over (pi D^2 / 4) rocks per m^2. Drawn per 1 cm
+  // bin, largest first, placed uniformly in the disc without overlapping.
+  Random rng(FeatureSeed(spec_.seed, index));
+  const double q = 1.79 + 0.152 / f.k;
+  const double area = kPi * f.radius * f.radius;
+  const double bin = 0.01;
+  std::vector<double> diameters;
+  for (double d = f.max_diameter - 0.5 * bin; d > f.min_diameter; d -= bin) {
+    const double expected = area * f.k * q * std::exp(-q * d) * bin / (kPi * d * d / 4.0);
+    int count = static_cast<int>(expected);
+    if (rng.Uniform() < expected - count) ++count;
+    for (int c = 0; c < count; ++c) diameters.push_back(d);
+  }
+  const size_t first = rocks_.size();
+  int placed = 0;
+  for (double d : diameters) {
+    for (int attempt = 0; attempt < 60; ++attempt) {
+      const double r = (f.radius - 0.5 * d) * std::sqrt(rng.Uniform());
+      const double a = rng.Uniform(0, 2 * kPi);
+      const double x = f.center_x + r * std::cos(a), y = f.center_y + r * std::sin(a);
+      bool free = true;
+      for (size_t k = first; k < rocks_.size() && free; ++k) {
+        const Rock& o = rocks_[k];
+        free = std::hypot(x - o.x, y - o.y) > 0.5 * (d + o.length) + 0.02;
+      }
+      if (!free) continue;
+      const double width = d * rng.Uniform(0.6, 1.0);
+      rocks_.push_back({f.name + "/" + std::to_string(placed++), x, y, rng.Uniform(0, kPi), d,
+                        width, 0.5 * d, GroundHeight(x, y), RockShape::kEllipsoid});
+      break;
+    }
+  }
+}
+
+RasterValues Terrain::Sample(bool with_rocks) const {
+  const auto cols = static_cast<int64_t>(std::llround(spec_.size_x / spec_.resolution));
+  const auto rows = static_cast<int64_t>(std::llround(spec_.size_y / spec_.resolution));
+  RasterValues z(rows, cols);
+  for (int64_t r = 0; r < rows; ++r) {
+    const double y = 0.5 * spec_.size_y - (static_cast<double>(r) + 0.5) * spec_.resolution;
+    for (int64_t c = 0; c < cols; ++c) {
+      const double x = -0.5 * spec_.size_x + (static_cast<double>(c) + 0.5) * spec_.resolution;
+      z(r, c) = static_cast<float>(with_rocks ? SurfaceHeight(x, y) : GroundHeight(x, y));
+    }
+  }
+  return z;
+}
+
+}  // namespace rover::sim
