@@ -38,3 +38,9 @@ if(ROVER_BUILD_BENCH)
                        WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   rover_warnings(rover_bench_tests)
 endif()
+
+# core/ as an installed CMake package, used by a project of its own.
+add_test(NAME CorePackage.FindPackageFromAnotherProject
+         COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/package
+                 -DBUILD=${CMAKE_BINARY_DIR} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package_check
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_package.cmake)
