@@ -43,17 +43,30 @@ struct Input {
   std::optional<CellBox> extent;  // DEM: the cells the raster covers
 };
 
-Input ReadDemInput(const MapOptions& o, double cell_size) {
-  if (!(o.resolution > 0.0) || !std::isfinite(o.resolution)) {
-    throw InputError("--resolution: expected the DEM pixel spacing in metres (> 0), found " +
-                     std::to_string(o.resolution));
+// Checks --resolution and the cell size against it. Runs before the parameters are validated,
+// so that a cell too small for the DEM is reported as such rather than as a parameter (omega)
+// that the user never set and that is only out of range because of that cell size.
+void CheckDemGeometry(const MapOptions& o, double cell_size) {
+  if (o.resolution == 0.0) {
+    throw InputError("--dem " + o.dem.string() +
+                     ": --resolution R is required (the DEM pixel spacing in metres, > 0)");
   }
-  if (cell_size < 2.0 * o.resolution - 1e-12) {
+  if (!(o.resolution > 0.0) || !std::isfinite(o.resolution)) {
+    std::ostringstream m;
+    m << "--resolution: expected the DEM pixel spacing in metres (> 0), found " << o.resolution;
+    throw InputError(m.str());
+  }
+  // A non-positive or non-finite cell size is left to ValidateParams, which names it.
+  if (cell_size > 0.0 && std::isfinite(cell_size) && cell_size < 2.0 * o.resolution - 1e-12) {
     std::ostringstream m;
     m << "--cell " << cell_size << ": a cell must span at least 2 DEM pixels ("
       << 2.0 * o.resolution << " m at --resolution " << o.resolution << ")";
     throw InputError(m.str());
   }
+}
+
+// The caller has run CheckDemGeometry.
+Input ReadDemInput(const MapOptions& o, double cell_size) {
   const RasterValues heights = ReadDem(o.dem, o.z_scale, o.z_offset);
   Input in;
   const auto rows = heights.rows(), cols = heights.cols();
@@ -164,6 +177,7 @@ int RunMap(const MapOptions& o) {
   AlgorithmParams params;
   if (o.cell) params.map.cell_size = params.pta.cell_size = *o.cell;
   for (const auto& [key, value] : o.sets) SetParam(params, key, value);
+  if (!o.dem.empty()) CheckDemGeometry(o, params.map.cell_size);
   ValidateParams(params);
   if (params.map.cell_size != params.pta.cell_size) {
     throw InputError("map.cell_size and pta.cell_size differ (" +
@@ -297,9 +311,10 @@ int RunMap(const MapOptions& o) {
               << 100.0 * s_rough.at_least_half / std::max<int64_t>(1, s_rough.known)
               << "%; PTA obstacle "
               << 100.0 * s_pta.at_least_half / std::max<int64_t>(1, s_pta.known) << "%\n";
-    if (roughness.points_dropped() > 0) {
-      std::cout << "map: dropped " << roughness.points_dropped() << " non-finite points\n";
-    }
+    // Point cloud readers drop non-finite points themselves; the maps drop any others.
+    const int64_t dropped =
+        roughness.points_dropped() + in.json.value("dropped_nonfinite", int64_t{0});
+    if (dropped > 0) std::cout << "map: dropped " << dropped << " non-finite points\n";
     std::cout << "map: wrote " << out.files().size() << " files to " << o.out.string() << "\n";
   }
   return 0;
