@@ -90,7 +90,6 @@ Input ReadDemInput(const MapOptions& o, double cell_size) {
              {"cols", cols},          {"resolution", o.resolution}, {"z_scale", o.z_scale},
              {"z_offset", o.z_offset}, {"nodata_pixels", nodata}};
   const double per_axis = cell_size / o.resolution;
-  // With n x n pixels per cell the (x, y) variance of a cell is (n^2 - 1) / 12 pixel^2.
   in.json["pixels_per_cell"] = per_axis * per_axis;
   return in;
 }
@@ -186,6 +185,19 @@ int RunMap(const MapOptions& o) {
                      " m): the two maps share one raster; use --cell to set both");
   }
   const double cs = params.map.cell_size;
+  if (!o.dem.empty()) {
+    // n x n pixel centres per cell have an (x, y) variance of (n^2 - 1) / 12 pixel^2 along each
+    // axis: at or below omega, Eq. 9 gives every cell coverage 0 and so roughness near 1.
+    const double n = std::floor(cs / o.resolution + 1e-9);
+    const double variance = (n * n - 1.0) / 12.0 * o.resolution * o.resolution;
+    if (variance <= params.map.omega) {
+      std::cerr << "rover-bench: warning: with " << n << " x " << n
+                << " DEM pixels per cell the (x, y) variance of a cell is " << variance
+                << " m^2 <= map.omega = " << params.map.omega
+                << " m^2, so every cell has coverage 0 (Eq. 9); use a larger --cell or a "
+                   "smaller --set map.omega\n";
+    }
+  }
   const std::vector<RoughnessLayer> extra_layers = LayersToWrite(o.layers);
   const std::vector<Region> regions =
       o.features.empty() ? std::vector<Region>{} : ReadRegions(o.features);
@@ -278,7 +290,10 @@ int RunMap(const MapOptions& o) {
                    {"j_max", box.j_max}};
   j["input"] = in.json;
   j["input"]["points_used"] = roughness.points_added();
-  j["input"]["points_dropped"] = roughness.points_dropped();
+  // Point cloud readers drop non-finite points themselves; the maps drop any others.
+  const int64_t dropped =
+      roughness.points_dropped() + in.json.value("dropped_nonfinite", int64_t{0});
+  j["input"]["dropped_nonfinite"] = dropped;
   j["params"] = ParamsToJson(params);
   j["roughness"] = StatsJson(s_rough, "rough_fraction");
   j["pta"] = StatsJson(s_pta, "obstacle_fraction");
@@ -311,9 +326,6 @@ int RunMap(const MapOptions& o) {
               << 100.0 * s_rough.at_least_half / std::max<int64_t>(1, s_rough.known)
               << "%; PTA obstacle "
               << 100.0 * s_pta.at_least_half / std::max<int64_t>(1, s_pta.known) << "%\n";
-    // Point cloud readers drop non-finite points themselves; the maps drop any others.
-    const int64_t dropped =
-        roughness.points_dropped() + in.json.value("dropped_nonfinite", int64_t{0});
     if (dropped > 0) std::cout << "map: dropped " << dropped << " non-finite points\n";
     std::cout << "map: wrote " << out.files().size() << " files to " << o.out.string() << "\n";
   }

@@ -43,7 +43,8 @@ void RoughnessParams::Validate() const {
     std::ostringstream m;
     m << s << ".omega = " << omega << " m^2 is out of range: expected 0 <= omega < "
       << "cell_size^2 / 12 = " << omega_max
-      << " m^2 (the (x, y) variance of a uniformly covered cell)";
+      << " m^2 (the (x, y) variance of a uniformly covered cell; the paper's 0.0008 m^2 "
+         "needs cells of 0.098 m or more)";
     throw std::invalid_argument(m.str());
   }
   CheckRangeOpen(s, "roll_limit", roll_limit, 0.0, kPi / 2, "rad");
