@@ -13,6 +13,7 @@ packages=(
   libeigen3-dev                                   # core/
   libopencv-imgcodecs-dev libopencv-imgproc-dev   # bench/: pictures, DEM input
   libtiff-dev                                     # bench/: float GeoTIFF layers
+  libmujoco-dev libmujoco-samples                 # sim/: MuJoCo 2.2.2; mujoco-compile in tests
   nlohmann-json3-dev libcli11-dev libyaml-cpp-dev # bench/, scenarios/
   libgtest-dev libgmock-dev libbenchmark-dev      # tests/, bench/micro
   gdal-bin                                        # tests: gdalinfo reads our TIFFs

@@ -4,3 +4,18 @@ add_library(rover_terrain terrain.cc)
 target_include_directories(rover_terrain PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(rover_terrain PUBLIC rover::core)
 rover_warnings(rover_terrain)
+
+# The simulator proper: MuJoCo 2.2.2 (Debian libmujoco-dev). Debian's mujocoConfig.cmake
+# names /usr/include/libqhull_r/ as an include directory without depending on the package that
+# has it, so the library is found directly.
+find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h REQUIRED)
+find_library(MUJOCO_LIBRARY mujoco REQUIRED)
+add_library(mujoco::mujoco UNKNOWN IMPORTED GLOBAL)
+set_target_properties(mujoco::mujoco PROPERTIES IMPORTED_LOCATION ${MUJOCO_LIBRARY}
+                      INTERFACE_INCLUDE_DIRECTORIES ${MUJOCO_INCLUDE_DIR})
+find_package(Threads REQUIRED)
+add_library(rover_sim
+  mujoco_model.cc
+)
+target_link_libraries(rover_sim PUBLIC rover_terrain mujoco::mujoco Threads::Threads)
+rover_warnings(rover_sim)

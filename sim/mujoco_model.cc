@@ -1,0 +1,68 @@
+#include "sim/mujoco_model.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace rover::sim {
+namespace {
+
+constexpr const char* kWarningNames[mjNWARNING] = {
+    "near-singular inertia (mjWARN_INERTIA)",     "contact buffer full (mjWARN_CONTACTFULL)",
+    "constraint buffer full (mjWARN_CNSTRFULL)",  "visual geom buffer full (mjWARN_VGEOMFULL)",
+    "bad qpos (mjWARN_BADQPOS)",                  "bad qvel (mjWARN_BADQVEL)",
+    "bad qacc (mjWARN_BADQACC)",                  "bad ctrl (mjWARN_BADCTRL)"};
+
+ModelPtr Compile(const char* filename, const mjVFS* vfs, const std::string& what) {
+  char error[1024] = "";
+  ModelPtr m(mj_loadXML(filename, vfs, error, sizeof(error)));
+  if (!m) throw std::runtime_error(what + ": MuJoCo could not compile the model: " + error);
+  return m;
+}
+
+struct VfsDeleter {
+  void operator()(mjVFS* v) const {
+    mj_deleteVFS(v);
+    delete v;
+  }
+};
+
+}  // namespace
+
+ModelPtr LoadModelFromString(const std::string& xml, const std::vector<VirtualFile>& files) {
+  std::unique_ptr<mjVFS, VfsDeleter> vfs(new mjVFS);  // ~2 MB: not on the stack
+  mj_defaultVFS(vfs.get());
+  auto add = [&](const std::string& name, const std::string& bytes) {
+    if (mj_makeEmptyFileVFS(vfs.get(), name.c_str(), static_cast<int>(bytes.size())) != 0) {
+      throw std::runtime_error("cannot add '" + name + "' to MuJoCo's virtual file system");
+    }
+    const int k = mj_findFileVFS(vfs.get(), name.c_str());
+    std::copy(bytes.begin(), bytes.end(), static_cast<char*>(vfs->filedata[k]));
+  };
+  add("model.xml", xml);
+  for (const VirtualFile& f : files) add(f.name, f.bytes);
+  return Compile("model.xml", vfs.get(), "MJCF text");
+}
+
+ModelPtr LoadModelFromFile(const std::filesystem::path& path) {
+  return Compile(path.c_str(), nullptr, path.string());
+}
+
+DataPtr MakeData(const mjModel* m) {
+  DataPtr d(mj_makeData(m));
+  if (!d) throw std::runtime_error("MuJoCo could not allocate mjData");
+  return d;
+}
+
+std::string TakeWarnings(mjData* d) {
+  std::string text;
+  for (int w = 0; w < mjNWARNING; ++w) {
+    if (d->warning[w].number == 0) continue;
+    text += (text.empty() ? "" : "; ") + std::string(kWarningNames[w]) + " x" +
+            std::to_string(d->warning[w].number) + " (info " +
+            std::to_string(d->warning[w].lastinfo) + ")";
+    d->warning[w].number = 0;
+  }
+  return text;
+}
+
+}  // namespace rover::sim
