@@ -12,6 +12,7 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr int kMaxScans = 64;
+constexpr int kMaxRecords = 9 * 2 * kMaxScans;  // of a 3 x 3 neighbourhood
 
 double NormalCdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
 
@@ -23,10 +24,232 @@ double PairScore(double d, double sigma, double delta) {
   return NormalCdf((d - delta) / sigma);
 }
 
-struct Record {
-  double z;
-  double t;
+// The pair test of the 3 x 3 neighbourhood, on the standardized argument of PairScore.
+//
+// Phi is monotone, so the largest score is Phi of the largest argument
+//   s(a, b) = (|z_a - z_b| - delta) / sigma(|t_a - t_b|)
+// over all pairs of records, and s(a, a) = -delta / sigma(0) for a record with itself. Each
+// s is computed exactly as PairScore computes its argument, so the result is the same
+// maximum over the same pairs; the search only skips pairs whose upper bound cannot beat
+// the best s found so far. For pairs with |dz| <= d and |dt| in [dt_lo, dt_hi],
+//   s <= (d - delta) / sigma(dt_hi)  if d < delta  (a larger sigma only raises s < 0),
+//   s <= (d - delta) / sigma(dt_lo)  if d >= delta,
+// and the bounds hold for the rounded values too, since every operation in s is monotone in
+// |dz| and |dt|. MayBeat compares them with best on squares, with a relative slack of 1e-12
+// against rounding (~1e-16): it may keep a pair it could drop, never the other way.
+//  1. best starts from the pairs of the records that hold the extremes of z and t (kept per
+//     cell by Summarize, so most obstacles, where Phi(best) rounds to 1, end here).
+//  2. Records are filtered against the box of all records: a record a can only be in a pair
+//     that beats best if MayBeat(Z_a, 0, T_a), Z_a = max(z_max - z_a, z_a - z_min),
+//     T_a = max(t_max - t_a, t_a - t_min). Both members of such a pair are kept, so the filter
+//     repeats on the kept records while it removes any (their box shrinks, and their
+//     extremes raise best). A cell whose box of records fails the test is skipped whole.
+//  3. The few records left: every pair. When more are left, they are grouped by time (one
+//     bucket per scan period) and only the pairs of groups whose bound beats best are tried,
+//     those records first checked by MayBeat; when all lie within about two scan periods
+//     (sigma hardly varies), the branch and bound over pairs sorted by z instead.
+class PairSearch {
+ public:
+  explicit PairSearch(const PtaParams& params)
+      : delta_(params.delta),
+        b_(params.b),
+        var0_(2.0 * params.sigma0 * params.sigma0),
+        sigma_min_(PtaSigma(params, 0.0)),
+        period_(params.scan_period),
+        best_((0.0 - delta_) / sigma_min_) {  // any record with itself
+    SetThresholds();
+  }
+
+  // The largest s so far.
+  double best() const { return best_; }
+  // Phi(best) rounds to 1, the largest score: no pair can give more (the test of s > 8
+  // first only spares the erfc).
+  bool Saturated() const { return best_ > 8.0 && NormalCdf(best_) == 1.0; }
+
+  // best = max(best, s(a, b)), s as PairScore(|dz|, PtaSigma(dt), delta) computes it.
+  void Try(double za, double ta, double zb, double tb) {
+    const double s =
+        (std::abs(za - zb) - delta_) / std::sqrt(var0_ + b_ * std::abs(ta - tb));
+    if (s > best_) {
+      best_ = s;
+      SetThresholds();
+    }
+  }
+  // Try, unless MayBeat rules the pair out (spares the sqrt and the division).
+  void TryIfMay(double za, double ta, double zb, double tb) {
+    const double dt = std::abs(ta - tb);
+    if (MayBeat(std::abs(za - zb), dt, dt)) Try(za, ta, zb, tb);
+  }
+
+  // The box [zl, zh] x [tl, th] of the records still in the search, for Keep.
+  void SetBox(double zl, double zh, double tl, double th) {
+    zl_ = zl, zh_ = zh, tl_ = tl, th_ = th;
+  }
+  // Whether a record in [z_lo, z_hi] x [t_lo, t_hi] (one record, or a cell of them) can be
+  // in a pair that beats best with another record of the box.
+  bool Keep(double z_lo, double z_hi, double t_lo, double t_hi) const {
+    return MayBeat(std::max(zh_ - z_lo, z_hi - zl_), 0.0, std::max(th_ - t_lo, t_hi - tl_));
+  }
+
+  // Raises best to the largest s over the pairs of the records (z[k], t[k]), k < n, every
+  // other pair being known not to beat best. Reorders and overwrites the arrays.
+  void Search(double* z, double* t, int n);
+
+ private:
+  static constexpr int kBruteForceMax = 8;  // records tried pair by pair
+  static constexpr int kMaxGroups = 64;
+  static constexpr double kSlack = 1e-12;
+  static constexpr double kTiny = 1e-250;   // thresholds below this keep all (underflow)
+
+  struct Record {
+    double z, t;
+  };
+
+  // Whether a pair with |dz| <= d and dt_lo <= |dt| <= dt_hi can beat best (false only if it
+  // cannot): (d - delta) / sigma(dt) > best on squares, with the sigma of the bound above.
+  bool MayBeat(double d, double dt_lo, double dt_hi) const {
+    const double w = d - delta_;
+    return below_ ? (w >= 0.0) | (w * w <= r0_ + r1_ * dt_hi)
+                  : (w >= 0.0) & (w * w >= r0_ + r1_ * dt_lo);
+  }
+  // best^2 (var0 + b dt) = r0 + r1 dt, raised (best < 0) or lowered (best >= 0) by the slack.
+  void SetThresholds();
+  void TimeGroups(const double* z, const double* t, int n, double tl, double th);
+  void BranchAndBound(const double* z, const double* t, int n, double tl, double th);
+
+  double delta_, b_, var0_, sigma_min_, period_;
+  double best_;
+  double zl_ = 0, zh_ = 0, tl_ = 0, th_ = 0;
+  bool below_ = true;
+  double r0_ = 0, r1_ = 0;
 };
+
+void PairSearch::SetThresholds() {
+  below_ = best_ < 0.0;
+  const double f = below_ ? 1.0 + kSlack : 1.0 - kSlack;
+  r0_ = best_ * best_ * var0_ * f;
+  r1_ = best_ * best_ * b_ * f;
+  // Rounded to zero or subnormal, the bound could drop a pair that beats best (best < 0;
+  // for best >= 0 a smaller threshold only keeps more).
+  if (below_ && !(r0_ >= kTiny)) r0_ = std::numeric_limits<double>::infinity();
+}
+
+void PairSearch::Search(double* z, double* t, int n) {
+  double tl = 0, th = 0;
+  while (n > kBruteForceMax) {
+    // The extremes (a new one is rare after the first few records: predictable branches).
+    int ext[4] = {0, 0, 0, 0};  // records of the lowest and highest z, the earliest and latest t
+    double zl = z[0], zh = z[0];
+    tl = th = t[0];
+    for (int k = 1; k < n; ++k) {
+      if (z[k] < zl) zl = z[k], ext[0] = k;
+      if (z[k] > zh) zh = z[k], ext[1] = k;
+      if (t[k] < tl) tl = t[k], ext[2] = k;
+      if (t[k] > th) th = t[k], ext[3] = k;
+    }
+    for (int p = 0; p < 4; ++p) {
+      for (int q = p + 1; q < 4; ++q) Try(z[ext[p]], t[ext[p]], z[ext[q]], t[ext[q]]);
+    }
+    if (Saturated()) return;
+    SetBox(zl, zh, tl, th);
+    int m = 0;
+    for (int k = 0; k < n; ++k) {
+      const bool keep = Keep(z[k], z[k], t[k], t[k]);
+      z[m] = z[k];
+      t[m] = t[k];
+      m += keep;
+    }
+    if (m == n) break;
+    n = m;
+  }
+  if (n <= kBruteForceMax) {
+    for (int a = 0; a < n; ++a) {
+      for (int b = a + 1; b < n; ++b) Try(z[a], t[a], z[b], t[b]);
+    }
+  } else if (th - tl > 2.0 * period_) {
+    TimeGroups(z, t, n, tl, th);
+  } else {
+    BranchAndBound(z, t, n, tl, th);
+  }
+}
+
+// The records in [tl, th] grouped by time: bucket floor((t - tl) / period), fewer and wider
+// buckets over a long time span. Any grouping is exact; buckets of one scan period keep a
+// group's times close, so the bound of a pair of groups is close to its best pair.
+void PairSearch::TimeGroups(const double* z, const double* t, int n, double tl, double th) {
+  double per_bucket = 1.0 / period_;
+  int buckets = kMaxGroups;
+  if ((th - tl) * per_bucket < kMaxGroups - 1) {
+    buckets = static_cast<int>((th - tl) * per_bucket) + 1;
+  } else {
+    per_bucket = (kMaxGroups - 1) / (th - tl);
+  }
+  // A counting sort by bucket.
+  std::array<int, kMaxRecords> bucket;
+  std::array<int, kMaxGroups + 1> start{};
+  for (int k = 0; k < n; ++k) {
+    bucket[k] = std::min(buckets - 1, static_cast<int>((t[k] - tl) * per_bucket));
+    ++start[bucket[k] + 1];
+  }
+  for (int q = 0; q < buckets; ++q) start[q + 1] += start[q];
+  std::array<int, kMaxGroups> next;
+  std::copy(start.begin(), start.begin() + buckets, next.begin());
+  std::array<Record, kMaxRecords> recs;
+  for (int k = 0; k < n; ++k) recs[next[bucket[k]]++] = {z[k], t[k]};
+  // The groups (non-empty buckets) and their boxes.
+  struct Group {
+    int begin, end;
+    double zl, zh, tl, th;
+  };
+  std::array<Group, kMaxGroups> groups;
+  int ng = 0;
+  for (int q = 0; q < buckets; ++q) {
+    if (start[q] == start[q + 1]) continue;
+    Group& g = groups[ng++];
+    g = {start[q], start[q + 1], recs[start[q]].z, recs[start[q]].z, recs[start[q]].t,
+         recs[start[q]].t};
+    for (int k = g.begin + 1; k < g.end; ++k) {
+      g.zl = std::min(g.zl, recs[k].z);
+      g.zh = std::max(g.zh, recs[k].z);
+      g.tl = std::min(g.tl, recs[k].t);
+      g.th = std::max(g.th, recs[k].t);
+    }
+  }
+  for (int i = 0; i < ng; ++i) {
+    const Group& g = groups[i];
+    for (int j = i; j < ng; ++j) {
+      const Group& h = groups[j];  // h.tl >= g.th unless j == i
+      const double d = std::max(h.zh - g.zl, g.zh - h.zl);
+      const double dt_lo = std::max(0.0, h.tl - g.th);
+      const double dt_hi = std::max(h.th - g.tl, g.th - h.tl);
+      if (!MayBeat(d, dt_lo, dt_hi)) continue;
+      for (int a = g.begin; a < g.end; ++a) {
+        for (int b = i == j ? a + 1 : h.begin; b < h.end; ++b) {
+          TryIfMay(recs[a].z, recs[a].t, recs[b].z, recs[b].t);
+        }
+      }
+    }
+  }
+}
+
+// Pairs by height difference over the records sorted by z: s grows with |dz|, and over the
+// pair's possible sigma in [sigma(0), sigma(th - tl)] it is largest at the smallest sigma
+// when |dz| >= delta and at the largest when |dz| < delta.
+void PairSearch::BranchAndBound(const double* z, const double* t, int n, double tl, double th) {
+  std::array<Record, kMaxRecords> recs;
+  for (int k = 0; k < n; ++k) recs[k] = {z[k], t[k]};
+  std::sort(recs.begin(), recs.begin() + n,
+            [](const Record& a, const Record& b) { return a.z < b.z; });
+  const double sigma_max = std::sqrt(var0_ + b_ * (th - tl));
+  auto upper = [&](double d) { return (d - delta_) / (d < delta_ ? sigma_max : sigma_min_); };
+  for (int a = 0; a < n; ++a) {
+    if (upper(recs[n - 1].z - recs[a].z) <= best_) break;
+    for (int b = n - 1; b > a; --b) {
+      if (upper(recs[b].z - recs[a].z) <= best_) break;
+      Try(recs[a].z, recs[a].t, recs[b].z, recs[b].t);
+    }
+  }
+}
 
 }  // namespace
 
@@ -129,57 +352,99 @@ void PtaMap::AddPoints(std::span<const Point> points) {
   for (const Point& p : points) AddPointToCell(p);
 }
 
+void PtaMap::Summarize(ChunkData& d, int o) const {
+  const Extremes* slots = &d.slots[static_cast<size_t>(o) * params_.M];
+  Corners& c = d.corners[o];
+  for (int k = 0; k < d.used[o]; ++k) {  // slots 0..used-1 are the kept ones
+    const CellRecord lo{slots[k].z_min, slots[k].t_min}, hi{slots[k].z_max, slots[k].t_max};
+    const CellRecord& early = lo.t <= hi.t ? lo : hi;
+    const CellRecord& late = lo.t <= hi.t ? hi : lo;
+    if (k == 0) {
+      c = {lo, hi, early, late};
+      continue;
+    }
+    if (lo.z < c[kLowest].z) c[kLowest] = lo;
+    if (hi.z > c[kHighest].z) c[kHighest] = hi;
+    if (early.t < c[kEarliest].t) c[kEarliest] = early;
+    if (late.t > c[kLatest].t) c[kLatest] = late;
+  }
+}
+
 float PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o) const {
   const ChunkData& centre = nb.at(0, 0)->data;
   if (!centre.has_points.Test(o)) return kNaN;
-  const int M = params_.M;
   const int li = o & static_cast<int>(kChunkSide - 1);
   const int lj = o >> kChunkShift;
-  std::array<Record, 9 * 2 * kMaxScans> recs;
-  int n = 0;
-  double t_lo = std::numeric_limits<double>::infinity(), t_hi = -t_lo;
+  // The cells with points, and their corner records in absolute terms (as records below).
+  struct Cell {
+    const ChunkData* d;
+    int o;
+    std::array<double, 4> z, t;
+  };
+  std::array<Cell, 9> cells;
+  int nc = 0;
   for (int dj = -1; dj <= 1; ++dj) {
     for (int di = -1; di <= 1; ++di) {
       auto [chunk, no] = nb.Resolve(li + di, lj + dj);
       if (chunk == nullptr || !chunk->data.has_points.Test(no)) continue;
-      const ChunkData& d = chunk->data;
-      const Extremes* slots = &d.slots[static_cast<size_t>(no) * M];
-      for (int k = 0; k < d.used[no]; ++k) {
-        const Extremes& e = slots[(d.newest[no] + M - k) % M];
-        recs[n++] = {d.z0[no] + e.z_min, t0_ + e.t_min};
-        recs[n++] = {d.z0[no] + e.z_max, t0_ + e.t_max};
-        t_lo = std::min({t_lo, recs[n - 2].t, recs[n - 1].t});
-        t_hi = std::max({t_hi, recs[n - 2].t, recs[n - 1].t});
+      Cell& c = cells[nc++];
+      c.d = &chunk->data;
+      c.o = no;
+      for (int q = 0; q < 4; ++q) {
+        c.z[q] = c.d->z0[no] + c.d->corners[no][q].z;
+        c.t[q] = t0_ + c.d->corners[no][q].t;
       }
     }
   }
-  std::sort(recs.begin(), recs.begin() + n,
-            [](const Record& a, const Record& b) { return a.z < b.z || (a.z == b.z && a.t < b.t); });
-  // Branch and bound over pairs by height difference: P(dz > delta) grows with |d|, and
-  // over the pair's possible sigma in [sigma(0), sigma(t_hi - t_lo)] it is largest at the
-  // smallest sigma when d > delta and at the largest when d < delta.
-  const double delta = params_.delta;
-  const double sigma_min = PtaSigma(params_, 0.0);
-  const double sigma_max = PtaSigma(params_, t_hi - t_lo);
-  auto upper = [&](double d) {
-    return PairScore(d, d < delta ? sigma_max : sigma_min, delta);
-  };
-  double best = PairScore(0.0, sigma_min, delta);  // any single point with itself
-  for (int a = 0; a < n; ++a) {
-    if (upper(recs[n - 1].z - recs[a].z) <= best) break;
-    for (int b = n - 1; b > a; --b) {
-      const double d = recs[b].z - recs[a].z;
-      if (upper(d) <= best) break;
-      best = std::max(best, PairScore(d, PtaSigma(params_, recs[b].t - recs[a].t), delta));
+  // The neighbourhood's corners: corner q of cell ext[q].
+  std::array<int, 4> ext{};
+  for (int c = 1; c < nc; ++c) {
+    if (cells[c].z[kLowest] < cells[ext[kLowest]].z[kLowest]) ext[kLowest] = c;
+    if (cells[c].z[kHighest] > cells[ext[kHighest]].z[kHighest]) ext[kHighest] = c;
+    if (cells[c].t[kEarliest] < cells[ext[kEarliest]].t[kEarliest]) ext[kEarliest] = c;
+    if (cells[c].t[kLatest] > cells[ext[kLatest]].t[kLatest]) ext[kLatest] = c;
+  }
+  auto zc = [&](int q) { return cells[ext[q]].z[q]; };
+  auto tc = [&](int q) { return cells[ext[q]].t[q]; };
+  PairSearch search(params_);
+  // A first best: the pairs of the neighbourhood's corner records.
+  for (int p = 0; p < 4; ++p) {
+    for (int q = p + 1; q < 4; ++q) search.Try(zc(p), tc(p), zc(q), tc(q));
+  }
+  if (search.Saturated()) return 1.0f;  // the score: Phi(best) rounds to 1
+  // The records that can still beat it: each kept scan's min and max (one record when they
+  // are the same point; a duplicate adds no pair).
+  search.SetBox(zc(kLowest), zc(kHighest), tc(kEarliest), tc(kLatest));
+  std::array<double, kMaxRecords> z, t;
+  int n = 0;
+  for (int c = 0; c < nc; ++c) {
+    const Cell& cell = cells[c];
+    if (!search.Keep(cell.z[kLowest], cell.z[kHighest], cell.t[kEarliest], cell.t[kLatest])) {
+      continue;  // no record of the cell can beat best
+    }
+    const ChunkData& d = *cell.d;
+    const Extremes* slots = &d.slots[static_cast<size_t>(cell.o) * params_.M];
+    const double z0 = d.z0[cell.o];
+    for (int k = 0; k < d.used[cell.o]; ++k) {
+      const Extremes& e = slots[k];
+      z[n] = z0 + e.z_min;
+      t[n] = t0_ + e.t_min;
+      n += search.Keep(z[n], z[n], t[n], t[n]);
+      if (e.z_min == e.z_max && e.t_min == e.t_max) continue;
+      z[n] = z0 + e.z_max;
+      t[n] = t0_ + e.t_max;
+      n += search.Keep(z[n], z[n], t[n], t[n]);
     }
   }
-  return static_cast<float>(best);
+  search.Search(z.data(), t.data(), n);
+  return static_cast<float>(NormalCdf(search.best()));
 }
 
 PtaUpdateStats PtaMap::Update() {
   PtaUpdateStats stats;
   std::vector<Grid::Chunk*> queue;
   for (Grid::Chunk* c : dirty_chunks_) {
+    c->data.dirty.ForEach([&](int o) { Summarize(c->data, o); });
     grid_.Spread(*c, c->data.dirty, 1, &ChunkData::eval_mark, &ChunkData::queued_eval, queue);
     c->data.dirty.Clear();
     c->data.queued_dirty = false;

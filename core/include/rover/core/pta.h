@@ -5,6 +5,7 @@
 #ifndef ROVER_CORE_PTA_H_
 #define ROVER_CORE_PTA_H_
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -86,6 +87,13 @@ class PtaMap {
     float z_min = 0, z_max = 0;
     float t_min = 0, t_max = 0;
   };
+  // A record of a cell (relative like Extremes), and the ones holding its extremes among the
+  // kept scans: the lowest z, the highest z, the earliest t and the latest t.
+  struct CellRecord {
+    float z = 0, t = 0;
+  };
+  enum Corner { kLowest, kHighest, kEarliest, kLatest };
+  using Corners = std::array<CellRecord, 4>;
   struct ChunkData {
     std::vector<Extremes> slots;       // kChunkCells * M, the newest M scans per cell
     std::array<uint8_t, kChunkCells> used{};   // slots in use per cell (<= M)
@@ -93,6 +101,7 @@ class PtaMap {
     std::array<double, kChunkCells> z0{};
     std::array<float, kChunkCells> count{};
     std::array<float, kChunkCells> score{};  // NaN = unknown
+    std::array<Corners, kChunkCells> corners{};  // up to date at each Update (Summarize)
     ChunkMask has_points;
     ChunkMask dirty;
     ChunkMask eval_mark;
@@ -102,6 +111,8 @@ class PtaMap {
   using Grid = ChunkedGrid<ChunkData>;
 
   void AddPointToCell(const Point& p);
+  // Recomputes d.corners[offset] from the cell's kept scans.
+  void Summarize(ChunkData& d, int offset) const;
   double ValueAt(PtaLayer layer, const ChunkData& d, int offset) const;
   float EvaluateCell(const Grid::Neighborhood& nb, int offset) const;
 
