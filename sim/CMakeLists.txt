@@ -16,6 +16,7 @@ set_target_properties(mujoco::mujoco PROPERTIES IMPORTED_LOCATION ${MUJOCO_LIBRA
 find_package(Threads REQUIRED)
 add_library(rover_sim
   mujoco_model.cc
+  rover.cc
 )
 target_link_libraries(rover_sim PUBLIC rover_terrain mujoco::mujoco Threads::Threads)
 rover_warnings(rover_sim)

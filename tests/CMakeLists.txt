@@ -20,6 +20,7 @@ gtest_discover_tests(rover_core_tests DISCOVERY_TIMEOUT 60)
 file(GLOB sim_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*_test.cc)
 add_executable(rover_sim_tests ${sim_test_sources})
 target_link_libraries(rover_sim_tests PRIVATE rover_sim GTest::gmock GTest::gtest_main)
+target_compile_definitions(rover_sim_tests PRIVATE ROVER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 rover_warnings(rover_sim_tests)
 gtest_discover_tests(rover_sim_tests DISCOVERY_TIMEOUT 60)
 
