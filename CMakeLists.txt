@@ -35,6 +35,7 @@ endif()
 
 add_subdirectory(core)
 add_subdirectory(sim)
+add_subdirectory(scenarios)
 if(ROVER_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -20,7 +20,6 @@ configure_file(common/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/rover/b
 
 add_library(rover_bench_lib
   cli/map_command.cc
-  common/params_table.cc
   common/output_dir.cc
   io/point_cloud.cc
   io/raster_io.cc
@@ -30,7 +29,8 @@ add_library(rover_bench_lib
 target_include_directories(rover_bench_lib PUBLIC
   ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(rover_bench_lib
-  PUBLIC rover::core nlohmann_json::nlohmann_json opencv::core  # pictures are cv::Mat
+  PUBLIC rover::core rover_scenarios nlohmann_json::nlohmann_json
+         opencv::core  # pictures are cv::Mat
   PRIVATE opencv::imgcodecs opencv::imgproc TIFF::TIFF)
 
 add_executable(rover-bench cli/main.cc)

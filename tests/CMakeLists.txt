@@ -1,5 +1,5 @@
-# GoogleTest suites, mirroring the modules: tests/core tests core/, tests/sim sim/, tests/bench
-# bench/.
+# GoogleTest suites, mirroring the modules: tests/core tests core/, tests/sim sim/,
+# tests/scenarios scenarios/, tests/bench bench/.
 find_package(GTest REQUIRED)
 if(ROVER_BUILD_BENCH)
   find_package(TIFF REQUIRED)
@@ -23,6 +23,14 @@ target_link_libraries(rover_sim_tests PRIVATE rover_sim GTest::gmock GTest::gtes
 target_compile_definitions(rover_sim_tests PRIVATE ROVER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 rover_warnings(rover_sim_tests)
 gtest_discover_tests(rover_sim_tests DISCOVERY_TIMEOUT 60)
+
+file(GLOB scenarios_test_sources CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/*_test.cc)
+add_executable(rover_scenarios_tests ${scenarios_test_sources})
+target_link_libraries(rover_scenarios_tests PRIVATE rover_scenarios GTest::gmock GTest::gtest_main)
+target_compile_definitions(rover_scenarios_tests PRIVATE ROVER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+rover_warnings(rover_scenarios_tests)
+gtest_discover_tests(rover_scenarios_tests DISCOVERY_TIMEOUT 60)
 
 if(ROVER_BUILD_BENCH)
   file(GLOB bench_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_test.cc)

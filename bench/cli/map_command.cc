@@ -14,7 +14,6 @@
 
 #include "bench/common/input_error.h"
 #include "bench/common/output_dir.h"
-#include "bench/common/params_table.h"
 #include "bench/io/point_cloud.h"
 #include "bench/io/raster_io.h"
 #include "bench/report/map_image.h"
@@ -22,12 +21,17 @@
 #include "rover/bench/version.h"
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
+#include "scenarios/params_table.h"
 
 namespace rover::bench {
 namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
+using scenarios::AlgorithmParams;
+using scenarios::ParamsToJson;
+using scenarios::SetParam;
+using scenarios::ValidateParams;
 
 double Seconds(Clock::time_point since) {
   return std::chrono::duration<double>(Clock::now() - since).count();

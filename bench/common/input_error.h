@@ -1,17 +1,15 @@
 // The error every reader and parser of user input throws: exit code 2, one message naming the
-// file, key or line:column, what was expected and what was found.
+// file, key or line:column, what was expected and what was found. One type for the whole
+// project, defined in scenarios/input_error.h (scenarios/ throws it too); this header keeps the
+// name bench/ has always used.
 #ifndef ROVER_BENCH_COMMON_INPUT_ERROR_H_
 #define ROVER_BENCH_COMMON_INPUT_ERROR_H_
 
-#include <stdexcept>
-#include <string>
+#include "scenarios/input_error.h"
 
 namespace rover::bench {
 
-class InputError : public std::runtime_error {
- public:
-  explicit InputError(const std::string& message) : std::runtime_error(message) {}
-};
+using ::rover::InputError;
 
 }  // namespace rover::bench
 

@@ -1,0 +1,331 @@
+#include "scenarios/params_table.h"
+
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+
+#include "rover/core/grid_index.h"
+#include "rover/core/param_check.h"
+#include "scenarios/input_error.h"
+
+namespace rover {
+
+void ControllerParams::Validate() const {
+  const char* s = "ControllerParams";
+  CheckRangeOpen(s, "kappa", kappa, 0.0, 100.0, "");
+  CheckRangeOpen(s, "v_max", v_max, 0.0, 10.0, "m/s");
+  CheckRangeOpen(s, "v_min", v_min, 0.0, 10.0, "m/s");
+  if (!(v_min < v_max)) {
+    std::ostringstream m;
+    m << s << ".v_min = " << v_min << " m/s is out of range: expected v_min < v_max = " << v_max
+      << " m/s";
+    throw std::invalid_argument(m.str());
+  }
+  CheckRangeOpen(s, "r_stop", r_stop, 0.0, 1.0, "");
+  CheckRangeOpen(s, "a_brake", a_brake, 0.0, 20.0, "m/s^2");
+  CheckRangeOpen(s, "a_accel", a_accel, 0.0, 20.0, "m/s^2");
+  CheckRange(s, "margin", margin, 0.0, 100.0, "m");
+  CheckRange(s, "footprint_quantile", footprint_quantile, 0.0, 1.0, "");
+}
+
+}  // namespace rover
+
+namespace rover::scenarios {
+namespace {
+
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// One parameter: a double or an int member, whether files give it in degrees, and its
+// documentation.
+template <typename P>
+struct Field {
+  ParamInfo info;
+  double P::*real = nullptr;
+  int P::*integer = nullptr;
+  bool degrees = false;
+};
+
+template <typename P>
+Field<P> Real(double P::*m, ParamInfo info, bool degrees = false) {
+  return {info, m, nullptr, degrees};
+}
+template <typename P>
+Field<P> Integer(int P::*m, ParamInfo info) {
+  info.integer = true;
+  return {info, nullptr, m, false};
+}
+
+// The ranges mirror each struct's Validate() (which remains the authority; a test checks they
+// agree), so that a file's value can be reported in its own units.
+const std::vector<Field<RoughnessParams>>& RoughnessFields() {
+  using P = RoughnessParams;
+  static const std::vector<Field<P>> fields = {
+      Real(&P::cell_size,
+           {"cell_size", false, "m", 1e-3, 100, false, false, "side of a square map cell"}),
+      Integer(&P::K, {"K", true, "cells", 1, static_cast<double>(kChunkSide), false, false,
+                      "window half-width: side 2K+1 (Eq. 4-5, 16-21)"}),
+      Real(&P::omega, {"omega", false, "m^2", 0, kInf, false, true,
+                       "coverage eigenvalue threshold (Eq. 9); also < cell_size^2 / 12"}),
+      Real(&P::roll_limit,
+           {"roll_limit", false, "deg", 0, 90, true, false,
+            "vehicle roll limit of the slope term (Eq. 10)"},
+           true),
+      Real(&P::pitch_limit,
+           {"pitch_limit", false, "deg", 0, 90, true, false,
+            "vehicle pitch limit of the slope term (Eq. 10)"},
+           true),
+      Real(&P::eta, {"eta", false, "", 0, 1e6, true, false, "slope cost exponent (Eq. 11)"}),
+      Real(&P::delta, {"delta", false, "m", 0, 1e3, true, false,
+                       "vehicle obstacle height of the projected-height term (Eq. 15)"}),
+      Real(&P::alpha, {"alpha", false, "", 0, 1, true, false,
+                       "centre weight of neighbour smoothing (Eq. 20); also >= 1 / (2K+1)^2"}),
+      Real(&P::psi, {"psi", false, "", 1, 1e6, true, true, "smoothness exponent (Eq. 22)"}),
+      Real(&P::residual_scale, {"residual_scale", false, "", 0, 1e6, true, false,
+                                "log10 of the well-fit residual's inverse (Eq. 6)"}),
+      Real(&P::singular_tolerance, {"singular_tolerance", false, "", 0, 1, false, false,
+                                    "relative determinant below which a cell has no plane"}),
+      Real(&P::forget_time_constant, {"forget_time_constant", false, "s", 0, 1e12, false, false,
+                                      "decay time of a cell's sums (0 = off, §6)"}),
+  };
+  return fields;
+}
+
+const std::vector<Field<PtaParams>>& PtaFields() {
+  using P = PtaParams;
+  static const std::vector<Field<P>> fields = {
+      Real(&P::cell_size,
+           {"cell_size", false, "m", 1e-3, 100, false, false, "side of a square map cell"}),
+      Real(&P::delta, {"delta", false, "m", 0, 1e3, true, false, "obstacle height"}),
+      Real(&P::alpha, {"alpha", false, "", 0, 0.5, true, false,
+                       "false-positive rate of the test: z_(1-alpha) in the margin"}),
+      Real(&P::sigma0, {"sigma0", false, "m", 0, 1e3, true, false, "height noise of one point"}),
+      Real(&P::b, {"b", false, "m^2/s", 0, 1e3, false, false,
+                   "growth of the pose-error variance with |dt|"}),
+      // 64: PtaMap's kMaxScans (pta.cc).
+      Integer(&P::M, {"M", true, "scans", 1, 64, false, false, "scans kept per cell"}),
+      Real(&P::scan_period,
+           {"scan_period", false, "s", 0, 1e6, true, false, "length of one scan (revolution)"}),
+  };
+  return fields;
+}
+
+const std::vector<Field<ControllerParams>>& ControllerFields() {
+  using P = ControllerParams;
+  static const std::vector<Field<P>> fields = {
+      Real(&P::kappa, {"kappa", false, "", 0, 100, true, false,
+                       "speed-map exponent: v = v_min + (v_max - v_min) (1 - r)^kappa"}),
+      Real(&P::v_min, {"v_min", false, "m/s", 0, 10, true, true,
+                       "speed on the roughest drivable cell and on unknown ground; < v_max"}),
+      Real(&P::v_max, {"v_max", false, "m/s", 0, 10, true, false,
+                       "speed on a smooth cell; <= rover.max_speed"}),
+      Real(&P::r_stop, {"r_stop", false, "", 0, 1, true, false,
+                        "roughness at and above which a cell is blocked"}),
+      Real(&P::a_brake, {"a_brake", false, "m/s^2", 0, 20, true, false, "braking limit"}),
+      Real(&P::a_accel, {"a_accel", false, "m/s^2", 0, 20, true, false, "acceleration limit"}),
+      Real(&P::margin, {"margin", false, "m", 0, 100, false, false,
+                        "added to the stopping distance v^2 / (2 a_brake)"}),
+      Real(&P::footprint_quantile, {"footprint_quantile", false, "", 0, 1, false, false,
+                                    "quantile of the speed map over a wheel's footprint"}),
+  };
+  return fields;
+}
+
+template <typename P>
+const std::vector<ParamInfo>& InfosOf(const std::vector<Field<P>>& fields) {
+  static const std::vector<ParamInfo> infos = [&] {
+    std::vector<ParamInfo> v;
+    for (const Field<P>& f : fields) v.push_back(f.info);
+    return v;
+  }();
+  return infos;
+}
+
+template <typename P>
+const Field<P>* Find(const std::vector<Field<P>>& fields, std::string_view name) {
+  for (const Field<P>& f : fields) {
+    if (f.info.name == name) return &f;
+  }
+  return nullptr;
+}
+
+template <typename P>
+bool Set(P& p, const std::vector<Field<P>>& fields, std::string_view name, double value) {
+  const Field<P>* f = Find(fields, name);
+  if (f == nullptr) return false;
+  if (f->integer != nullptr) {
+    p.*f->integer = static_cast<int>(value);
+  } else {
+    p.*f->real = f->degrees ? RadiansFromDegrees(value) : value;
+  }
+  return true;
+}
+
+template <typename P>
+double Get(const P& p, const std::vector<Field<P>>& fields, std::string_view name) {
+  const Field<P>* f = Find(fields, name);
+  if (f == nullptr) throw std::out_of_range("no parameter named '" + std::string(name) + "'");
+  if (f->integer != nullptr) return p.*f->integer;
+  return f->degrees ? DegreesFromRadians(p.*f->real) : p.*f->real;
+}
+
+template <typename P>
+nlohmann::json ToJson(const P& p, const std::vector<Field<P>>& fields) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const Field<P>& f : fields) {
+    if (f.integer != nullptr) {
+      j[std::string(f.info.name)] = p.*f.integer;
+    } else {
+      j[std::string(f.info.name)] = Get(p, fields, f.info.name);
+    }
+  }
+  return j;
+}
+
+template <typename P>
+bool Same(const P& a, const P& b, const std::vector<Field<P>>& fields) {
+  for (const Field<P>& f : fields) {
+    if (f.integer != nullptr ? a.*f.integer != b.*f.integer : a.*f.real != b.*f.real) {
+      return false;
+    }
+  }
+  return true;
+}
+
+template <typename P>
+std::string Names(const std::vector<Field<P>>& fields) {
+  std::string s;
+  for (const Field<P>& f : fields) s += (s.empty() ? "" : ", ") + std::string(f.info.name);
+  return s;
+}
+
+// The legacy text form of `rover-bench map --set`.
+template <typename P>
+bool SetFromText(P& p, const std::vector<Field<P>>& fields, std::string_view key,
+                 std::string_view name, std::string_view text) {
+  const Field<P>* f = Find(fields, name);
+  if (f == nullptr) return false;
+  double v = 0.0;
+  const char* end = text.data() + text.size();
+  auto [ptr, ec] = std::from_chars(text.data(), end, v);
+  if (ec != std::errc() || ptr != end || !std::isfinite(v)) {
+    throw InputError(std::string(key) + ": expected a number, found '" + std::string(text) + "'");
+  }
+  if (f->integer != nullptr && (v != std::floor(v) || std::abs(v) > 1e9)) {
+    throw InputError(std::string(key) + ": expected an integer, found '" + std::string(text) + "'");
+  }
+  return Set(p, fields, name, v);
+}
+
+}  // namespace
+
+const std::vector<ParamInfo>& ParamInfos(std::string_view section) {
+  static const std::vector<ParamInfo> none;
+  if (section == "map") return InfosOf(RoughnessFields());
+  if (section == "pta") return InfosOf(PtaFields());
+  if (section == "controller") return InfosOf(ControllerFields());
+  return none;
+}
+
+bool SetParamValue(RoughnessParams& p, std::string_view name, double v) {
+  return Set(p, RoughnessFields(), name, v);
+}
+bool SetParamValue(PtaParams& p, std::string_view name, double v) {
+  return Set(p, PtaFields(), name, v);
+}
+bool SetParamValue(ControllerParams& p, std::string_view name, double v) {
+  return Set(p, ControllerFields(), name, v);
+}
+
+double ParamValue(const RoughnessParams& p, std::string_view name) {
+  return Get(p, RoughnessFields(), name);
+}
+double ParamValue(const PtaParams& p, std::string_view name) { return Get(p, PtaFields(), name); }
+double ParamValue(const ControllerParams& p, std::string_view name) {
+  return Get(p, ControllerFields(), name);
+}
+
+nlohmann::json ParamsToJson(const RoughnessParams& p) { return ToJson(p, RoughnessFields()); }
+nlohmann::json ParamsToJson(const PtaParams& p) { return ToJson(p, PtaFields()); }
+nlohmann::json ParamsToJson(const ControllerParams& p) { return ToJson(p, ControllerFields()); }
+
+bool SameParams(const RoughnessParams& a, const RoughnessParams& b) {
+  return Same(a, b, RoughnessFields());
+}
+bool SameParams(const PtaParams& a, const PtaParams& b) { return Same(a, b, PtaFields()); }
+bool SameParams(const ControllerParams& a, const ControllerParams& b) {
+  return Same(a, b, ControllerFields());
+}
+
+double RadiansFromDegrees(double deg) { return deg * kRadPerDeg; }
+
+double DegreesFromRadians(double rad) {
+  const double guess = rad / kRadPerDeg;
+  if (!std::isfinite(guess)) return guess;
+  // The degrees the radians came from are within an ulp or two of the quotient; of those that
+  // map back exactly, the one with the shortest decimal form (30, not 29.999999999999996).
+  auto digits = [](double d) {
+    char buf[32];
+    return std::to_chars(buf, buf + sizeof buf, d).ptr - buf;
+  };
+  double best = guess;
+  bool exact = RadiansFromDegrees(guess) == rad;
+  double up = guess, down = guess;
+  for (int k = 0; k < 4; ++k) {
+    up = std::nextafter(up, kInf);
+    down = std::nextafter(down, -kInf);
+    for (double c : {down, up}) {
+      if (RadiansFromDegrees(c) != rad) continue;
+      if (!exact || digits(c) < digits(best)) best = c;
+      exact = true;
+    }
+  }
+  return best;  // nothing maps back exactly (radians not from a file): the quotient
+}
+
+void SetParam(AlgorithmParams& params, std::string_view key, std::string_view value) {
+  const size_t dot = key.find('.');
+  const std::string_view section = key.substr(0, dot);
+  const std::string_view name = dot == std::string_view::npos ? "" : key.substr(dot + 1);
+  bool known = false;
+  if (section == "map") {
+    known = SetFromText(params.map, RoughnessFields(), key, name, value);
+  } else if (section == "pta") {
+    known = SetFromText(params.pta, PtaFields(), key, name, value);
+  } else {
+    throw InputError("--set " + std::string(key) +
+                     ": unknown key, expected map.<name> or pta.<name>");
+  }
+  if (!known) {
+    throw InputError("--set " + std::string(key) + ": unknown key, expected one of " +
+                     std::string(section) + ".{" + ParamNames(section) + "}");
+  }
+}
+
+void ValidateParams(const AlgorithmParams& params) {
+  try {
+    params.map.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("map parameters: ") + e.what());
+  }
+  try {
+    params.pta.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("pta parameters: ") + e.what());
+  }
+}
+
+nlohmann::json ParamsToJson(const AlgorithmParams& params) {
+  return {{"map", ParamsToJson(params.map)}, {"pta", ParamsToJson(params.pta)}};
+}
+
+std::string ParamNames(std::string_view section) {
+  if (section == "map") return Names(RoughnessFields());
+  if (section == "pta") return Names(PtaFields());
+  if (section == "controller") return Names(ControllerFields());
+  return "";
+}
+
+}  // namespace rover::scenarios

@@ -1,0 +1,111 @@
+// The parameters of the algorithms by the names files and flags use: `map.<name>`
+// (RoughnessParams, ALGORITHMS.md §1-6), `pta.<name>` (PtaParams, §7) and `controller.<name>`
+// (ControllerParams, §9). Values in files are in the units INTERFACE.md gives (angles in
+// degrees); the structs hold radians. scenarios/ owns this table because it is the vocabulary of
+// scenario files; bench/ uses it for `rover-bench map --set`.
+#ifndef ROVER_SCENARIOS_PARAMS_TABLE_H_
+#define ROVER_SCENARIOS_PARAMS_TABLE_H_
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "rover/core/pta.h"
+#include "rover/core/roughness.h"
+
+namespace rover {
+
+// Parameters of ALGORITHMS.md §9, the speed controller that the map drives. Defined here until
+// the controller lands in core/; it is in namespace rover (like RoughnessParams) so that moving
+// it there changes no code that uses it.
+struct ControllerParams {
+  double kappa = 1.0;    // speed-map exponent: v(r) = v_min + (v_max - v_min) (1 - r)^kappa, > 0
+  double v_min = 0.2;    // m/s, speed on the roughest drivable cell and on unknown ground
+  double v_max = 3.0;    // m/s, speed on a smooth cell (K-Rex top speed); a scenario defaults it
+                         //   to rover.max_speed and requires v_min < v_max <= rover.max_speed
+  double r_stop = 0.9;   // roughness at and above which a cell is blocked (v = 0), in (0, 1]
+  double a_brake = 1.0;  // m/s^2, braking limit; stopping distance = v^2 / (2 a_brake) + margin
+  double a_accel = 0.5;  // m/s^2, acceleration limit (the rover starts slowly: §10)
+  double margin = 1.0;   // m, added to the stopping distance
+  // The speed of one wheel is this quantile of the speed map over the cells of its footprint
+  // (0 = the minimum, stop on any one cell; 0.5 = the median): the robust statistic of §10.
+  double footprint_quantile = 0.25;
+
+  // Throws std::invalid_argument naming the parameter, its value and the valid range.
+  void Validate() const;
+};
+
+}  // namespace rover
+
+namespace rover::scenarios {
+
+struct AlgorithmParams {
+  RoughnessParams map;
+  PtaParams pta;
+};
+
+// One parameter as files name it. The range is in file units and is the parameter's own; the
+// struct's Validate() adds the limits that depend on other parameters (map.omega < cell_size^2
+// / 12, map.alpha >= 1 / (2K+1)^2, controller.v_min < v_max).
+struct ParamInfo {
+  std::string_view name;
+  bool integer = false;
+  std::string_view unit;  // in files: "m", "deg", "m^2", "s", "m^2/s", "m/s", "m/s^2" or ""
+  double lo = 0, hi = 0;  // the range: lo < or <= value < or <= hi
+  bool lo_open = false, hi_open = false;
+  std::string_view what;  // one line: what it is
+};
+
+// The parameters of section "map", "pta" or "controller", in documentation order; empty for
+// any other section.
+const std::vector<ParamInfo>& ParamInfos(std::string_view section);
+
+// Sets one parameter of a struct from its value in file units (degrees for angles; an integer
+// parameter takes the value as is: the caller has checked it is integral). Returns false when
+// `name` is not a parameter of the struct.
+bool SetParamValue(RoughnessParams& p, std::string_view name, double file_value);
+bool SetParamValue(PtaParams& p, std::string_view name, double file_value);
+bool SetParamValue(ControllerParams& p, std::string_view name, double file_value);
+
+// One parameter's value in file units. Throws std::out_of_range for an unknown name.
+double ParamValue(const RoughnessParams& p, std::string_view name);
+double ParamValue(const PtaParams& p, std::string_view name);
+double ParamValue(const ControllerParams& p, std::string_view name);
+
+// Every parameter by name, in file units (integers as JSON integers).
+nlohmann::json ParamsToJson(const RoughnessParams& p);
+nlohmann::json ParamsToJson(const PtaParams& p);
+nlohmann::json ParamsToJson(const ControllerParams& p);
+
+// Field-by-field equality (exact), for tests and round trips.
+bool SameParams(const RoughnessParams& a, const RoughnessParams& b);
+bool SameParams(const PtaParams& a, const PtaParams& b);
+bool SameParams(const ControllerParams& a, const ControllerParams& b);
+
+// Degrees in files, radians in structs. DegreesFromRadians picks, among the doubles nearest
+// rad / (pi / 180), one that RadiansFromDegrees maps back to exactly `rad`, so a struct written
+// to a file and read back is identical (plain division can be one ulp off).
+double RadiansFromDegrees(double deg);
+double DegreesFromRadians(double rad);
+
+// ---- `rover-bench map --set` (map and pta only) --------------------------------------------
+
+// Sets one parameter from `section.name` (e.g. "map.K", "pta.delta") and its text value.
+// Throws InputError naming the key and what was expected (unknown key, not a number, not an
+// integer). Range checks are the structs' own Validate().
+void SetParam(AlgorithmParams& params, std::string_view dotted_key, std::string_view value);
+
+// Validates both structs; a failure is an InputError that names the offending key.
+void ValidateParams(const AlgorithmParams& params);
+
+// {"map": {...}, "pta": {...}}: every parameter by name, in file units.
+nlohmann::json ParamsToJson(const AlgorithmParams& params);
+
+// The names accepted after "map." / "pta." / "controller.", comma separated (for messages and
+// --help).
+std::string ParamNames(std::string_view section);
+
+}  // namespace rover::scenarios
+
+#endif  // ROVER_SCENARIOS_PARAMS_TABLE_H_

@@ -1,0 +1,135 @@
+// Scenario files (INTERFACE.md, "Scenario file (YAML), version 1"; every key in FORMAT.md):
+// parse, validate with file:line:column errors, apply `--set` overrides, fill the documented
+// defaults, and expand back to a document that reproduces the scenario on its own.
+//
+// Use:
+//   const rover::scenarios::Scenario s = rover::scenarios::LoadScenario(
+//       "scenarios/marscape.yaml", {{"lidar.range_noise", "0"}}, /*seed_override=*/42);
+//   const rover::sim::Terrain terrain(s.terrain);        // the world
+//   run_json["scenario_expanded"] = rover::scenarios::ExpandedJson(s);
+//
+// Every problem with the input is a ScenarioError (an InputError: exit code 2) whose message is
+// `FILE:LINE:COLUMN: dotted.key: expected ..., found ...` (1-based line and column), or
+// `--set KEY=VALUE: dotted.key: expected ..., found ...` when a --set is to blame.
+#ifndef ROVER_SCENARIOS_SCENARIO_H_
+#define ROVER_SCENARIOS_SCENARIO_H_
+
+#include <cstdint>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "rover/core/pta.h"
+#include "rover/core/roughness.h"
+#include "scenarios/input_error.h"
+#include "scenarios/params_table.h"
+#include "sim/terrain.h"
+
+namespace rover::scenarios {
+
+inline constexpr int kFormatVersion = 1;
+
+// A bad scenario: where (file and 1-based line and column, or the --set that is to blame) and
+// which key, besides the full message.
+class ScenarioError : public InputError {
+ public:
+  ScenarioError(const std::string& message, std::string source, int line, int column,
+                std::string key)
+      : InputError(message),
+        source_(std::move(source)),
+        line_(line),
+        column_(column),
+        key_(std::move(key)) {}
+  // The file's path, or "--set KEY=VALUE".
+  const std::string& source() const { return source_; }
+  // 1-based; 0 when the source has no position (a --set, a file that cannot be read).
+  int line() const { return line_; }
+  int column() const { return column_; }
+  // The dotted path of the offending key ("terrain.features.2.height"); empty for a file that
+  // is not YAML.
+  const std::string& key() const { return key_; }
+
+ private:
+  std::string source_;
+  int line_ = 0, column_ = 0;
+  std::string key_;
+};
+
+struct RoverConfig {
+  double start_x = 0, start_y = 0;          // m, world frame
+  double start_yaw = 0;                     // rad, from +x towards +y (degrees in files)
+  double max_speed = 3.0;                   // m/s (K-Rex top speed)
+  double roll_limit = 0.5235987755982988;   // rad (30 deg): tip-over hazard, ground truth
+  double pitch_limit = 0.5235987755982988;  // rad (30 deg)
+  double obstacle_height = 0.3;             // m: the highest step the rover drives over
+};
+
+struct Waypoint {
+  double x = 0, y = 0;  // m
+};
+
+struct MissionConfig {
+  std::vector<Waypoint> waypoints;  // visited in order; the last one is the goal
+  double goal_radius = 1.5;         // m: a waypoint is reached within this distance
+  double timeout = 120;             // s of simulated time
+};
+
+enum class LidarModel { kHdl32e };
+
+struct LidarConfig {
+  LidarModel model = LidarModel::kHdl32e;
+  double rate_hz = 10;        // revolutions per second
+  double max_range = 70;      // m
+  double range_noise = 0.02;  // m, standard deviation of the Gaussian range error
+};
+
+struct Scenario {
+  int version = kFormatVersion;
+  std::string name;         // labels the results (run.json "scenario")
+  std::string description;  // free text
+  uint64_t seed = 7;        // every random draw derives from it
+  // The world: size, resolution, base and features in order, each with its name. Its seed is
+  // `seed`.
+  sim::TerrainSpec terrain;
+  RoverConfig rover;
+  MissionConfig mission;
+  LidarConfig lidar;
+  RoughnessParams map;          // ALGORITHMS.md §1-6
+  PtaParams pta;                // §7
+  ControllerParams controller;  // §9
+};
+
+// Exact field-by-field equality (what the expanded round trip must preserve).
+bool operator==(const Scenario& a, const Scenario& b);
+
+// One --set: the dotted key ("terrain.features.2.height") and its value as YAML text ("0.3",
+// "[0, 0, 90]").
+using Setting = std::pair<std::string, std::string>;
+
+// Reads, overrides (`sets` in order, then `seed_override`), validates and expands a scenario
+// file. Throws ScenarioError on any bad input.
+Scenario LoadScenario(const std::filesystem::path& file, const std::vector<Setting>& sets = {},
+                      std::optional<uint64_t> seed_override = {});
+
+// The same from text: `source` names it in messages, and its stem is the default name.
+Scenario ParseScenario(std::string_view yaml, const std::string& source,
+                       const std::vector<Setting>& sets = {},
+                       std::optional<uint64_t> seed_override = {});
+
+// The fully expanded scenario: every key with its effective value, in file units. Written out
+// as JSON or YAML and loaded again it gives an identical Scenario.
+nlohmann::json ExpandedJson(const Scenario& scenario);
+// The same as a YAML document (keys in documentation order), for people to read and edit.
+std::string ExpandedYaml(const Scenario& scenario);
+
+// File names of the enums, for messages and results.
+std::string_view FeatureTypeName(sim::FeatureType type);
+std::string_view LidarModelName(LidarModel model);
+
+}  // namespace rover::scenarios
+
+#endif  // ROVER_SCENARIOS_SCENARIO_H_
