@@ -338,11 +338,7 @@ inline void PtaMap::AddPointToCell(const Point& p) {
     if (z > e->z_max) e->z_max = z, e->t_max = t;
   }
   d.count[o] += 1.0f;
-  d.dirty.Set(o);
-  if (!d.queued_dirty) {
-    d.queued_dirty = true;
-    dirty_chunks_.push_back(&chunk);
-  }
+  Grid::MarkCell(chunk, o, &ChunkData::dirty, &ChunkData::queued_dirty, dirty_chunks_);
   ++points_added_;
 }
 
@@ -461,13 +457,8 @@ PtaUpdateStats PtaMap::Update() {
 }
 
 PtaUpdateStats PtaMap::RecomputeAll() {
-  for (Grid::Chunk* c : grid_.chunks()) {
-    c->data.dirty = c->data.has_points;
-    if (!c->data.queued_dirty) {
-      c->data.queued_dirty = true;
-      dirty_chunks_.push_back(c);
-    }
-  }
+  grid_.MarkAll(&ChunkData::has_points, &ChunkData::dirty, &ChunkData::queued_dirty,
+                dirty_chunks_);
   return Update();
 }
 

@@ -117,11 +117,7 @@ inline void RoughnessMap::AddPointToCell(const Point& p) {
   s.sx += x, s.sy += y, s.sz += z;
   s.sxx += x * x, s.sxy += x * y, s.syy += y * y;
   s.sxz += x * z, s.syz += y * z, s.szz += z * z;
-  d.dirty.Set(o);
-  if (!d.queued_dirty) {
-    d.queued_dirty = true;
-    dirty_chunks_.push_back(&chunk);
-  }
+  Grid::MarkCell(chunk, o, &ChunkData::dirty, &ChunkData::queued_dirty, dirty_chunks_);
   ++points_added_;
 }
 
@@ -310,13 +306,8 @@ RoughnessUpdateStats RoughnessMap::Update() {
 }
 
 RoughnessUpdateStats RoughnessMap::RecomputeAll() {
-  for (Grid::Chunk* c : grid_.chunks()) {
-    c->data.dirty = c->data.has_points;
-    if (!c->data.queued_dirty) {
-      c->data.queued_dirty = true;
-      dirty_chunks_.push_back(c);
-    }
-  }
+  grid_.MarkAll(&ChunkData::has_points, &ChunkData::dirty, &ChunkData::queued_dirty,
+                dirty_chunks_);
   return Update();
 }
 

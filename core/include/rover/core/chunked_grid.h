@@ -156,6 +156,29 @@ class ChunkedGrid {
   void Spread(const Chunk& chunk, const ChunkMask& src, int k, ChunkMask Data::*mark,
               bool Data::*queued, std::vector<Chunk*>& queue) const;
 
+  // Sets the `mark` bit of cell `offset` and appends the chunk to `queue` the first time
+  // (`queued` records that): how ingest records the cells an update must refit.
+  static void MarkCell(Chunk& chunk, int offset, ChunkMask Data::*mark, bool Data::*queued,
+                       std::vector<Chunk*>& queue) {
+    (chunk.data.*mark).Set(offset);
+    if (!(chunk.data.*queued)) {
+      chunk.data.*queued = true;
+      queue.push_back(&chunk);
+    }
+  }
+
+  // Copies `from` into `mark` in every chunk and queues every chunk: a full recompute.
+  void MarkAll(ChunkMask Data::*from, ChunkMask Data::*mark, bool Data::*queued,
+               std::vector<Chunk*>& queue) const {
+    for (Chunk* c : order_) {
+      c->data.*mark = c->data.*from;
+      if (!(c->data.*queued)) {
+        c->data.*queued = true;
+        queue.push_back(c);
+      }
+    }
+  }
+
   // The smallest box holding every cell whose bit is set in the chunks' `mask` (empty if none).
   CellBox MaskBounds(ChunkMask Data::*mask) const {
     CellBox b{INT64_MAX, INT64_MAX, INT64_MIN, INT64_MIN};
