@@ -17,6 +17,10 @@ find_package(Threads REQUIRED)
 add_library(rover_sim
   mujoco_model.cc
   rover.cc
+  scene.cc
 )
 target_link_libraries(rover_sim PUBLIC rover_terrain mujoco::mujoco Threads::Threads)
+# scene.cc inlines models/rover.xml into every scene it builds.
+set_source_files_properties(scene.cc PROPERTIES COMPILE_DEFINITIONS
+                            ROVER_MODELS_DIR="${CMAKE_SOURCE_DIR}/models")
 rover_warnings(rover_sim)
