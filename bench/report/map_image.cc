@@ -156,11 +156,39 @@ RasterValues Reduce(const RasterValues& values, int k, PanelKind kind) {
         }
       }
       out(r, c) = known == 0                       ? std::numeric_limits<float>::quiet_NaN()
-                  : kind == PanelKind::kContinuous ? static_cast<float>(sum / known)
-                                                   : max;
+                  : (kind == PanelKind::kContinuous || kind == PanelKind::kRelief)
+                      ? static_cast<float>(sum / known)
+                      : max;
     }
   }
   return out;
+}
+
+// Lambertian shading in [0, 1] of a north-up height grid of `spacing` metres, lit from azimuth
+// 315 degrees (north-west) at 45 degrees elevation; central differences, one-sided at edges.
+RasterValues Hillshade(const RasterValues& z, double spacing) {
+  const Eigen::Index rows = z.rows(), cols = z.cols();
+  RasterValues shade(rows, cols);
+  const double el = 45.0 * 3.14159265358979 / 180.0, az = 315.0 * 3.14159265358979 / 180.0;
+  const double lx = std::cos(el) * std::sin(az), ly = std::cos(el) * std::cos(az);
+  const double lz = std::sin(el);
+  auto at = [&](Eigen::Index r, Eigen::Index c, float fallback) {
+    if (r < 0 || c < 0 || r >= rows || c >= cols) return fallback;
+    const float v = z(r, c);
+    return std::isnan(v) ? fallback : v;
+  };
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    for (Eigen::Index c = 0; c < cols; ++c) {
+      const float h = z(r, c);
+      // x grows with the column, y with decreasing row (north-up).
+      const double dzdx = (at(r, c + 1, h) - at(r, c - 1, h)) / (2.0 * spacing);
+      const double dzdy = (at(r - 1, c, h) - at(r + 1, c, h)) / (2.0 * spacing);
+      const double norm = std::sqrt(dzdx * dzdx + dzdy * dzdy + 1.0);
+      const double lit = (-dzdx * lx - dzdy * ly + lz) / norm;
+      shade(r, c) = static_cast<float>(std::clamp(lit, 0.0, 1.0));
+    }
+  }
+  return shade;
 }
 
 // The value range of a continuous layer's ramp.
@@ -262,10 +290,18 @@ Legend MakeLegend(const PanelStyle& style, double lo, double hi, int map_height)
           {kObstacleColor, obstacle}, {kDrivableColor, "drivable"}, {kUnknownColor, "unknown"}};
       break;
     }
+    case PanelKind::kTruthClass:
+      legend.heading = "ground truth";
+      legend.swatches = {{TruthClassColor(2), "hazard"},
+                         {TruthClassColor(1), "rough"},
+                         {TruthClassColor(0), "smooth"},
+                         {kUnknownColor, "unknown"}};
+      break;
+    case PanelKind::kRelief:
     case PanelKind::kContinuous:
       legend.heading = style.units.empty() ? "value" : "[" + style.units + "]";
       legend.has_bar = true;
-      legend.bar_color = RampColor;
+      legend.bar_color = style.kind == PanelKind::kRelief ? ReliefColor : RampColor;
       legend.bar_labels = {FormatValue(hi), FormatValue(0.5 * (lo + hi)), FormatValue(lo)};
       legend.swatches = {{kUnknownColor, "unknown"}};
       break;
@@ -329,6 +365,21 @@ void DrawLegend(cv::Mat* image, const Legend& legend, int x, int y) {
 
 // ---- colour maps --------------------------------------------------------------------------
 
+cv::Vec3b TruthClassColor(float terrain_class) {
+  if (terrain_class >= 1.5f) return kObstacleColor;
+  if (terrain_class >= 0.5f) return cv::Vec3b(40, 200, 235);  // BGR yellow
+  return kDrivableColor;
+}
+
+cv::Vec3b ReliefColor(float t) {
+  // BGR stops: dark ochre, ochre, tan, pale sand.
+  static const cv::Vec3b kStops[] = {{40, 70, 120}, {60, 120, 185}, {110, 170, 215},
+                                     {190, 220, 240}};
+  t = std::clamp(std::isnan(t) ? 0.0f : t, 0.0f, 1.0f) * 3.0f;
+  const int k = std::min(static_cast<int>(t), 2);
+  return Lerp(kStops[k], kStops[k + 1], t - static_cast<float>(k));
+}
+
 cv::Vec3b RoughnessColor(float roughness) {
   if (std::isnan(roughness)) return kUnknownColor;
   static const cv::Vec3b kSmooth = kDrivableColor;
@@ -390,7 +441,14 @@ cv::Mat RenderLayerPanel(const Raster& raster, const PanelStyle& style, PanelLay
 
   double lo = 0.0;
   double hi = 1.0;
-  if (style.kind == PanelKind::kContinuous) RampRange(shown, style, &lo, &hi);
+  if (style.kind == PanelKind::kContinuous || style.kind == PanelKind::kRelief) {
+    RampRange(shown, style, &lo, &hi);
+  }
+  // Relief: Lambertian shading of the shown heights, sun from the north-west 45 degrees up.
+  RasterValues shade;
+  if (style.kind == PanelKind::kRelief) {
+    shade = Hillshade(shown, out.cells_per_pixel * raster.cell_size);
+  }
   const Legend legend = MakeLegend(style, lo, hi, map_h);
 
   // World extent and ticks.
@@ -462,6 +520,21 @@ cv::Mat RenderLayerPanel(const Raster& raster, const PanelStyle& style, PanelLay
         case PanelKind::kContinuous:
           row[c] = RampColor(static_cast<float>((v - lo) / (hi - lo)));
           break;
+        case PanelKind::kTruthClass:
+          row[c] = std::isnan(v) ? kUnknownColor : TruthClassColor(v);
+          break;
+        case PanelKind::kRelief: {
+          if (std::isnan(v)) {
+            row[c] = kUnknownColor;
+            break;
+          }
+          const cv::Vec3b base = ReliefColor(static_cast<float>((v - lo) / (hi - lo)));
+          const float light = 0.3f + 0.7f * shade(r / out.cell_pixels, c / out.cell_pixels);
+          for (int k = 0; k < 3; ++k) {
+            row[c][k] = static_cast<uint8_t>(std::clamp(base[k] * light, 0.0f, 255.0f));
+          }
+          break;
+        }
       }
     }
   }

@@ -33,6 +33,11 @@ inline const cv::Vec3b kDrivableColor(80, 170, 40);
 // NaN is kUnknownColor.
 cv::Vec3b RampColor(float t);
 
+// Ground-truth class colours: smooth green, rough yellow, hazard red, unknown grey.
+cv::Vec3b TruthClassColor(float terrain_class);
+// A terrain ramp for heights, t in [0, 1] (low dark ochre to high pale sand).
+cv::Vec3b ReliefColor(float t);
+
 // One pixel per cell (raster.rows() x raster.cols(), CV_8UC3), row 0 north.
 cv::Mat ColorizeRoughness(const rover::Raster& roughness);
 cv::Mat ColorizePta(const rover::Raster& scores, double threshold = kDefaultPtaThreshold);
@@ -43,6 +48,8 @@ enum class PanelKind {
   kRoughness,   // roughness in [0, 1], colour bar 0 "smooth" .. 1 "rough"
   kPta,         // PTA scores, obstacle / drivable / unknown swatches
   kContinuous,  // any other layer (height, slope, ...) on the perceptual ramp
+  kRelief,      // heights in m: shaded relief (hypsometric colours lit from the north-west)
+  kTruthClass,  // ground truth classes: 0 smooth, 1 rough, 2 hazard (ALGORITHMS.md 8)
 };
 
 struct PanelStyle {

@@ -71,6 +71,43 @@ Raster ThreeRegions() {
   return r;
 }
 
+TEST(MapImageTest, TruthClassPanelColoursEachClass) {
+  // Columns 0-9 smooth (0), 10-19 rough (1), 20-29 hazard (2); row 0 unknown.
+  Raster r = Raster::Unknown({0, 0, 30, 20}, 0.2);
+  for (int row = 1; row < 20; ++row) {
+    for (int col = 0; col < 30; ++col) r.values(row, col) = static_cast<float>(col / 10);
+  }
+  PanelLayout layout;
+  const cv::Mat panel = RenderLayerPanel(r, Style("truth", PanelKind::kTruthClass), &layout);
+  for (int row = 1; row < 20; row += 4) {
+    EXPECT_TRUE(IsGreen(AtCell(panel, layout, row, 3))) << Describe(AtCell(panel, layout, row, 3));
+    EXPECT_TRUE(IsYellow(AtCell(panel, layout, row, 13)))
+        << Describe(AtCell(panel, layout, row, 13));
+    EXPECT_TRUE(IsRed(AtCell(panel, layout, row, 23))) << Describe(AtCell(panel, layout, row, 23));
+  }
+  EXPECT_TRUE(IsMidGrey(AtCell(panel, layout, 0, 5)));
+}
+
+TEST(MapImageTest, ReliefIsLitFromTheNorthWest) {
+  // A ridge along y: its west flank faces the north-west sun, its east flank faces away.
+  Raster r = Raster::Unknown({0, 0, 40, 20}, 0.5);
+  for (int row = 0; row < 20; ++row) {
+    for (int col = 0; col < 40; ++col) r.values(row, col) = 4.0f - 0.4f * std::abs(col - 20);
+  }
+  PanelStyle style = Style("relief", PanelKind::kRelief);
+  style.units = "m";
+  PanelLayout layout;
+  const cv::Mat panel = RenderLayerPanel(r, style, &layout);
+  auto brightness = [&](int col) {
+    const cv::Vec3b v = AtCell(panel, layout, 10, col);
+    return v[0] + v[1] + v[2];
+  };
+  // Same height on both flanks, so the same base colour: only the light differs.
+  EXPECT_GT(brightness(15), brightness(25) + 60);
+  // Higher is paler on the ramp at equal light (two points on the west flank).
+  EXPECT_GT(brightness(18), brightness(5));
+}
+
 TEST(MapImageTest, RoughnessPanelShowsTheCellColoursAtTheirBlocks) {
   const Raster raster = ThreeRegions();
   PanelLayout layout;
