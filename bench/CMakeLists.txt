@@ -20,6 +20,7 @@ configure_file(common/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/rover/b
 
 add_library(rover_bench_lib
   cli/map_command.cc
+  cli/scene_command.cc
   common/output_dir.cc
   io/point_cloud.cc
   io/raster_io.cc
@@ -32,6 +33,7 @@ target_link_libraries(rover_bench_lib
   PUBLIC rover::core rover_scenarios nlohmann_json::nlohmann_json
          opencv::core  # pictures are cv::Mat
   PRIVATE opencv::imgcodecs opencv::imgproc TIFF::TIFF)
+target_link_libraries(rover_bench_lib PUBLIC rover_sim)  # scene (MuJoCo)
 
 add_executable(rover-bench cli/main.cc)
 target_link_libraries(rover-bench PRIVATE rover_bench_lib CLI11::CLI11)

@@ -193,7 +193,8 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
     << "\" group=\"0\" material=\"ground\"/>\n";
   for (const Rock& rock : terrain.rocks()) {
     const double a = 0.5 * rock.length, b = 0.5 * rock.width;
-    const std::string quat = Num(std::cos(0.5 * rock.yaw)) + " 0 0 " + Num(std::sin(0.5 * rock.yaw));
+    const std::string quat =
+        Num(std::cos(0.5 * rock.yaw)) + " 0 0 " + Num(std::sin(0.5 * rock.yaw));
     const double top = rock.base_z + rock.height;
     if (rock.shape == RockShape::kEllipsoid) {
       // The half-ellipsoid dome of Terrain: centred at the ground, its lower half buried.

@@ -1,12 +1,15 @@
 // rover-bench: the command line of the bench (INTERFACE.md). Exit codes: 0 done, 1 regression
 // found (check), 2 bad input, 3 internal failure.
 #include <CLI/CLI.hpp>
+#include <cstdint>
 #include <exception>
 #include <iostream>
 #include <string>
 #include <unistd.h>
 
 #include "bench/cli/map_command.h"
+#include "bench/cli/scene_command.h"
+#include "bench/cli/terrain_command.h"
 #include "bench/common/input_error.h"
 #include "rover/bench/version.h"
 
@@ -63,6 +66,37 @@ int main(int argc, char** argv) {
   map_cmd->add_option("--out", map.out, "output directory")->required();
   map_cmd->add_flag("--quiet", map.quiet, "print nothing on success");
 
+  rover::bench::SceneOptions scene;
+  std::vector<std::string> scene_sets;
+  uint64_t scene_seed = 0;
+  CLI::App* scene_cmd = app.add_subcommand(
+      "scene", "The MuJoCo world of a scenario as files: scene.xml (MJCF), its heightfield, "
+               "scene.json; opens in mujoco-simulate");
+  scene_cmd->add_option("scenario", scene.scenario, "scenario file (YAML)")->required();
+  scene_cmd->add_option("--set", scene_sets,
+                        "KEY=VALUE: override any scenario key by its dotted path, e.g. "
+                        "--set terrain.size=[20,20]");
+  auto* scene_seed_opt =
+      scene_cmd->add_option("--seed", scene_seed, "overrides the scenario's seed");
+  scene_cmd->add_option("--hfield-resolution", scene.hfield_resolution,
+                        "physics heightfield vertex spacing, m (default: terrain.resolution)");
+  scene_cmd->add_option("--out", scene.out, "output directory")->required();
+  scene_cmd->add_flag("--quiet", scene.quiet, "print nothing on success");
+
+  rover::bench::TerrainOptions terrain;
+  std::vector<std::string> terrain_sets;
+  uint64_t terrain_seed = 0;
+  CLI::App* terrain_cmd = app.add_subcommand(
+      "terrain", "A scenario's terrain before any run: terrain.png (shaded relief, features "
+                 "labelled), truth.png / truth.tif (ground truth per map cell), terrain.json");
+  terrain_cmd->add_option("scenario", terrain.scenario, "scenario file (YAML)")->required();
+  terrain_cmd->add_option("--set", terrain_sets,
+                          "KEY=VALUE: override any scenario key by its dotted path");
+  auto* terrain_seed_opt =
+      terrain_cmd->add_option("--seed", terrain_seed, "overrides the scenario's seed");
+  terrain_cmd->add_option("--out", terrain.out, "output directory")->required();
+  terrain_cmd->add_flag("--quiet", terrain.quiet, "print nothing on success");
+
   try {
     try {
       app.parse(argc, argv);
@@ -80,6 +114,18 @@ int main(int argc, char** argv) {
       for (const std::string& s : map_sets) map.sets.push_back(SplitSetting(s));
       map.command_line = command_line;
       return rover::bench::RunMap(map);
+    }
+    if (terrain_cmd->parsed()) {
+      for (const std::string& s : terrain_sets) terrain.sets.push_back(SplitSetting(s));
+      if (terrain_seed_opt->count() > 0) terrain.seed = terrain_seed;
+      terrain.command_line = command_line;
+      return rover::bench::RunTerrain(terrain);
+    }
+    if (scene_cmd->parsed()) {
+      for (const std::string& s : scene_sets) scene.sets.push_back(SplitSetting(s));
+      if (scene_seed_opt->count() > 0) scene.seed = scene_seed;
+      scene.command_line = command_line;
+      return rover::bench::RunScene(scene);
     }
   } catch (const rover::bench::InputError& e) {
     std::cerr << "rover-bench: " << e.what() << "\n";

@@ -305,8 +305,10 @@ TEST_F(SceneTest, RoverSettlesOnTheGroundAtTheStartPose) {
   for (int c = 0; c < data_->ncon; ++c) {
     const mjContact& con = data_->contact[c];
     for (int w = 0; w < kNumWheels; ++w) {
-      const int wheel = mj_name2id(m, mjOBJ_GEOM, (std::string("wheel_") + kWheelSuffixes[w]).c_str());
-      if ((con.geom1 == wheel && con.geom2 == ground) || (con.geom2 == wheel && con.geom1 == ground)) {
+      const std::string name = std::string("wheel_") + kWheelSuffixes[w];
+      const int wheel = mj_name2id(m, mjOBJ_GEOM, name.c_str());
+      if ((con.geom1 == wheel && con.geom2 == ground) ||
+          (con.geom2 == wheel && con.geom1 == ground)) {
         touching[w] = true;
       }
     }

@@ -1,0 +1,100 @@
+#include "bench/cli/scene_command.h"
+
+#include <fstream>
+#include <numbers>
+#include <iostream>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "bench/common/input_error.h"
+#include "bench/common/output_dir.h"
+#include "rover/bench/version.h"
+#include "scenarios/scenario.h"
+#include "sim/mujoco_model.h"
+#include "sim/scene.h"
+#include "sim/terrain.h"
+
+namespace rover::bench {
+namespace {
+
+void WriteBytes(const std::filesystem::path& path, const std::string& bytes) {
+  std::ofstream f(path, std::ios::binary);
+  f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  f.close();
+  if (!f) throw std::runtime_error("cannot write " + path.string());
+}
+
+}  // namespace
+
+int RunScene(const SceneOptions& o) {
+  if (o.out.empty()) throw InputError("scene: --out DIR is required");
+  const scenarios::Scenario s = scenarios::LoadScenario(o.scenario, o.sets, o.seed);
+  if (o.hfield_resolution < 0) {
+    throw InputError("--hfield-resolution: expected a spacing in m (> 0, or 0 for the "
+                     "terrain's), found " + std::to_string(o.hfield_resolution));
+  }
+  std::optional<sim::Terrain> made;
+  try {
+    made.emplace(s.terrain);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(o.scenario.string() + ": terrain: " + e.what());
+  }
+  const sim::Terrain& terrain = *made;
+  sim::SceneParams params;
+  params.name = s.name;
+  params.start_x = s.rover.start_x;
+  params.start_y = s.rover.start_y;
+  params.start_yaw = s.rover.start_yaw;
+  params.hfield_resolution = o.hfield_resolution;
+  params.hfield_file = "terrain.bin";
+  sim::SceneFiles files;
+  try {
+    files = sim::BuildScene(terrain, params);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(e.what());  // a --hfield-resolution that does not divide the terrain
+  }
+  // It must compile before anything is written.
+  const sim::ModelPtr model =
+      sim::LoadModelFromString(files.xml, {{files.hfield_name, files.hfield_bytes}});
+
+  nlohmann::json j;
+  j["scenario"] = s.name;
+  j["seed"] = s.seed;
+  j["files"] = {{"scene.xml", "MJCF: the terrain, its rocks and the rover at its start pose"},
+                {files.hfield_name,
+                 "heightfield: MuJoCo's custom binary format (int32 nrow, int32 ncol, float32 "
+                 "heights, row 0 at -y), heights above z_min"}};
+  j["terrain"] = {{"size", {s.terrain.size_x, s.terrain.size_y}},
+                  {"resolution", s.terrain.resolution},
+                  {"hfield_resolution", files.hfield_resolution},
+                  {"hfield_rows", files.nrow},
+                  {"hfield_cols", files.ncol},
+                  {"z_min", files.z_min},
+                  {"z_max", files.z_max},
+                  {"rocks", files.num_rocks}};
+  const double yaw_deg = s.rover.start_yaw * 180.0 / std::numbers::pi;
+  j["rover"] = {{"start", {s.rover.start_x, s.rover.start_y, yaw_deg}},
+                {"start_z", files.start_z}};
+  j["model"] = {{"nbody", model->nbody},
+                {"ngeom", model->ngeom},
+                {"timestep", model->opt.timestep}};
+  j["scenario_expanded"] = scenarios::ExpandedJson(s);
+  j["version"] = ROVER_BENCH_VERSION;
+  j["command"] = o.command_line;
+
+  StagedOutput out(o.out);
+  WriteBytes(out.Path("scene.xml"), files.xml);
+  WriteBytes(out.Path(files.hfield_name), files.hfield_bytes);
+  WriteBytes(out.Path("scene.json"), j.dump(2) + "\n");
+  out.Commit();
+  if (!o.quiet) {
+    std::cout << "scene: " << s.name << ": " << files.ncol << " x " << files.nrow
+              << " heightfield at " << files.hfield_resolution << " m, " << files.num_rocks
+              << " rocks; wrote " << out.files().size() << " files to " << o.out.string()
+              << "\n";
+  }
+  return 0;
+}
+
+}  // namespace rover::bench
