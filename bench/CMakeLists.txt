@@ -44,6 +44,9 @@ target_link_libraries(example_dem PRIVATE rover_bench_lib rover_terrain opencv::
 find_package(benchmark REQUIRED)
 add_executable(rover_micro_bench micro/core_bench.cc)
 target_link_libraries(rover_micro_bench PRIVATE rover::core benchmark::benchmark)
+add_executable(rover_ray_bench micro/ray_bench.cc)  # the LiDAR's ray caster vs mj_ray
+target_link_libraries(rover_ray_bench PRIVATE rover_sim benchmark::benchmark)
+rover_warnings(rover_ray_bench)
 
 rover_warnings(example_dem)
 rover_warnings(rover-bench)

@@ -16,6 +16,7 @@ set_target_properties(mujoco::mujoco PROPERTIES IMPORTED_LOCATION ${MUJOCO_LIBRA
 find_package(Threads REQUIRED)
 add_library(rover_sim
   mujoco_model.cc
+  ray_caster.cc
   rover.cc
   scene.cc
 )

@@ -1,0 +1,162 @@
+// Micro-benchmark of the LiDAR's ray caster (sim/ray_caster.h) against MuJoCo's mj_ray, on
+// the same Marscape-sized scene and the same rays in one run: an 80 m field at 0.05 m
+// (1601 x 1601 samples) from sim::Terrain with rolling hills, a hill, a crater and a rock
+// field, and one HDL-32E revolution (32 lasers from -30.67 to +10.67 deg, 2170 azimuths, 70 m)
+// from the rover's LiDAR site (about 2 m above the ground; the rover, in geom groups 2 and 3,
+// is not seen). The scene is sim/scene.h's, as the simulator builds it.
+// Run: build/bin/rover_ray_bench. Counters: rays_per_s; BM_MjRay also casts its rays with the
+// caster and reports caster_speedup (mj_ray time / caster time, one thread) and mismatches.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sim/mujoco_model.h"
+#include "sim/ray_caster.h"
+#include "sim/scene.h"
+#include "sim/terrain.h"
+
+namespace rover::sim {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr int kLasers = 32;
+constexpr int kFirings = 2170;  // per revolution: 69,440 rays
+constexpr double kRange = 70.0;
+
+struct Bench {
+  Scene scene;  // sim/scene.h: the ground, the rocks and the rover (geom groups 2 and 3)
+  DataPtr d;
+  SceneCasterParams params;  // the rover's groups off, as its LiDAR will cast
+  std::unique_ptr<SceneCaster> caster;
+  double sensor[3] = {0, 0, 0};  // the rover's `lidar` site
+  double sensor_height_m = 0;    // above the ground straight below
+  std::vector<double> dirs;      // one revolution, firing order (azimuth-major)
+};
+
+const Bench& World() {
+  static const Bench* bench = [] {
+    auto* b = new Bench;
+    TerrainSpec spec;
+    spec.size_x = spec.size_y = 80;
+    spec.resolution = 0.05;
+    spec.hills = true;
+    Feature hill;
+    hill.type = FeatureType::kHill, hill.name = "summit";
+    hill.center_x = 20, hill.center_y = -15, hill.radius = 9, hill.height = 2.5;
+    Feature crater;
+    crater.type = FeatureType::kCrater, crater.name = "crater";
+    crater.center_x = 22, crater.center_y = 13, crater.radius = 7, crater.depth = 1.5;
+    crater.rim_height = 0.5;
+    Feature field;
+    field.type = FeatureType::kRockField, field.name = "rocks";
+    field.center_x = 0, field.center_y = 10, field.radius = 12, field.k = 0.08;
+    field.min_diameter = 0.1, field.max_diameter = 0.8;
+    spec.features = {hill, crater, field};
+    SceneParams params;
+    params.start_x = -5;
+    b->scene = LoadScene(Terrain(spec), params);
+    const mjModel* m = b->scene.model.get();
+    b->d = MakeData(m);
+    mj_forward(m, b->d.get());
+    b->params.geomgroup = {1, 1, 0, 0, 1, 1};
+    b->caster = std::make_unique<SceneCaster>(m, b->d.get(), b->params);
+    const int site = mj_name2id(m, mjOBJ_SITE, "lidar");
+    if (site < 0) throw std::runtime_error("the rover has no 'lidar' site");
+    std::copy(b->d->site_xpos + 3 * site, b->d->site_xpos + 3 * site + 3, b->sensor);
+    const double down[3] = {0, 0, -1};
+    b->sensor_height_m = b->caster->Cast(b->sensor, down, 100, nullptr);
+    for (int f = 0; f < kFirings; ++f) {
+      const double az = 2.0 * std::numbers::pi * f / kFirings;
+      for (int l = 0; l < kLasers; ++l) {
+        const double el = (-30.67 + l * 4.0 / 3.0) * kDeg;
+        b->dirs.insert(b->dirs.end(),
+                       {std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)});
+      }
+    }
+    return b;
+  }();
+  return *bench;
+}
+
+// One revolution per iteration through SceneCaster::CastBatch on state.range(0) threads.
+void BM_SceneCaster(benchmark::State& state) {
+  const Bench& b = World();
+  const size_t n = b.dirs.size() / 3;
+  std::vector<double> range(n);
+  std::vector<int> id(n);
+  for (auto _ : state) {
+    b.caster->CastBatch(std::span<const double>(b.sensor, 3), b.dirs, kRange, range, id,
+                        static_cast<int>(state.range(0)));
+    benchmark::DoNotOptimize(range.data());
+  }
+  const auto hits = std::count_if(range.begin(), range.end(), [](double r) { return r >= 0; });
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
+  state.counters["rays_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * n), benchmark::Counter::kIsRate);
+  state.counters["hits"] = static_cast<double>(hits);
+  state.counters["rays_per_rev"] = static_cast<double>(n);
+  state.counters["rocks"] = b.scene.files.num_rocks;
+  state.counters["sensor_height_m"] = b.sensor_height_m;
+}
+BENCHMARK(BM_SceneCaster)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// mj_ray on every 320th ray of the revolution (217 rays: it needs ~10 ms a ray here), and the
+// caster on the same rays, one thread each.
+void BM_MjRay(benchmark::State& state) {
+  const Bench& b = World();
+  const size_t n = b.dirs.size() / 3;
+  std::vector<size_t> picks;
+  for (size_t i = 0; i < n; i += 320) picks.push_back(i);
+  std::vector<double> want(picks.size()), got(picks.size());
+  std::vector<int> want_id(picks.size()), got_id(picks.size());
+  double mj_seconds = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (size_t k = 0; k < picks.size(); ++k) {
+      const double r = mj_ray(b.scene.model.get(), b.d.get(), b.sensor, &b.dirs[3 * picks[k]],
+                              b.params.geomgroup.data(), 1, -1, &want_id[k]);
+      want[k] = r <= kRange ? r : -1;
+      if (want[k] < 0) want_id[k] = -1;
+    }
+    mj_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  // The caster on the same rays, repeated for a measurable time.
+  int repeats = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  double caster_seconds = 0;
+  while (caster_seconds < 0.2) {
+    for (size_t k = 0; k < picks.size(); ++k) {
+      got[k] = b.caster->Cast(b.sensor, &b.dirs[3 * picks[k]], kRange, &got_id[k]);
+    }
+    ++repeats;
+    caster_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  int mismatches = 0;
+  for (size_t k = 0; k < picks.size(); ++k) {
+    const bool same = (want[k] < 0) == (got[k] < 0) &&
+                      (want[k] < 0 || std::abs(want[k] - got[k]) <= 1e-6) &&
+                      want_id[k] == got_id[k];
+    mismatches += !same;
+  }
+  const double mj_rate = static_cast<double>(state.iterations() * picks.size()) / mj_seconds;
+  const double caster_rate = static_cast<double>(repeats * picks.size()) / caster_seconds;
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * picks.size()));
+  state.counters["rays_per_s"] = mj_rate;
+  state.counters["caster_rays_per_s"] = caster_rate;
+  state.counters["caster_speedup"] = caster_rate / mj_rate;
+  state.counters["mismatches"] = mismatches;
+  state.counters["rays"] = static_cast<double>(picks.size());
+}
+BENCHMARK(BM_MjRay)->Iterations(1)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace rover::sim
+
+BENCHMARK_MAIN();
