@@ -21,7 +21,13 @@ add_library(rover_sim
   scene.cc
 )
 target_link_libraries(rover_sim PUBLIC rover_terrain mujoco::mujoco Threads::Threads)
-# scene.cc inlines models/rover.xml into every scene it builds.
-set_source_files_properties(scene.cc PROPERTIES COMPILE_DEFINITIONS
-                            ROVER_MODELS_DIR="${CMAKE_SOURCE_DIR}/models")
+# scene.cc inlines models/rover.xml into every scene it builds: the file's text is compiled in
+# (re-read whenever it changes), so rover-bench needs no source tree at run time.
+set_property(DIRECTORY APPEND PROPERTY
+             CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/models/rover.xml)
+file(READ ${CMAKE_SOURCE_DIR}/models/rover.xml ROVER_XML_TEXT)
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/sim/rover_xml.inc
+     CONTENT "R\"rover_xml(@ROVER_XML_TEXT@)rover_xml\"\n" @ONLY)
+set_source_files_properties(scene.cc PROPERTIES
+                            INCLUDE_DIRECTORIES ${CMAKE_CURRENT_BINARY_DIR}/generated)
 rover_warnings(rover_sim)

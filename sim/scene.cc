@@ -94,8 +94,11 @@ WheelGeometry ReadWheels(const std::string& rover_xml) {
 
 }  // namespace
 
-std::filesystem::path DefaultRoverModelPath() {
-  return std::filesystem::path(ROVER_MODELS_DIR) / "rover.xml";
+const std::string& BuiltInRoverModel() {
+  static const std::string text =
+#include "sim/rover_xml.inc"
+      ;
+  return text;
 }
 
 SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
@@ -155,7 +158,8 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
 
   // The rover: on the highest ground under any wheel (sampled over each wheel's square of
   // side 2 radius), wheel bottoms drop_m above it.
-  const std::string rover_xml = ReadText(p.rover_model);
+  const std::string rover_xml =
+      p.rover_model.empty() ? BuiltInRoverModel() : ReadText(p.rover_model);
   const WheelGeometry wheels = ReadWheels(rover_xml);
   const double cy = std::cos(p.start_yaw), sy = std::sin(p.start_yaw);
   double ground = -std::numeric_limits<double>::infinity();

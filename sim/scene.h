@@ -32,8 +32,8 @@
 
 namespace rover::sim {
 
-// The rover model shipped with the sources (models/rover.xml), by absolute path.
-std::filesystem::path DefaultRoverModelPath();
+// The text of models/rover.xml as it was when this library was built.
+const std::string& BuiltInRoverModel();
 
 struct SceneParams {
   std::string name = "scene";  // the MJCF model name
@@ -48,8 +48,9 @@ struct SceneParams {
   double hfield_resolution = 0;
   double base_m = 1.0;                      // depth of the heightfield solid below its lowest point
   std::string hfield_file = "terrain.bin";  // the file name the MJCF refers to
-  // The rover's MJCF; inlined into the scene (so scene.xml needs no other model file).
-  std::filesystem::path rover_model = DefaultRoverModelPath();
+  // The rover's MJCF file, inlined into the scene (so scene.xml needs no other model file);
+  // empty = BuiltInRoverModel().
+  std::filesystem::path rover_model;
 };
 
 // What BuildScene makes: the MJCF and the heightfield file it names (relative), byte for byte

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <fstream>
+#include <sstream>
 #include <random>
 #include <string>
 #include <vector>
@@ -327,6 +329,20 @@ TEST(SceneBuildTest, SameInputGivesIdenticalFiles) {
   TerrainSpec other = SmallSpec();
   other.seed = 8;  // the hills' phases change
   EXPECT_NE(BuildScene(Terrain(other), SmallParams()).hfield_bytes, fa.hfield_bytes);
+}
+
+TEST(SceneBuildTest, BuiltInRoverModelIsModelsRoverXml) {
+  std::ifstream in(std::string(ROVER_SOURCE_DIR) + "/models/rover.xml", std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  EXPECT_EQ(BuiltInRoverModel(), text.str());
+  // The same scene from the file as from the built-in text.
+  SceneParams from_file = SmallParams();
+  from_file.rover_model = std::string(ROVER_SOURCE_DIR) + "/models/rover.xml";
+  const Terrain t(SmallSpec());
+  EXPECT_EQ(BuildScene(t, from_file).xml, BuildScene(t, SmallParams()).xml);
+  from_file.rover_model = "/nonexistent/rover.xml";
+  EXPECT_THROW(BuildScene(t, from_file), std::runtime_error);
 }
 
 TEST(SceneBuildTest, CoarserPhysicsHeightfield) {
