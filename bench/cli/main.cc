@@ -9,6 +9,7 @@
 
 #include "bench/cli/map_command.h"
 #include "bench/cli/scene_command.h"
+#include "bench/cli/terrain_command.h"
 #include "bench/common/input_error.h"
 #include "rover/bench/version.h"
 
@@ -82,6 +83,20 @@ int main(int argc, char** argv) {
   scene_cmd->add_option("--out", scene.out, "output directory")->required();
   scene_cmd->add_flag("--quiet", scene.quiet, "print nothing on success");
 
+  rover::bench::TerrainOptions terrain;
+  std::vector<std::string> terrain_sets;
+  uint64_t terrain_seed = 0;
+  CLI::App* terrain_cmd = app.add_subcommand(
+      "terrain", "A scenario's terrain before any run: terrain.png (shaded relief, features "
+                 "labelled), truth.png / truth.tif (ground truth per map cell), terrain.json");
+  terrain_cmd->add_option("scenario", terrain.scenario, "scenario file (YAML)")->required();
+  terrain_cmd->add_option("--set", terrain_sets,
+                          "KEY=VALUE: override any scenario key by its dotted path");
+  auto* terrain_seed_opt =
+      terrain_cmd->add_option("--seed", terrain_seed, "overrides the scenario's seed");
+  terrain_cmd->add_option("--out", terrain.out, "output directory")->required();
+  terrain_cmd->add_flag("--quiet", terrain.quiet, "print nothing on success");
+
   try {
     try {
       app.parse(argc, argv);
@@ -99,6 +114,12 @@ int main(int argc, char** argv) {
       for (const std::string& s : map_sets) map.sets.push_back(SplitSetting(s));
       map.command_line = command_line;
       return rover::bench::RunMap(map);
+    }
+    if (terrain_cmd->parsed()) {
+      for (const std::string& s : terrain_sets) terrain.sets.push_back(SplitSetting(s));
+      if (terrain_seed_opt->count() > 0) terrain.seed = terrain_seed;
+      terrain.command_line = command_line;
+      return rover::bench::RunTerrain(terrain);
     }
     if (scene_cmd->parsed()) {
       for (const std::string& s : scene_sets) scene.sets.push_back(SplitSetting(s));
