@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdint>
 #include <exception>
+#include <filesystem>
 #include <iostream>
 #include <string>
 #include <unistd.h>
@@ -22,6 +23,28 @@ std::pair<std::string, std::string> SplitSetting(const std::string& s) {
     throw rover::bench::InputError("--set " + s + ": expected KEY=VALUE, e.g. map.K=2");
   }
   return {s.substr(0, eq), s.substr(eq + 1)};
+}
+
+// The arguments every scenario subcommand shares: the file, --set overrides and --seed.
+struct ScenarioArgs {
+  std::vector<std::string> sets;
+  uint64_t seed = 0;
+  CLI::Option* seed_option = nullptr;
+};
+
+void AddScenarioOptions(CLI::App* cmd, std::filesystem::path* scenario, ScenarioArgs* args) {
+  cmd->add_option("scenario", *scenario, "scenario file (YAML)")->required();
+  cmd->add_option("--set", args->sets,
+                  "KEY=VALUE: override any scenario key by its dotted path, e.g. "
+                  "--set terrain.size=[20,20]");
+  args->seed_option = cmd->add_option("--seed", args->seed, "overrides the scenario's seed");
+}
+
+// Moves the parsed --set and --seed into a subcommand's options.
+template <typename Options>
+void TakeScenarioArgs(const ScenarioArgs& args, Options* options) {
+  for (const std::string& s : args.sets) options->sets.push_back(SplitSetting(s));
+  if (args.seed_option->count() > 0) options->seed = args.seed;
 }
 
 }  // namespace
@@ -67,33 +90,22 @@ int main(int argc, char** argv) {
   map_cmd->add_flag("--quiet", map.quiet, "print nothing on success");
 
   rover::bench::SceneOptions scene;
-  std::vector<std::string> scene_sets;
-  uint64_t scene_seed = 0;
+  ScenarioArgs scene_args;
   CLI::App* scene_cmd = app.add_subcommand(
       "scene", "The MuJoCo world of a scenario as files: scene.xml (MJCF), its heightfield, "
                "scene.json; opens in mujoco-simulate");
-  scene_cmd->add_option("scenario", scene.scenario, "scenario file (YAML)")->required();
-  scene_cmd->add_option("--set", scene_sets,
-                        "KEY=VALUE: override any scenario key by its dotted path, e.g. "
-                        "--set terrain.size=[20,20]");
-  auto* scene_seed_opt =
-      scene_cmd->add_option("--seed", scene_seed, "overrides the scenario's seed");
+  AddScenarioOptions(scene_cmd, &scene.scenario, &scene_args);
   scene_cmd->add_option("--hfield-resolution", scene.hfield_resolution,
                         "physics heightfield vertex spacing, m (default: terrain.resolution)");
   scene_cmd->add_option("--out", scene.out, "output directory")->required();
   scene_cmd->add_flag("--quiet", scene.quiet, "print nothing on success");
 
   rover::bench::TerrainOptions terrain;
-  std::vector<std::string> terrain_sets;
-  uint64_t terrain_seed = 0;
+  ScenarioArgs terrain_args;
   CLI::App* terrain_cmd = app.add_subcommand(
       "terrain", "A scenario's terrain before any run: terrain.png (shaded relief, features "
                  "labelled), truth.png / truth.tif (ground truth per map cell), terrain.json");
-  terrain_cmd->add_option("scenario", terrain.scenario, "scenario file (YAML)")->required();
-  terrain_cmd->add_option("--set", terrain_sets,
-                          "KEY=VALUE: override any scenario key by its dotted path");
-  auto* terrain_seed_opt =
-      terrain_cmd->add_option("--seed", terrain_seed, "overrides the scenario's seed");
+  AddScenarioOptions(terrain_cmd, &terrain.scenario, &terrain_args);
   terrain_cmd->add_option("--out", terrain.out, "output directory")->required();
   terrain_cmd->add_flag("--quiet", terrain.quiet, "print nothing on success");
 
@@ -116,14 +128,12 @@ int main(int argc, char** argv) {
       return rover::bench::RunMap(map);
     }
     if (terrain_cmd->parsed()) {
-      for (const std::string& s : terrain_sets) terrain.sets.push_back(SplitSetting(s));
-      if (terrain_seed_opt->count() > 0) terrain.seed = terrain_seed;
+      TakeScenarioArgs(terrain_args, &terrain);
       terrain.command_line = command_line;
       return rover::bench::RunTerrain(terrain);
     }
     if (scene_cmd->parsed()) {
-      for (const std::string& s : scene_sets) scene.sets.push_back(SplitSetting(s));
-      if (scene_seed_opt->count() > 0) scene.seed = scene_seed;
+      TakeScenarioArgs(scene_args, &scene);
       scene.command_line = command_line;
       return rover::bench::RunScene(scene);
     }
