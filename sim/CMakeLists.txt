@@ -15,6 +15,7 @@ set_target_properties(mujoco::mujoco PROPERTIES IMPORTED_LOCATION ${MUJOCO_LIBRA
                       INTERFACE_INCLUDE_DIRECTORIES ${MUJOCO_INCLUDE_DIR})
 find_package(Threads REQUIRED)
 add_library(rover_sim
+  lidar.cc
   mujoco_model.cc
   ray_caster.cc
   rover.cc

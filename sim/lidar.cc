@@ -1,0 +1,107 @@
+#include "sim/lidar.h"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include "rover/core/param_check.h"
+
+namespace rover::sim {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// A standard normal draw that depends only on (seed, firing, ring): the same scan whatever the
+// step size or thread count. SplitMix64 then Box-Muller.
+double Gaussian(uint64_t seed, int64_t firing, int ring) {
+  auto mix = [](uint64_t z) {
+    z += 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  };
+  const uint64_t a = mix(seed ^ mix(static_cast<uint64_t>(firing) * 64 + ring));
+  const uint64_t b = mix(a);
+  const double u1 = (static_cast<double>(a >> 11) + 0.5) * 0x1.0p-53;
+  const double u2 = static_cast<double>(b >> 11) * 0x1.0p-53;
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
+}
+
+}  // namespace
+
+// INTERFACE.md gives -30.67 to +10.67 degrees "in equal steps of 4/3 degree", which do not
+// meet (31 x 4/3 = 41.33, the span is 41.34): the end points are kept, in 31 equal steps of
+// 1.33355 degrees (the datasheet's "1.33").
+double Hdl32eElevation(int ring) {
+  return (-30.67 + ring * (41.34 / 31.0)) * kPi / 180.0;
+}
+
+void LidarParams::Validate() const {
+  const char* s = "LidarParams";
+  CheckRangeOpen(s, "rate_hz", rate_hz, 0.0, 100.0, "Hz");
+  CheckRange(s, "firings_per_revolution", firings_per_revolution, 1, 100000, "");
+  CheckRangeOpen(s, "max_range", max_range, 0.0, 1e4, "m");
+  CheckRange(s, "range_noise", range_noise, 0.0, 10.0, "m");
+  CheckRange(s, "threads", threads, 1, 256, "");
+}
+
+Lidar::Lidar(const LidarParams& params) : params_(params) {
+  params_.Validate();
+  firing_period_ = 1.0 / (params_.rate_hz * params_.firings_per_revolution);
+}
+
+void Lidar::Fire(const SceneCaster& caster, double t0, double t1,
+                 const Eigen::Isometry3d& pose0, const Eigen::Isometry3d& pose1,
+                 std::vector<LidarPoint>* out) {
+  if (!(t1 > t0)) return;
+  const auto first = static_cast<int64_t>(std::ceil(t0 / firing_period_));
+  const auto last = static_cast<int64_t>(std::ceil(t1 / firing_period_));  // exclusive
+  if (last <= first) return;
+  const Eigen::Quaterniond q0(pose0.rotation()), q1(pose1.rotation());
+  const size_t n = static_cast<size_t>(last - first) * kHdl32eLasers;
+  origins_.resize(3 * n);
+  dirs_.resize(3 * n);
+  ranges_.resize(n);
+  times_.resize(n);
+  size_t k = 0;
+  for (int64_t f = first; f < last; ++f) {
+    for (int ring = 0; ring < kHdl32eLasers; ++ring, ++k) {
+      const double t = static_cast<double>(f) * firing_period_ + ring * laser_period();
+      const double s = (t - t0) / (t1 - t0);
+      const Eigen::Vector3d origin =
+          (1.0 - s) * pose0.translation() + s * pose1.translation();
+      const Eigen::Quaterniond q = q0.slerp(s, q1);
+      const double az = 2.0 * kPi * params_.rate_hz * t;
+      const double el = Hdl32eElevation(ring);
+      const Eigen::Vector3d dir =
+          q * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
+                              std::sin(el));
+      for (int a = 0; a < 3; ++a) {
+        origins_[3 * k + a] = origin[a];
+        dirs_[3 * k + a] = dir[a];
+      }
+      times_[k] = t;
+    }
+  }
+  caster.CastBatch(origins_, dirs_, params_.max_range, ranges_, {}, params_.threads);
+  rays_cast_ += static_cast<int64_t>(n);
+  for (k = 0; k < n; ++k) {
+    if (ranges_[k] < 0) continue;
+    const int64_t firing = first + static_cast<int64_t>(k / kHdl32eLasers);
+    const int ring = static_cast<int>(k % kHdl32eLasers);
+    double r = ranges_[k];
+    if (params_.range_noise > 0) r += params_.range_noise * Gaussian(params_.seed, firing, ring);
+    LidarPoint p;
+    p.x = origins_[3 * k] + r * dirs_[3 * k];
+    p.y = origins_[3 * k + 1] + r * dirs_[3 * k + 1];
+    p.z = origins_[3 * k + 2] + r * dirs_[3 * k + 2];
+    p.t = times_[k];
+    p.range = static_cast<float>(r);
+    p.ring = static_cast<uint16_t>(ring);
+    out->push_back(p);
+    ++hits_;
+  }
+}
+
+}  // namespace rover::sim
