@@ -20,6 +20,7 @@ configure_file(common/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/rover/b
 
 add_library(rover_bench_lib
   cli/map_command.cc
+  cli/scan_command.cc
   cli/scene_command.cc
   cli/terrain_command.cc
   common/output_dir.cc

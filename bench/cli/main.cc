@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "bench/cli/map_command.h"
+#include "bench/cli/scan_command.h"
 #include "bench/cli/scene_command.h"
 #include "bench/cli/terrain_command.h"
 #include "bench/common/input_error.h"
@@ -109,6 +110,17 @@ int main(int argc, char** argv) {
   terrain_cmd->add_option("--out", terrain.out, "output directory")->required();
   terrain_cmd->add_flag("--quiet", terrain.quiet, "print nothing on success");
 
+  rover::bench::ScanOptions scan;
+  ScenarioArgs scan_args;
+  CLI::App* scan_cmd = app.add_subcommand(
+      "scan", "The rover settles at its start pose, then its HDL-32E scans: scan.pcd "
+              "(x y z intensity ring t) and scan.json");
+  AddScenarioOptions(scan_cmd, &scan.scenario, &scan_args);
+  scan_cmd->add_option("--revolutions", scan.revolutions, "revolutions to scan (default 1)");
+  scan_cmd->add_option("--frame", scan.frame, "world (default) or sensor");
+  scan_cmd->add_option("--out", scan.out, "output directory")->required();
+  scan_cmd->add_flag("--quiet", scan.quiet, "print nothing on success");
+
   try {
     try {
       app.parse(argc, argv);
@@ -131,6 +143,11 @@ int main(int argc, char** argv) {
       TakeScenarioArgs(terrain_args, &terrain);
       terrain.command_line = command_line;
       return rover::bench::RunTerrain(terrain);
+    }
+    if (scan_cmd->parsed()) {
+      TakeScenarioArgs(scan_args, &scan);
+      scan.command_line = command_line;
+      return rover::bench::RunScan(scan);
     }
     if (scene_cmd->parsed()) {
       TakeScenarioArgs(scene_args, &scene);
