@@ -442,17 +442,14 @@ PtaUpdateStats PtaMap::Update() {
   for (Grid::Chunk* c : dirty_chunks_) {
     c->data.dirty.ForEach([&](int o) { Summarize(c->data, o); });
     grid_.Spread(*c, c->data.dirty, 1, &ChunkData::eval_mark, &ChunkData::queued_eval, queue);
-    c->data.dirty.Clear();
-    c->data.queued_dirty = false;
+    Grid::Release(*c, &ChunkData::dirty, &ChunkData::queued_dirty);
   }
   dirty_chunks_.clear();
-  for (Grid::Chunk* c : queue) {
-    const Grid::Neighborhood nb = grid_.NeighborhoodOf(*c);
-    c->data.eval_mark.ForEach([&](int o) { c->data.score[o] = EvaluateCell(nb, o); });
-    stats.cells_evaluated += c->data.eval_mark.Count();
-    c->data.eval_mark.Clear();
-    c->data.queued_eval = false;
-  }
+  stats.cells_evaluated =
+      grid_.VisitMarked(queue, &ChunkData::eval_mark, [&](const Grid::Neighborhood& nb, int o) {
+        nb.at(0, 0)->data.score[o] = EvaluateCell(nb, o);
+      });
+  for (Grid::Chunk* c : queue) Grid::Release(*c, &ChunkData::eval_mark, &ChunkData::queued_eval);
   return stats;
 }
 

@@ -278,29 +278,24 @@ RoughnessUpdateStats RoughnessMap::Update() {
   for (Grid::Chunk* c : dirty_chunks_) {
     grid_.Spread(*c, c->data.dirty, params_.K, &ChunkData::score_mark,
                  &ChunkData::queued_score, score_queue);
-    c->data.dirty.Clear();
-    c->data.queued_dirty = false;
+    Grid::Release(*c, &ChunkData::dirty, &ChunkData::queued_dirty);
   }
   dirty_chunks_.clear();
-  std::vector<Grid::Chunk*> smooth_queue;
-  for (Grid::Chunk* c : score_queue) {
-    const Grid::Neighborhood nb = grid_.NeighborhoodOf(*c);
-    c->data.score_mark.ForEach([&](int o) { ScoreCell(nb, o); });
-    stats.cells_scored += c->data.score_mark.Count();
-  }
+  stats.cells_scored = grid_.VisitMarked(
+      score_queue, &ChunkData::score_mark,
+      [&](const Grid::Neighborhood& nb, int o) { ScoreCell(nb, o); });
   // 3. s and r depend on s_center within K: smooth the rescored cells' K-neighbourhoods.
+  std::vector<Grid::Chunk*> smooth_queue;
   for (Grid::Chunk* c : score_queue) {
     grid_.Spread(*c, c->data.score_mark, params_.K, &ChunkData::smooth_mark,
                  &ChunkData::queued_smooth, smooth_queue);
-    c->data.score_mark.Clear();
-    c->data.queued_score = false;
+    Grid::Release(*c, &ChunkData::score_mark, &ChunkData::queued_score);
   }
+  stats.cells_smoothed = grid_.VisitMarked(
+      smooth_queue, &ChunkData::smooth_mark,
+      [&](const Grid::Neighborhood& nb, int o) { SmoothCell(nb, o); });
   for (Grid::Chunk* c : smooth_queue) {
-    const Grid::Neighborhood nb = grid_.NeighborhoodOf(*c);
-    c->data.smooth_mark.ForEach([&](int o) { SmoothCell(nb, o); });
-    stats.cells_smoothed += c->data.smooth_mark.Count();
-    c->data.smooth_mark.Clear();
-    c->data.queued_smooth = false;
+    Grid::Release(*c, &ChunkData::smooth_mark, &ChunkData::queued_smooth);
   }
   return stats;
 }

@@ -167,6 +167,25 @@ class ChunkedGrid {
     }
   }
 
+  // Clears `mark` of `chunk` and unqueues it: the end of its part in one update stage.
+  static void Release(Chunk& chunk, ChunkMask Data::*mark, bool Data::*queued) {
+    (chunk.data.*mark).Clear();
+    chunk.data.*queued = false;
+  }
+
+  // Calls f(neighborhood, offset) for every cell set in `mark` of each chunk of `queue`, and
+  // returns how many there were: one stage of an update over the cells it marked.
+  template <typename F>
+  int64_t VisitMarked(const std::vector<Chunk*>& queue, ChunkMask Data::*mark, F&& f) const {
+    int64_t n = 0;
+    for (Chunk* c : queue) {
+      const Neighborhood nb = NeighborhoodOf(*c);
+      (c->data.*mark).ForEach([&](int o) { f(nb, o); });
+      n += (c->data.*mark).Count();
+    }
+    return n;
+  }
+
   // Copies `from` into `mark` in every chunk and queues every chunk: a full recompute.
   void MarkAll(ChunkMask Data::*from, ChunkMask Data::*mark, bool Data::*queued,
                std::vector<Chunk*>& queue) const {
