@@ -748,7 +748,7 @@ Scenario Build(Node& root, const std::string& source) {
   s.version = kFormatVersion;
 
   const MapView m(doc, {"version", "name", "description", "seed", "terrain", "rover", "mission",
-                        "lidar", "map", "pta", "controller"});
+                        "lidar", "localization", "map", "pta", "controller"});
   const std::string stem = fs::path(source).stem().string();
   s.name = String(m.Get("name"), kNameRule, stem);
   if (!ValidName(s.name)) {
@@ -826,6 +826,18 @@ Scenario Build(Node& root, const std::string& source) {
     s.lidar.rate_hz = Number(l.Get("rate_hz"), R(5, 20, false, false, "Hz"), 10.0);
     s.lidar.max_range = Number(l.Get("max_range"), Positive(200, "m"), 70.0);
     s.lidar.range_noise = Number(l.Get("range_noise"), NonNegative(1, "m"), 0.02);
+  }
+
+  {
+    const MapView l(m.Get("localization"),
+                    {"position_drift", "heading_drift", "position_noise", "attitude_noise"});
+    LocalizationConfig& c = s.localization;
+    c.position_drift = Number(l.Get("position_drift"), NonNegative(0.5, "m per m"), 0.0);
+    c.heading_drift =
+        RadiansFromDegrees(Number(l.Get("heading_drift"), NonNegative(5, "deg per m"), 0.0));
+    c.position_noise = Number(l.Get("position_noise"), NonNegative(1, "m"), 0.0);
+    c.attitude_noise =
+        RadiansFromDegrees(Number(l.Get("attitude_noise"), NonNegative(10, "deg"), 0.0));
   }
 
   // The maps judge terrain against the rover's own limits unless told otherwise.
@@ -976,6 +988,10 @@ ordered_json Expanded(const Scenario& s) {
                 {"rate_hz", s.lidar.rate_hz},
                 {"max_range", s.lidar.max_range},
                 {"range_noise", s.lidar.range_noise}};
+  j["localization"] = {{"position_drift", s.localization.position_drift},
+                       {"heading_drift", DegreesFromRadians(s.localization.heading_drift)},
+                       {"position_noise", s.localization.position_noise},
+                       {"attitude_noise", DegreesFromRadians(s.localization.attitude_noise)}};
   j["map"] = Section(s.map, "map");
   j["pta"] = Section(s.pta, "pta");
   j["controller"] = Section(s.controller, "controller");
@@ -1076,7 +1092,12 @@ bool operator==(const Scenario& a, const Scenario& b) {
          ra.obstacle_height == rb.obstacle_height && ma.goal_radius == mb.goal_radius &&
          ma.timeout == mb.timeout && a.lidar.model == b.lidar.model &&
          a.lidar.rate_hz == b.lidar.rate_hz && a.lidar.max_range == b.lidar.max_range &&
-         a.lidar.range_noise == b.lidar.range_noise && SameParams(a.map, b.map) &&
+         a.lidar.range_noise == b.lidar.range_noise &&
+         a.localization.position_drift == b.localization.position_drift &&
+         a.localization.heading_drift == b.localization.heading_drift &&
+         a.localization.position_noise == b.localization.position_noise &&
+         a.localization.attitude_noise == b.localization.attitude_noise &&
+         SameParams(a.map, b.map) &&
          SameParams(a.pta, b.pta) && SameParams(a.controller, b.controller);
 }
 

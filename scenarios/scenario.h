@@ -87,6 +87,27 @@ struct LidarConfig {
   double range_noise = 0.02;  // m, standard deviation of the Gaussian range error
 };
 
+// The pose the maps are built from: the true pose plus these errors (what a real rover's
+// localization gets wrong), so that the paper's claim that surface normals are robust to pose
+// error can be measured. Every draw derives from the scenario seed. All zero: the true pose.
+struct LocalizationConfig {
+  // Odometry drift: the estimated position wanders away from the true one by this fraction of
+  // the distance travelled, in a direction drawn once per run (m per m, [0, 0.5]).
+  double position_drift = 0;
+  // Heading drift: the estimated yaw error grows by this much per metre travelled, with a sign
+  // drawn once per run (rad per m; degrees per m in files, [0, 5]).
+  double heading_drift = 0;
+  // Jitter: zero-mean Gaussian errors redrawn every LiDAR revolution and held during it, of the
+  // position (m, standard deviation per axis, [0, 1]) and of roll, pitch and yaw (rad; degrees
+  // in files, [0, 10]).
+  double position_noise = 0;
+  double attitude_noise = 0;
+
+  bool active() const {
+    return position_drift > 0 || heading_drift > 0 || position_noise > 0 || attitude_noise > 0;
+  }
+};
+
 struct Scenario {
   int version = kFormatVersion;
   std::string name;         // labels the results (run.json "scenario")
@@ -98,6 +119,7 @@ struct Scenario {
   RoverConfig rover;
   MissionConfig mission;
   LidarConfig lidar;
+  LocalizationConfig localization;
   RoughnessParams map;          // ALGORITHMS.md §1-6
   PtaParams pta;                // §7
   ControllerParams controller;  // §9

@@ -159,8 +159,8 @@ TEST(ScenarioFilesTest, FormatDocumentationExamplesLoad) {
 TEST(ScenarioErrorTest, UnknownKeysAtEveryDepth) {
   EXPECT_EQ(ErrorOf("version: 1\nnmae: x\nmission: {waypoints: [[1, 0]]}\n"),
             "t.yaml:2:1: nmae: expected one of version, name, description, seed, terrain, "
-            "rover, mission, lidar, map, pta, controller, found unknown key 'nmae' (did you "
-            "mean 'name'?)");
+            "rover, mission, lidar, localization, map, pta, controller, found unknown key "
+            "'nmae' (did you mean 'name'?)");
   EXPECT_EQ(ErrorOf(std::string(kMinimal) + "rover:\n  start: [0, 0, 0]\n  limts: {}\n"),
             "t.yaml:5:3: rover.limts: expected one of start, max_speed, limits, found unknown "
             "key 'limts' (did you mean 'limits'?)");
@@ -330,7 +330,8 @@ TEST(ScenarioErrorTest, BadSetKeysAndValues) {
             "'range_noise'?)");
   EXPECT_EQ(ErrorOf(kMinimal, {{"bogus", "1"}}),
             "--set bogus=1: bogus: expected one of version, name, description, seed, terrain, "
-            "rover, mission, lidar, map, pta, controller, found unknown key 'bogus'");
+            "rover, mission, lidar, localization, map, pta, controller, found unknown key "
+            "'bogus'");
   EXPECT_EQ(ErrorOf(kMinimal, {{"lidar.range_noise", "abc"}}),
             "--set lidar.range_noise=abc: lidar.range_noise: expected a number in [0, 1] (m), "
             "found 'abc'");
@@ -433,6 +434,12 @@ TEST(ScenarioDefaultsTest, OmittedKeysTakeTheDocumentedDefaults) {
   EXPECT_EQ(s.lidar.rate_hz, 10);
   EXPECT_EQ(s.lidar.max_range, 70);
   EXPECT_EQ(s.lidar.range_noise, 0.02);
+  // The true pose unless told otherwise.
+  EXPECT_FALSE(s.localization.active());
+  EXPECT_EQ(s.localization.position_drift, 0);
+  EXPECT_EQ(s.localization.heading_drift, 0);
+  EXPECT_EQ(s.localization.position_noise, 0);
+  EXPECT_EQ(s.localization.attitude_noise, 0);
   // map and pta: core's defaults (the paper's), with the limits taken from the rover.
   const RoughnessParams map;
   EXPECT_EQ(s.map.cell_size, map.cell_size);
@@ -460,6 +467,26 @@ TEST(ScenarioDefaultsTest, OmittedKeysTakeTheDocumentedDefaults) {
   EXPECT_GT(s.controller.a_brake, 0);
   EXPECT_GT(s.controller.a_accel, 0);
   EXPECT_GE(s.controller.margin, 0);
+}
+
+TEST(ScenarioLocalizationTest, ReadsDegreesAndChecksRanges) {
+  const Scenario s = ParseScenario(
+      std::string(kMinimal) + "localization: {position_drift: 0.01, heading_drift: 0.5,\n"
+                              "               position_noise: 0.05, attitude_noise: 2}\n",
+      "t.yaml");
+  EXPECT_TRUE(s.localization.active());
+  EXPECT_EQ(s.localization.position_drift, 0.01);
+  EXPECT_DOUBLE_EQ(s.localization.heading_drift, 0.5 * kDeg);
+  EXPECT_EQ(s.localization.position_noise, 0.05);
+  EXPECT_DOUBLE_EQ(s.localization.attitude_noise, 2 * kDeg);
+  EXPECT_EQ(ErrorOf(std::string(kMinimal) + "localization: {attitude_noise: 11}\n"),
+            "t.yaml:3:32: localization.attitude_noise: expected a number in [0, 10] (deg), "
+            "found 11");
+  EXPECT_EQ(ErrorOf(kMinimal, {{"localization.position_drift", "-0.1"}}),
+            "--set localization.position_drift=-0.1: localization.position_drift: expected a "
+            "number in [0, 0.5] (m per m), found -0.1");
+  EXPECT_THAT(ErrorOf(std::string(kMinimal) + "localization: {drift: 1}\n"),
+              HasSubstr("localization.drift"));
 }
 
 TEST(ScenarioDefaultsTest, DerivedDefaultsFollowTheKeysTheyDependOn) {
@@ -609,6 +636,8 @@ mission:
   goal_radius: 0.8
   timeout: 33.3
 lidar: {model: hdl32e, rate_hz: 7.3, max_range: 55.5, range_noise: 0.013}
+localization: {position_drift: 0.013, heading_drift: 0.37, position_noise: 0.021,
+               attitude_noise: 0.7}
 map: {cell_size: 0.15, K: 2, omega: 0.0007, eta: 3.3, alpha: 0.7, psi: 2.5,
       residual_scale: 2.5, singular_tolerance: 1e-8, forget_time_constant: 3.3}
 pta: {delta: 0.21, alpha: 0.07, sigma0: 0.011, b: 0.003, M: 7}
