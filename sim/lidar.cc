@@ -49,6 +49,7 @@ void LidarParams::Validate() const {
 Lidar::Lidar(const LidarParams& params) : params_(params) {
   params_.Validate();
   firing_period_ = 1.0 / (params_.rate_hz * params_.firings_per_revolution);
+  pool_ = std::make_unique<CastPool>(params_.threads);
 }
 
 void Lidar::Fire(const SceneCaster& caster, double t0, double t1,
@@ -84,7 +85,7 @@ void Lidar::Fire(const SceneCaster& caster, double t0, double t1,
       times_[k] = t;
     }
   }
-  caster.CastBatch(origins_, dirs_, params_.max_range, ranges_, {}, params_.threads);
+  caster.CastBatch(origins_, dirs_, params_.max_range, ranges_, {}, *pool_);
   rays_cast_ += static_cast<int64_t>(n);
   for (k = 0; k < n; ++k) {
     if (ranges_[k] < 0) continue;

@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "sim/ray_caster.h"
@@ -24,7 +25,7 @@ struct LidarParams {
   double max_range = 70.0;            // m
   double range_noise = 0.02;          // m, standard deviation of the Gaussian range error
   uint64_t seed = 7;                  // noise draws derive from it and the firing index
-  int threads = 2;                    // casting threads
+  int threads = 2;                    // casting threads (a CastPool kept by the Lidar)
 
   // Throws std::invalid_argument naming the value.
   void Validate() const;
@@ -63,6 +64,7 @@ class Lidar {
   std::vector<mjtNum> origins_, dirs_;  // scratch of one Fire
   std::vector<double> ranges_;
   std::vector<double> times_;
+  std::unique_ptr<CastPool> pool_;  // params_.threads persistent casting threads
   int64_t rays_cast_ = 0, hits_ = 0;
 };
 

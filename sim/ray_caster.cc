@@ -828,9 +828,10 @@ double SceneCaster::Cast(const mjtNum origin[3], const mjtNum unit_dir[3], doubl
   return best;
 }
 
-void SceneCaster::CastBatch(std::span<const mjtNum> origins, std::span<const mjtNum> unit_dirs,
-                            double max_range_m, std::span<double> range_m, std::span<int> geom_id,
-                            int num_threads) const {
+namespace {
+
+void CheckBatch(std::span<const mjtNum> origins, std::span<const mjtNum> unit_dirs,
+                std::span<double> range_m, std::span<int> geom_id, int num_threads) {
   const size_t n = unit_dirs.size() / 3;
   if (unit_dirs.size() % 3 != 0 || (origins.size() != 3 && origins.size() != 3 * n) ||
       range_m.size() != n || (!geom_id.empty() && geom_id.size() != n) || num_threads < 1) {
@@ -841,6 +842,15 @@ void SceneCaster::CastBatch(std::span<const mjtNum> origins, std::span<const mjt
         " threads; expected 3n directions, 3 or 3n origins, n " +
         "ranges, 0 or n ids and at least 1 thread");
   }
+}
+
+}  // namespace
+
+void SceneCaster::CastBatch(std::span<const mjtNum> origins, std::span<const mjtNum> unit_dirs,
+                            double max_range_m, std::span<double> range_m, std::span<int> geom_id,
+                            int num_threads) const {
+  CheckBatch(origins, unit_dirs, range_m, geom_id, num_threads);
+  const size_t n = unit_dirs.size() / 3;
   const bool shared_origin = origins.size() == 3 && n != 1;
   // Threads take chunks of rays in turn, so that a slow stretch (rays grazing a hillside) does
   // not keep one thread busy while the others wait.
@@ -864,6 +874,99 @@ void SceneCaster::CastBatch(std::span<const mjtNum> origins, std::span<const mjt
   for (size_t t = 1; t < threads; ++t) pool.emplace_back(work);
   work();
   for (std::thread& t : pool) t.join();
+}
+
+void SceneCaster::CastBatch(std::span<const mjtNum> origins, std::span<const mjtNum> unit_dirs,
+                            double max_range_m, std::span<double> range_m, std::span<int> geom_id,
+                            CastPool& pool) const {
+  CheckBatch(origins, unit_dirs, range_m, geom_id, 1);
+  const size_t n = unit_dirs.size() / 3;
+  const bool shared_origin = origins.size() == 3 && n != 1;
+  pool.Run(n, kPoolChunk, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      const mjtNum* o = shared_origin ? origins.data() : origins.data() + 3 * i;
+      range_m[i] =
+          Cast(o, unit_dirs.data() + 3 * i, max_range_m, geom_id.empty() ? nullptr : &geom_id[i]);
+    }
+  });
+}
+
+//---------------------------------- CastPool -----------------------------------------------------
+
+CastPool::CastPool(int num_threads) {
+  if (num_threads < 1 || num_threads > 256) {
+    throw std::invalid_argument("CastPool: num_threads = " + std::to_string(num_threads) +
+                                "; expected 1 to 256 (the calling thread counts)");
+  }
+  workers_.reserve(static_cast<size_t>(num_threads - 1));
+  for (int t = 1; t < num_threads; ++t) workers_.emplace_back([this] { WorkerLoop(); });
+}
+
+CastPool::~CastPool() {
+  {
+    const std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+  }
+  start_cv_.notify_all();
+  for (std::thread& t : workers_) t.join();
+}
+
+void CastPool::Run(size_t n, size_t chunk, const std::function<void(size_t, size_t)>& task) {
+  if (n == 0) return;
+  chunk = std::max<size_t>(1, chunk);
+  if (workers_.empty() || n <= chunk) {  // no one to share with: no hand-over at all
+    for (size_t begin = 0; begin < n; begin += chunk) task(begin, std::min(n, begin + chunk));
+    return;
+  }
+  const std::lock_guard<std::mutex> turn(run_mu_);
+  {
+    const std::lock_guard<std::mutex> lock(mu_);
+    task_ = &task;
+    n_ = n;
+    chunk_ = chunk;
+    next_.store(0, std::memory_order_relaxed);
+    error_ = nullptr;
+    pending_ = workers_.size();
+    ++generation_;
+  }
+  start_cv_.notify_all();
+  TakeChunks();
+  std::exception_ptr error;
+  {
+    std::unique_lock<std::mutex> lock(mu_);
+    done_cv_.wait(lock, [this] { return pending_ == 0; });
+    task_ = nullptr;
+    error = std::exchange(error_, nullptr);
+  }
+  if (error) std::rethrow_exception(error);
+}
+
+void CastPool::TakeChunks() {
+  // task_, n_ and chunk_ were written under mu_ before this batch's generation was published.
+  for (size_t begin = next_.fetch_add(chunk_); begin < n_; begin = next_.fetch_add(chunk_)) {
+    try {
+      (*task_)(begin, std::min(n_, begin + chunk_));
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(mu_);
+      if (!error_) error_ = std::current_exception();
+      next_.store(n_);  // the others stop at their next chunk
+    }
+  }
+}
+
+void CastPool::WorkerLoop() {
+  uint64_t seen = 0;
+  for (;;) {
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      start_cv_.wait(lock, [&] { return stop_ || generation_ != seen; });
+      if (stop_) return;
+      seen = generation_;
+    }
+    TakeChunks();
+    const std::lock_guard<std::mutex> lock(mu_);
+    if (--pending_ == 0) done_cv_.notify_one();
+  }
 }
 
 }  // namespace rover::sim

@@ -38,7 +38,15 @@
 #include <mujoco/mujoco.h>
 
 #include <array>
+#include <atomic>
+#include <condition_variable>
+#include <cstddef>
+#include <cstdint>
+#include <exception>
+#include <functional>
+#include <mutex>
 #include <span>
+#include <thread>
 #include <vector>
 
 namespace rover::sim {
@@ -98,6 +106,49 @@ class HeightfieldCaster {
   std::vector<Level> levels_;
 };
 
+// Persistent worker threads for SceneCaster::CastBatch: the closed loop casts one physics step's
+// firings (about 1,400 rays in 2 ms) at a time, far too few to pay for starting threads on every
+// call. The workers sleep on a condition variable between batches and are joined by the
+// destructor.
+//
+// Run splits [0, n) into chunks that the threads (the calling one included) take in turn. Which
+// thread takes which chunk varies from run to run, so the task must write each item's result
+// from that item alone (as CastBatch does: every ray is cast on its own, with no shared
+// scratch); the results are then the same, bit for bit, for any thread count.
+class CastPool {
+ public:
+  // `num_threads` in [1, 256] counts the calling thread: num_threads - 1 workers are started.
+  // Throws std::invalid_argument naming the value.
+  explicit CastPool(int num_threads);
+  ~CastPool();
+  CastPool(const CastPool&) = delete;
+  CastPool& operator=(const CastPool&) = delete;
+
+  int num_threads() const { return static_cast<int>(workers_.size()) + 1; }
+
+  // Calls task(begin, end) for chunks [begin, end) of at most `chunk` items covering [0, n)
+  // once each, on all the threads, and returns when every chunk is done. The first exception a
+  // chunk throws is rethrown here once the others have stopped (chunks not started by then are
+  // skipped). Calls from different threads take turns; a task must not call Run on its own pool.
+  void Run(size_t n, size_t chunk, const std::function<void(size_t, size_t)>& task);
+
+ private:
+  void WorkerLoop();
+  void TakeChunks();  // runs chunks of the current batch until none is left
+
+  std::mutex run_mu_;  // one batch at a time
+  std::mutex mu_;      // guards the batch description below and the counters
+  std::condition_variable start_cv_, done_cv_;
+  uint64_t generation_ = 0;  // bumped for every batch the workers must join
+  size_t pending_ = 0;       // workers still busy with the current batch
+  bool stop_ = false;
+  const std::function<void(size_t, size_t)>* task_ = nullptr;
+  size_t n_ = 0, chunk_ = 1;
+  std::atomic<size_t> next_{0};  // the first item no thread has taken yet
+  std::exception_ptr error_;
+  std::vector<std::thread> workers_;
+};
+
 // Which geoms a ray sees: mj_ray's exclusions, with the same meaning.
 struct SceneCasterParams {
   // Geom groups the rays see (mjvOption::geomgroup). As in MuJoCo 2.2.2's mj_ray, planes and
@@ -130,11 +181,18 @@ class SceneCaster {
   // Casts n = unit_dirs.size() / 3 rays over `num_threads` threads (the calling thread is one):
   // origins holds one origin for all rays (3 values) or one per ray (3 n); range_m gets n
   // distances (-1 = miss); geom_id is empty or gets n ids. Threads take chunks of 1024 rays in
-  // turn; they are started per call (tens of microseconds), so batch a whole physics step's
-  // firings or more. Throws std::invalid_argument on mismatched sizes.
+  // turn; they are started per call (tens of microseconds): for repeated batches use the
+  // overload with a CastPool. Throws std::invalid_argument on mismatched sizes.
   void CastBatch(std::span<const mjtNum> origins, std::span<const mjtNum> unit_dirs,
                  double max_range_m, std::span<double> range_m, std::span<int> geom_id,
                  int num_threads) const;
+  // The same on the persistent threads of `pool`, in chunks of kPoolChunk rays (small enough to
+  // balance one physics step's 1,400 rays over two threads). Whatever the pool's size, the
+  // results are bit-identical to Cast's, ray by ray.
+  void CastBatch(std::span<const mjtNum> origins, std::span<const mjtNum> unit_dirs,
+                 double max_range_m, std::span<double> range_m, std::span<int> geom_id,
+                 CastPool& pool) const;
+  static constexpr size_t kPoolChunk = 64;
 
   // Takes the geoms' poses from `d` again (moving bodies that are not excluded) and rebuilds
   // the grid. Not thread-safe against concurrent Cast calls.

@@ -6,6 +6,8 @@
 // is not seen). The scene is sim/scene.h's, as the simulator builds it.
 // Run: build/bin/rover_ray_bench. Counters: rays_per_s; BM_MjRay also casts its rays with the
 // caster and reports caster_speedup (mj_ray time / caster time, one thread) and mismatches.
+// BM_StepBatch casts one physics step's rays per call, as the closed loop does: threads started
+// per call (pooled = 0) against the persistent CastPool (pooled = 1).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -13,6 +15,8 @@
 #include <cmath>
 #include <memory>
 #include <numbers>
+#include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -85,15 +89,24 @@ const Bench& World() {
   return *bench;
 }
 
-// One revolution per iteration through SceneCaster::CastBatch on state.range(0) threads.
+// One revolution per iteration through SceneCaster::CastBatch on state.range(0) threads,
+// started per call (pooled = 0) or persistent in a CastPool (pooled = 1).
 void BM_SceneCaster(benchmark::State& state) {
   const Bench& b = World();
   const size_t n = b.dirs.size() / 3;
+  const int threads = static_cast<int>(state.range(0));
+  const bool pooled = state.range(1) != 0;
+  std::optional<CastPool> pool;
+  if (pooled) pool.emplace(threads);
   std::vector<double> range(n);
   std::vector<int> id(n);
   for (auto _ : state) {
-    b.caster->CastBatch(std::span<const double>(b.sensor, 3), b.dirs, kRange, range, id,
-                        static_cast<int>(state.range(0)));
+    if (pooled) {
+      b.caster->CastBatch(std::span<const double>(b.sensor, 3), b.dirs, kRange, range, id, *pool);
+    } else {
+      b.caster->CastBatch(std::span<const double>(b.sensor, 3), b.dirs, kRange, range, id,
+                          threads);
+    }
     benchmark::DoNotOptimize(range.data());
   }
   const auto hits = std::count_if(range.begin(), range.end(), [](double r) { return r >= 0; });
@@ -105,7 +118,52 @@ void BM_SceneCaster(benchmark::State& state) {
   state.counters["rocks"] = b.scene.files.num_rocks;
   state.counters["sensor_height_m"] = b.sensor_height_m;
 }
-BENCHMARK(BM_SceneCaster)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SceneCaster)
+    ->ArgsProduct({{1, 2}, {0, 1}})
+    ->ArgNames({"threads", "pooled"})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+// What Lidar::Fire casts in the closed loop: one 2 ms physics step's firings at a time (the
+// HDL-32E fires 1,388.8 rays per 2 ms; 1,400 here), consecutive slices of the revolution, on
+// state.range(0) threads started per call (pooled = 0, CastBatch's thread-count overload) or
+// persistent (pooled = 1, a CastPool, as Lidar keeps one). realtime_factor = rays_per_s over
+// the HDL-32E's 694,400 rays/s.
+void BM_StepBatch(benchmark::State& state) {
+  const Bench& b = World();
+  const size_t n = b.dirs.size() / 3;
+  constexpr size_t kStepRays = 1400;
+  const int threads = static_cast<int>(state.range(0));
+  const bool pooled = state.range(1) != 0;
+  std::optional<CastPool> pool;
+  if (pooled) pool.emplace(threads);
+  std::vector<double> range(kStepRays);
+  size_t begin = 0;
+  int64_t rays = 0;
+  for (auto _ : state) {
+    const size_t m = std::min(kStepRays, n - begin);
+    const auto dirs = std::span<const double>(b.dirs).subspan(3 * begin, 3 * m);
+    const auto out = std::span<double>(range).first(m);
+    if (pooled) {
+      b.caster->CastBatch(std::span<const double>(b.sensor, 3), dirs, kRange, out, {}, *pool);
+    } else {
+      b.caster->CastBatch(std::span<const double>(b.sensor, 3), dirs, kRange, out, {}, threads);
+    }
+    benchmark::DoNotOptimize(range.data());
+    rays += static_cast<int64_t>(m);
+    begin = (begin + m) % n;
+  }
+  state.SetItemsProcessed(rays);
+  state.counters["rays_per_s"] =
+      benchmark::Counter(static_cast<double>(rays), benchmark::Counter::kIsRate);
+  state.counters["realtime_factor"] = benchmark::Counter(
+      static_cast<double>(rays) / (10.0 * kFirings * kLasers), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_StepBatch)
+    ->ArgsProduct({{1, 2}, {0, 1}})
+    ->ArgNames({"threads", "pooled"})
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
 
 // mj_ray on every 320th ray of the revolution (217 rays: it needs ~10 ms a ray here), and the
 // caster on the same rays, one thread each.

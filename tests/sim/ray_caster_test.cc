@@ -4,11 +4,16 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <numbers>
 #include <random>
+#include <span>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -555,6 +560,87 @@ TEST(RayCasterTest, BatchOverThreadsEqualsOneByOne) {
   EXPECT_EQ(shared[7], caster.Cast(sensor, rays[7].d, 50, nullptr));
   EXPECT_THROW(caster.CastBatch(origins, dirs, 50, std::span<double>(one.data(), 5), {}, 1),
                std::invalid_argument);
+}
+
+TEST(RayCasterTest, PoolGivesTheSameRaysForAnyThreadCountOverManySmallBatches) {
+  // The closed loop's pattern: many small batches (one physics step's firings, ~1,400 rays)
+  // through the same persistent threads. Sizes around the chunk size and the thread count.
+  Scene s = MakeScene({});
+  SceneCasterParams params;
+  params.geomgroup[3] = 0;
+  const SceneCaster caster(s.m.get(), s.d.get(), params);
+  const std::vector<Ray> rays = MakeRays(s, 12000, 21);
+  std::vector<double> origins, dirs;
+  for (const Ray& r : rays) {
+    origins.insert(origins.end(), r.o, r.o + 3);
+    dirs.insert(dirs.end(), r.d, r.d + 3);
+  }
+  std::vector<double> want(rays.size());
+  std::vector<int> want_id(rays.size());
+  for (size_t i = 0; i < rays.size(); ++i) {
+    want[i] = caster.Cast(rays[i].o, rays[i].d, 50, &want_id[i]);
+  }
+  CastPool one(1), two(2), three(3);
+  EXPECT_EQ(two.num_threads(), 2);
+  std::mt19937_64 rng(5);
+  std::uniform_int_distribution<size_t> batch_size(0, 1500);
+  size_t begin = 0;
+  int batches = 0;
+  for (int pass = 0; pass < 3; ++pass, begin = 0) {
+    while (begin < rays.size()) {
+      const size_t n = std::min(rays.size() - begin, batches % 7 == 0 ? size_t{1} + batches % 3
+                                                                       : batch_size(rng));
+      for (CastPool* pool : {&one, &two, &three}) {
+        std::vector<double> got(n, -2);
+        std::vector<int> id(n, -2);
+        caster.CastBatch(std::span<const double>(origins).subspan(3 * begin, 3 * n),
+                         std::span<const double>(dirs).subspan(3 * begin, 3 * n), 50, got, id,
+                         *pool);
+        for (size_t k = 0; k < n; ++k) {
+          // Bit for bit: the same double, not just within a tolerance.
+          ASSERT_EQ(std::memcmp(&got[k], &want[begin + k], sizeof(double)), 0)
+              << "ray " << begin + k << " on " << pool->num_threads() << " threads";
+          ASSERT_EQ(id[k], want_id[begin + k]);
+        }
+      }
+      begin += n;
+      ++batches;
+    }
+  }
+  EXPECT_GT(batches, 40);
+  EXPECT_THROW(caster.CastBatch(origins, dirs, 50, std::span<double>(want.data(), 5), {}, two),
+               std::invalid_argument);
+}
+
+TEST(RayCasterTest, PoolRunsEveryItemOnceAndPassesExceptionsOn) {
+  CastPool pool(2);
+  std::vector<std::atomic<int>> count(10007);
+  std::atomic<int> seen_other_thread{0};
+  const std::thread::id caller = std::this_thread::get_id();
+  for (int round = 0; round < 50; ++round) {
+    pool.Run(count.size(), 13, [&](size_t b, size_t e) {
+      ASSERT_LE(e - b, 13u);
+      for (size_t i = b; i < e; ++i) ++count[i];
+      if (std::this_thread::get_id() != caller) seen_other_thread = 1;
+      // The first chunks slow enough that the worker is awake before they are all taken.
+      if (b < 5 * 13) std::this_thread::sleep_for(std::chrono::microseconds(100));
+    });
+  }
+  for (size_t i = 0; i < count.size(); ++i) ASSERT_EQ(count[i].load(), 50) << i;
+  EXPECT_EQ(seen_other_thread.load(), 1);
+  // An exception thrown on either thread reaches the caller; the pool keeps working.
+  for (int round = 0; round < 20; ++round) {
+    const size_t bad = static_cast<size_t>(round * 37 % 500);
+    EXPECT_THROW(pool.Run(500, 4,
+                          [&](size_t b, size_t e) {
+                            if (bad >= b && bad < e) throw std::runtime_error("bad ray");
+                          }),
+                 std::runtime_error);
+  }
+  std::atomic<size_t> total{0};
+  pool.Run(1000, 10, [&](size_t b, size_t e) { total += e - b; });
+  EXPECT_EQ(total.load(), 1000u);
+  EXPECT_THROW(CastPool(0), std::invalid_argument);
 }
 
 TEST(RayCasterTest, BadInputIsRejectedWithTheValue) {
