@@ -1,9 +1,11 @@
-# core/: the roughness map and the PTA baseline. Depends on Eigen only, so that it can be lifted
+# core/: the roughness map, the PTA baseline and the navigation core (speed map, planner,
+# controller). Depends on Eigen only, so that it can be lifted
 # into another stack (a ROS node, a rover) with find_package(RoverCore).
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 add_library(rover_core
   src/chunked_grid.cc
+  src/navigation.cc
   src/roughness.cc
   src/pta.cc
 )

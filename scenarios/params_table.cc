@@ -10,28 +10,6 @@
 #include "rover/core/param_check.h"
 #include "scenarios/input_error.h"
 
-namespace rover {
-
-void ControllerParams::Validate() const {
-  const char* s = "ControllerParams";
-  CheckRangeOpen(s, "kappa", kappa, 0.0, 100.0, "");
-  CheckRangeOpen(s, "v_max", v_max, 0.0, 10.0, "m/s");
-  CheckRangeOpen(s, "v_min", v_min, 0.0, 10.0, "m/s");
-  if (!(v_min < v_max)) {
-    std::ostringstream m;
-    m << s << ".v_min = " << v_min << " m/s is out of range: expected v_min < v_max = " << v_max
-      << " m/s";
-    throw std::invalid_argument(m.str());
-  }
-  CheckRangeOpen(s, "r_stop", r_stop, 0.0, 1.0, "");
-  CheckRangeOpen(s, "a_brake", a_brake, 0.0, 20.0, "m/s^2");
-  CheckRangeOpen(s, "a_accel", a_accel, 0.0, 20.0, "m/s^2");
-  CheckRange(s, "margin", margin, 0.0, 100.0, "m");
-  CheckRange(s, "footprint_quantile", footprint_quantile, 0.0, 1.0, "");
-}
-
-}  // namespace rover
-
 namespace rover::scenarios {
 namespace {
 
@@ -129,6 +107,20 @@ const std::vector<Field<ControllerParams>>& ControllerFields() {
                         "added to the stopping distance v^2 / (2 a_brake)"}),
       Real(&P::footprint_quantile, {"footprint_quantile", false, "", 0, 1, false, false,
                                     "quantile of the speed map over a wheel's footprint"}),
+      Real(&P::replan_period, {"replan_period", false, "s", 0, 0.5, true, false,
+                               "period of the planner in the loop (>= 2 Hz)"}),
+      Real(&P::lookahead_min, {"lookahead_min", false, "m", 0, 100, true, false,
+                               "pure-pursuit lookahead at rest"}),
+      Real(&P::lookahead_gain, {"lookahead_gain", false, "s", 0, 100, false, false,
+                                "pure-pursuit lookahead growth with speed"}),
+      Real(&P::clearance, {"clearance", false, "m", 0, 10, false, false,
+                           "planner clearance beyond the rover's half width"}),
+      Real(&P::unknown_speed, {"unknown_speed", false, "m/s", 0, 10, true, false,
+                               "the planner's speed on unknown cells"}),
+      Real(&P::block_horizon, {"block_horizon", false, "m", 0, 1e4, false, false,
+                               "blocked cells are impassable within stopping distance + it"}),
+      Real(&P::max_lateral_accel, {"max_lateral_accel", false, "m/s^2", 0, 100, true, false,
+                                   "speed limit in turns: v^2 curvature <= it"}),
   };
   return fields;
 }

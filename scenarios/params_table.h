@@ -1,6 +1,6 @@
 // The parameters of the algorithms by the names files and flags use: `map.<name>`
 // (RoughnessParams, ALGORITHMS.md §1-6), `pta.<name>` (PtaParams, §7) and `controller.<name>`
-// (ControllerParams, §9). Values in files are in the units INTERFACE.md gives (angles in
+// (ControllerParams, §9, in rover/core/navigation.h). Values in files are in the units INTERFACE.md gives (angles in
 // degrees); the structs hold radians. scenarios/ owns this table because it is the vocabulary of
 // scenario files; bench/ uses it for `rover-bench map --set`.
 #ifndef ROVER_SCENARIOS_PARAMS_TABLE_H_
@@ -11,32 +11,9 @@
 #include <string_view>
 #include <vector>
 
+#include "rover/core/navigation.h"
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
-
-namespace rover {
-
-// Parameters of ALGORITHMS.md §9, the speed controller that the map drives. Defined here until
-// the controller lands in core/; it is in namespace rover (like RoughnessParams) so that moving
-// it there changes no code that uses it.
-struct ControllerParams {
-  double kappa = 1.0;    // speed-map exponent: v(r) = v_min + (v_max - v_min) (1 - r)^kappa, > 0
-  double v_min = 0.2;    // m/s, speed on the roughest drivable cell and on unknown ground
-  double v_max = 3.0;    // m/s, speed on a smooth cell (K-Rex top speed); a scenario defaults it
-                         //   to rover.max_speed and requires v_min < v_max <= rover.max_speed
-  double r_stop = 0.9;   // roughness at and above which a cell is blocked (v = 0), in (0, 1]
-  double a_brake = 1.0;  // m/s^2, braking limit; stopping distance = v^2 / (2 a_brake) + margin
-  double a_accel = 0.5;  // m/s^2, acceleration limit (the rover starts slowly: §10)
-  double margin = 1.0;   // m, added to the stopping distance
-  // The speed of one wheel is this quantile of the speed map over the cells of its footprint
-  // (0 = the minimum, stop on any one cell; 0.5 = the median): the robust statistic of §10.
-  double footprint_quantile = 0.25;
-
-  // Throws std::invalid_argument naming the parameter, its value and the valid range.
-  void Validate() const;
-};
-
-}  // namespace rover
 
 namespace rover::scenarios {
 

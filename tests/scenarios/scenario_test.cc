@@ -204,8 +204,9 @@ TEST(ScenarioErrorTest, WrongTypes) {
             "t.yaml:3:10: map.K: expected an integer in [1, 16] (cells), found 1.5");
   EXPECT_EQ(ErrorOf(std::string(kMinimal) + "controller: 3\n"),
             "t.yaml:3:13: controller: expected a mapping with keys kappa, v_min, v_max, "
-            "r_stop, a_brake, a_accel, margin, footprint_quantile (the parameters of "
-            "controller), found 3");
+            "r_stop, a_brake, a_accel, margin, footprint_quantile, replan_period, "
+            "lookahead_min, lookahead_gain, clearance, unknown_speed, block_horizon, "
+            "max_lateral_accel (the parameters of controller), found 3");
   EXPECT_EQ(ErrorOf(std::string(kMinimal) + "mission:\n"),
             "t.yaml:3:1: mission: expected each key once, found a second 'mission' (the first "
             "is on line 2)");
@@ -642,7 +643,9 @@ map: {cell_size: 0.15, K: 2, omega: 0.0007, eta: 3.3, alpha: 0.7, psi: 2.5,
       residual_scale: 2.5, singular_tolerance: 1e-8, forget_time_constant: 3.3}
 pta: {delta: 0.21, alpha: 0.07, sigma0: 0.011, b: 0.003, M: 7}
 controller: {kappa: 1.7, v_min: 0.3, v_max: 2.1, r_stop: 0.85, a_brake: 1.3, a_accel: 0.7,
-             margin: 0.4, footprint_quantile: 0.1}
+             margin: 0.4, footprint_quantile: 0.1, replan_period: 0.25, lookahead_min: 1.3,
+             lookahead_gain: 0.35, clearance: 0.15, unknown_speed: 0.4, block_horizon: 3.5,
+             max_lateral_accel: 1.1}
 )";
 
 void ExpectRoundTrip(const Scenario& s) {
@@ -793,6 +796,23 @@ TEST(ParamsTableTest, ControllerDefaultsAreSectionNine) {
   EXPECT_EQ(ParamsToJson(p)["v_min"], 0.2);
   EXPECT_EQ(ParamsToJson(p)["v_max"], 3.0);
   EXPECT_EQ(ParamsToJson(p)["r_stop"], 0.9);
+}
+
+// The fields the navigation core added: set from a file and by --set, in the expanded scenario,
+// and read back identical; and checked.
+TEST(ParamsTableTest, NavigationFieldsRoundTrip) {
+  const Scenario s = ParseScenario(std::string(kMinimal) + "controller: {lookahead_min: 2.5}\n",
+                                   "t.yaml", {{"controller.clearance", "0.35"}});
+  EXPECT_EQ(s.controller.lookahead_min, 2.5);
+  EXPECT_EQ(s.controller.clearance, 0.35);
+  EXPECT_EQ(s.controller.replan_period, ControllerParams().replan_period);
+  const nlohmann::json j = ExpandedJson(s);
+  EXPECT_EQ(j["controller"]["lookahead_min"], 2.5);
+  EXPECT_EQ(j["controller"]["clearance"], 0.35);
+  ExpectRoundTrip(s);
+  EXPECT_EQ(ErrorOf(std::string(kMinimal) + "controller: {replan_period: 0.6}\n"),
+            "t.yaml:3:29: controller.replan_period: expected a number in (0, 0.5] (s), found "
+            "0.6");
 }
 
 TEST(ParamsTableTest, LegacyMapSetStillWorks) {

@@ -1,0 +1,226 @@
+// The navigation core that the maps drive (ALGORITHMS.md §9): the speed map, an A* planner over
+// it, the speed controller (braking envelope over the rover's swept footprint) and a pure-pursuit
+// path follower. The same Navigator serves every method; only the speed map differs.
+//
+//   rover::Navigator nav(params, footprint, waypoints, goal_radius);
+//   nav.MarkDrivenDisc(start, 3.5);                      // the LiDAR's blind zone at the start
+//   every map update (10 Hz):   nav.SetSpeedMap(rover::SpeedMapFromRoughness(r, params));
+//   every replan_period:        nav.Replan(pose, speed);
+//   every control step (20 Hz): nav.MarkDriven(pose); cmd = nav.Control(pose, speed, dt);
+//
+// Choices this file makes where §9 leaves room (each marked [resolved] below):
+//  * Unknown cells. For the speed, an unknown cell is blocked (v = 0) when it lies within the
+//    stopping distance D = v^2 / (2 a_brake) + margin of the rover along the path (v: the speed
+//    the rover can have by the next step), and v_min beyond it. For the planner it is
+//    impassable within D of the rover and costs 1 / unknown_speed s/m elsewhere. Cells the
+//    rover's footprint has covered (MarkDriven) and the start disc (MarkDrivenDisc) are known and
+//    drivable at v_max unless the map knows them (a map value always wins).
+//  * The start. The lowest laser (-30.67 deg from the 2 m mast) first sees the ground about
+//    3.4 m from the mast, so at a standing start every cell between the rover's nose and 3.4 m
+//    is unknown, and "blocked within the stopping distance" (D = margin = 1 m at rest) would
+//    freeze the rover. MarkDrivenDisc(start, 3.5) makes that blind disc driven ground: the rover
+//    stood there at the start and the scenario's start area is clear by construction. Beyond
+//    3.4 m the first scan sees the ground, so the rover can start. The acceleration limit
+//    a_accel (0.5 m/s^2) makes it start slowly, as §10 asks.
+//  * Far blocked cells. From a standing start most cells beyond about 5 m hold one scan line
+//    (coverage 0, r = 1 by Eq. 17: blocked) until the rover moves (§10). A planner that trusted
+//    them would find no path at the start. So a blocked cell is impassable (and inflated) only
+//    within D + block_horizon of the rover; farther, it counts as unknown (cost 1 /
+//    unknown_speed), which keeps the planner away from far rocks when the detour is short and
+//    lets it replan as the rover comes closer and the cell's estimate firms up. The speed
+//    controller always treats blocked cells as blocked.
+//  * Robust footprint (§10). A wheel's speed is the k-th smallest cell speed under its ground
+//    patch, k = floor(footprint_quantile * n) (0-based) of the n cells the patch overlaps: at
+//    most floor(q n) cells of a patch may be slower than the wheel's speed. With q = 0.25 a
+//    0.4 m x 0.3 m patch on 0.2 m cells (n >= 4) ignores one noisy cell; a rock covering most of
+//    the patch stops it. The chassis outline adds one hard rule: no known blocked cell under it.
+//  * Braking. The speed allowed at the rover because of a constraint w (m/s) at distance s
+//    along the path is sqrt(w^2 + 2 a_brake max(0, s - margin - step)), step = half a cell (the
+//    sampling step of the path): the rover reaches w with margin (and a sample) to spare. So it
+//    stops `margin` before its outline would touch a blocked cell, whatever a_brake is; a larger
+//    a_brake brakes later and harder, not closer. The window scanned for known cells is the
+//    stopping distance from v_max (fixed), which makes the command monotonic in the map.
+//  * Turning. The speed is also limited to sqrt(max_lateral_accel / kappa) where kappa is the
+//    path's mean curvature over the lookahead, with the same braking envelope.
+#ifndef ROVER_CORE_NAVIGATION_H_
+#define ROVER_CORE_NAVIGATION_H_
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <unordered_set>
+#include <vector>
+
+#include "rover/core/grid_index.h"
+#include "rover/core/raster.h"
+
+namespace rover {
+
+// Parameters of ALGORITHMS.md §9, the planner and the path follower. Files name them
+// `controller.<name>` (scenarios/params_table.cc, FORMAT.md).
+struct ControllerParams {
+  double kappa = 1.0;    // speed-map exponent: v(r) = v_min + (v_max - v_min) (1 - r)^kappa, > 0
+  double v_min = 0.2;    // m/s, speed on the roughest drivable cell and on unknown ground
+  double v_max = 3.0;    // m/s, speed on a smooth cell (K-Rex top speed); a scenario defaults it
+                         //   to rover.max_speed and requires v_min < v_max <= rover.max_speed
+  double r_stop = 0.9;   // roughness at and above which a cell is blocked (v = 0), in (0, 1]
+  double a_brake = 1.0;  // m/s^2, braking limit; stopping distance = v^2 / (2 a_brake) + margin
+  double a_accel = 0.5;  // m/s^2, acceleration limit (the rover starts slowly: §10)
+  double margin = 1.0;   // m, added to the stopping distance; the rover stops this far before
+                         //   its outline would touch a blocked cell
+  // The speed of one wheel is this quantile of the speed map over the cells of its footprint
+  // (0 = the minimum, stop on any one cell; 0.5 = the median): the robust statistic of §10.
+  double footprint_quantile = 0.25;
+  // Added in core/ with the controller:
+  double replan_period = 0.5;     // s, period of Navigator::Replan in the loop, (0, 0.5] (>= 2 Hz)
+  double lookahead_min = 1.0;     // m, pure-pursuit lookahead at rest, (0, 100]
+  double lookahead_gain = 0.4;    // s, lookahead grows by this times the speed, [0, 100]
+  double clearance = 0.2;         // m, lateral clearance beyond the rover's half width, [0, 10]
+  double unknown_speed = 0.2;     // m/s, the planner's speed on unknown cells, (0, 10]
+  double block_horizon = 2.0;     // m, blocked cells are impassable to the planner within the
+                                  //   stopping distance plus this of the rover, [0, 1e4]
+  double max_lateral_accel = 1.5; // m/s^2, speed limit in turns: v^2 kappa <= it, (0, 100]
+
+  // Throws std::invalid_argument naming the parameter, its value and the valid range.
+  void Validate() const;
+};
+
+struct Pose2 {
+  double x = 0, y = 0, yaw = 0;  // m, m, rad (from +x towards +y)
+};
+
+// Rover geometry the controller needs, chassis frame (x forward, y left), metres.
+struct RoverFootprint {
+  // Wheel contact centres (fl, fr, rl, rr); the defaults are sim::Rover's (wheelbase 1.2 m,
+  // track 1.4 m).
+  std::array<Eigen::Vector2d, 4> wheels = {Eigen::Vector2d(0.6, 0.7), Eigen::Vector2d(0.6, -0.7),
+                                           Eigen::Vector2d(-0.6, 0.7),
+                                           Eigen::Vector2d(-0.6, -0.7)};
+  double wheel_half_length = 0.2;         // half extent of one wheel's ground patch along x
+  double wheel_half_width = 0.15;         // ... and along y
+  double half_length = 1.1, half_width = 0.85;  // outline of chassis + wheels
+  double max_curvature = 1.0;             // 1/m
+  // Throws std::invalid_argument naming the field (sizes > 0, wheels inside the outline).
+  void Validate() const;
+};
+
+// §9 speed map of one cell, m/s: v(r) = v_min + (v_max - v_min)(1 - r)^kappa; 0 when r >= r_stop.
+// r is clamped to [0, 1] (roughness is in it by Eq. 23); NaN gives NaN (unknown).
+double SpeedFromRoughness(double r, const ControllerParams& p);
+// Rasters of cell speeds in m/s, same box/cell size as the input: 0 = blocked, NaN = unknown.
+Raster SpeedMapFromRoughness(const Raster& roughness, const ControllerParams& p);
+Raster SpeedMapFromPta(const Raster& pta_score, double obstacle_threshold,  // score > it: blocked
+                       const ControllerParams& p);                          // drivable: v_max
+
+// The k-th smallest of `values` with k = floor(q n) (0-based, clamped to n - 1): the robust
+// wheel statistic. `values` is reordered. Empty input gives NaN.
+double FootprintQuantile(std::vector<double>& values, double q);
+
+enum class PlanStatus { kOk, kNoPath, kGoalReached };
+const char* ToString(PlanStatus s);
+
+struct NavCommand {
+  double speed = 0;        // m/s, commanded (rate-limited)
+  double curvature = 0;    // 1/m, signed, > 0 turns left
+  double speed_limit = 0;  // m/s, what the map allows here before rate limiting (diagnostic)
+};
+
+// Counters for the perf block.
+struct NavStats {
+  int64_t plans = 0;           // Replan calls that ran a search
+  int64_t nodes_expanded = 0;  // A* nodes expanded, in total
+  int64_t control_steps = 0;   // Control calls
+};
+
+class Navigator {
+ public:
+  // waypoints in world metres, visited in order; a waypoint counts as reached within goal_radius.
+  // Throws std::invalid_argument for bad params, footprint, no waypoint or goal_radius <= 0.
+  Navigator(const ControllerParams& params, const RoverFootprint& footprint,
+            std::vector<Eigen::Vector2d> waypoints, double goal_radius);
+
+  // `blind` (the blind method): no map; the path is the straight segments from the pose at
+  // Replan through the remaining waypoints and the speed is v_max (acceleration-limited, and
+  // limited in turns by max_lateral_accel like every method).
+  void SetBlind(bool blind);
+  // The current speed map (cells outside it are unknown). Called after each map update (10 Hz).
+  // Its cell size is the planner's.
+  void SetSpeedMap(Raster speed);
+  // Cells that the rover's outline at `pose` overlaps count as known and drivable
+  // from now on (§9: the LiDAR cannot see the ground near its mast). Called every control step.
+  void MarkDriven(const Pose2& pose);
+  // Cells whose centres lie within `radius` of `center` count as driven (the start area).
+  void MarkDrivenDisc(const Eigen::Vector2d& center, double radius);
+
+  // Plans from `pose` to the current waypoint (advancing waypoints reached) over the speed map:
+  // A* over the map's cells, 8-connected, cost = time (length / speed), heuristic distance /
+  // max(v_max, unknown_speed) (admissible), blocked cells inflated by half_width + clearance
+  // (a disc), unknown at unknown_speed, to the goal cell or, when it is impassable, the
+  // cheapest passable cell within goal_radius of it; a goal beyond the planning grid (the map's
+  // box and the rover, padded) is reached from the grid's edge in a straight unknown line. Ties break on the cell index (deterministic). The cell path is then
+  // shortened by straight segments that cross no impassable cell and cost no more time.
+  // `speed` (m/s) sets the stopping distance for the unknown and blocked rules above.
+  PlanStatus Replan(const Pose2& pose, double speed);
+
+  // Every control step: pure-pursuit steering toward the point one lookahead (lookahead_min +
+  // lookahead_gain v) along the path, the lookahead shortened until the chord stays within
+  // clearance / 2 of the path (no corner cutting into inflated cells), curvature clamped to
+  // max_curvature; and the §9 speed (see the file comment), rate-limited by a_accel / a_brake
+  // over dt (from the previous command; at the first call, from measured_speed). With no path
+  // (kNoPath) or the goal reached it brakes to a stop at a_brake.
+  NavCommand Control(const Pose2& pose, double measured_speed, double dt);
+
+  const std::vector<Eigen::Vector2d>& path() const { return path_; }  // world metres
+  int current_waypoint() const { return current_; }
+  bool goal_reached() const { return goal_reached_; }
+  PlanStatus last_plan_status() const { return status_; }
+  const NavStats& stats() const { return stats_; }
+  const ControllerParams& params() const { return params_; }
+
+  // The speed (m/s) the map gives cell c for the controller: the map's value if known, v_max
+  // if driven, else NaN (unknown).
+  double CellSpeed(CellIndex c) const;
+  // min over wheels of the wheel statistic at `pose`, and 0 if a known blocked cell lies under
+  // the outline; unknown cells count as `unknown_value` (m/s). NaN-free.
+  double FootprintSpeed(const Pose2& pose, double unknown_value) const;
+
+ private:
+  struct DrivenShape {
+    bool disc = false;
+    Pose2 pose;     // outline at pose, or the disc's centre (x, y)
+    double radius;  // disc only
+  };
+  void Rasterize(const DrivenShape& s);
+  bool IsDriven(CellIndex c) const;
+  double StoppingDistance(double v) const;
+  void AdvanceWaypoints(const Pose2& pose);
+  PlanStatus Search(const Pose2& pose, double speed);
+  void BuildBlindPath(const Pose2& pose);
+
+  ControllerParams params_;
+  RoverFootprint footprint_;
+  std::vector<Eigen::Vector2d> waypoints_;
+  double goal_radius_ = 0;
+  bool blind_ = false;
+
+  Raster speed_;
+  bool have_map_ = false;
+  std::vector<DrivenShape> driven_shapes_;  // all of them, to rasterize at the map's cell size
+  double driven_cell_size_ = 0;             // cell size of driven_ (0: none yet)
+  std::unordered_set<uint64_t> driven_;     // ChunkKey-style keys of driven cells
+
+  std::vector<Eigen::Vector2d> path_;
+  std::vector<double> path_s_;  // arclength at each path vertex, m
+  size_t path_seg_ = 0;         // segment of the last projection
+  int current_ = 0;
+  bool goal_reached_ = false;
+  PlanStatus status_ = PlanStatus::kNoPath;
+  bool planned_ = false;
+  double last_command_ = 0;
+  double last_curvature_ = 0;
+  NavStats stats_;
+};
+
+}  // namespace rover
+
+#endif  // ROVER_CORE_NAVIGATION_H_

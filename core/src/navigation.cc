@@ -1,0 +1,717 @@
+#include "rover/core/navigation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <queue>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include "rover/core/param_check.h"
+
+namespace rover {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kDefaultCellSize = 0.2;  // m, the planner's cells before any map arrives
+// Largest planning grid that includes a far goal; beyond it the goal is reached from the edge.
+constexpr int64_t kMaxGridCells = int64_t{2000} * 2000;
+constexpr int kMaxShortcut = 64;  // path vertices one straight shortcut may skip
+
+uint64_t CellKey(CellIndex c) { return ChunkKey(c.i, c.j); }
+
+double WrapAngle(double a) {
+  a = std::fmod(a + std::numbers::pi, 2.0 * std::numbers::pi);
+  if (a < 0) a += 2.0 * std::numbers::pi;
+  return a - std::numbers::pi;
+}
+
+// Calls f(c) for every cell of side cs whose square overlaps the rectangle centred at (cx, cy)
+// with heading yaw and half extents hx (along the heading), hy (closed sets, separating-axis
+// test on both frames' axes).
+template <typename F>
+void ForEachCellOverlapping(double cx, double cy, double yaw, double hx, double hy, double cs,
+                            F&& f) {
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  const double ex = std::abs(c) * hx + std::abs(s) * hy;  // world half extents of the rectangle
+  const double ey = std::abs(s) * hx + std::abs(c) * hy;
+  const double cell_r = 0.5 * cs * (std::abs(c) + std::abs(s));  // cell half extent on rect axes
+  const int64_t i0 = AxisIndex(cx - ex, cs), i1 = AxisIndex(cx + ex, cs);
+  const int64_t j0 = AxisIndex(cy - ey, cs), j1 = AxisIndex(cy + ey, cs);
+  for (int64_t j = j0; j <= j1; ++j) {
+    const double dy = CellCenter(j, cs) - cy;
+    for (int64_t i = i0; i <= i1; ++i) {
+      const double dx = CellCenter(i, cs) - cx;
+      const double u = c * dx + s * dy, v = -s * dx + c * dy;
+      if (std::abs(u) <= hx + cell_r && std::abs(v) <= hy + cell_r) f(CellIndex{i, j});
+    }
+  }
+}
+
+// The cell speed map value of c (NaN outside the raster).
+double RasterValue(const Raster& r, CellIndex c) {
+  if (r.values.size() == 0 || !r.box.Contains(c)) return kNaN;
+  return r.at(c);
+}
+
+}  // namespace
+
+// ---- Parameters ------------------------------------------------------------------------------
+
+void ControllerParams::Validate() const {
+  const char* s = "ControllerParams";
+  CheckRangeOpen(s, "kappa", kappa, 0.0, 100.0, "");
+  CheckRangeOpen(s, "v_max", v_max, 0.0, 10.0, "m/s");
+  CheckRangeOpen(s, "v_min", v_min, 0.0, 10.0, "m/s");
+  if (!(v_min < v_max)) {
+    std::ostringstream m;
+    m << s << ".v_min = " << v_min << " m/s is out of range: expected v_min < v_max = " << v_max
+      << " m/s";
+    throw std::invalid_argument(m.str());
+  }
+  CheckRangeOpen(s, "r_stop", r_stop, 0.0, 1.0, "");
+  CheckRangeOpen(s, "a_brake", a_brake, 0.0, 20.0, "m/s^2");
+  CheckRangeOpen(s, "a_accel", a_accel, 0.0, 20.0, "m/s^2");
+  CheckRange(s, "margin", margin, 0.0, 100.0, "m");
+  CheckRange(s, "footprint_quantile", footprint_quantile, 0.0, 1.0, "");
+  CheckRangeOpen(s, "replan_period", replan_period, 0.0, 0.5, "s");
+  CheckRangeOpen(s, "lookahead_min", lookahead_min, 0.0, 100.0, "m");
+  CheckRange(s, "lookahead_gain", lookahead_gain, 0.0, 100.0, "s");
+  CheckRange(s, "clearance", clearance, 0.0, 10.0, "m");
+  CheckRangeOpen(s, "unknown_speed", unknown_speed, 0.0, 10.0, "m/s");
+  CheckRange(s, "block_horizon", block_horizon, 0.0, 1e4, "m");
+  CheckRangeOpen(s, "max_lateral_accel", max_lateral_accel, 0.0, 100.0, "m/s^2");
+}
+
+void RoverFootprint::Validate() const {
+  const char* s = "RoverFootprint";
+  CheckRangeOpen(s, "wheel_half_length", wheel_half_length, 0.0, 100.0, "m");
+  CheckRangeOpen(s, "wheel_half_width", wheel_half_width, 0.0, 100.0, "m");
+  CheckRangeOpen(s, "half_length", half_length, 0.0, 100.0, "m");
+  CheckRangeOpen(s, "half_width", half_width, 0.0, 100.0, "m");
+  CheckRangeOpen(s, "max_curvature", max_curvature, 0.0, 1e3, "1/m");
+  for (size_t k = 0; k < wheels.size(); ++k) {
+    const std::string name = "wheels[" + std::to_string(k) + "]";
+    CheckRange(s, name + ".x", wheels[k].x(), -half_length, half_length, "m");
+    CheckRange(s, name + ".y", wheels[k].y(), -half_width, half_width, "m");
+  }
+}
+
+// ---- Speed maps ------------------------------------------------------------------------------
+
+double SpeedFromRoughness(double r, const ControllerParams& p) {
+  if (std::isnan(r)) return kNaN;
+  r = std::clamp(r, 0.0, 1.0);
+  if (r >= p.r_stop) return 0.0;
+  return p.v_min + (p.v_max - p.v_min) * std::pow(1.0 - r, p.kappa);
+}
+
+Raster SpeedMapFromRoughness(const Raster& roughness, const ControllerParams& p) {
+  Raster out = roughness;
+  for (Eigen::Index k = 0; k < out.values.size(); ++k) {
+    out.values.data()[k] = static_cast<float>(SpeedFromRoughness(roughness.values.data()[k], p));
+  }
+  return out;
+}
+
+Raster SpeedMapFromPta(const Raster& pta_score, double obstacle_threshold,
+                       const ControllerParams& p) {
+  Raster out = pta_score;
+  for (Eigen::Index k = 0; k < out.values.size(); ++k) {
+    const float v = pta_score.values.data()[k];
+    out.values.data()[k] = std::isnan(v)                    ? std::numeric_limits<float>::quiet_NaN()
+                           : v > obstacle_threshold ? 0.0f
+                                                    : static_cast<float>(p.v_max);
+  }
+  return out;
+}
+
+double FootprintQuantile(std::vector<double>& values, double q) {
+  if (values.empty()) return kNaN;
+  const size_t n = values.size();
+  const size_t k = std::min(n - 1, static_cast<size_t>(std::floor(q * static_cast<double>(n))));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+  return values[k];
+}
+
+const char* ToString(PlanStatus s) {
+  switch (s) {
+    case PlanStatus::kOk:
+      return "ok";
+    case PlanStatus::kNoPath:
+      return "no_path";
+    case PlanStatus::kGoalReached:
+      return "goal_reached";
+  }
+  return "?";
+}
+
+// ---- Navigator -------------------------------------------------------------------------------
+
+Navigator::Navigator(const ControllerParams& params, const RoverFootprint& footprint,
+                     std::vector<Eigen::Vector2d> waypoints, double goal_radius)
+    : params_(params), footprint_(footprint), waypoints_(std::move(waypoints)),
+      goal_radius_(goal_radius) {
+  params_.Validate();
+  footprint_.Validate();
+  if (waypoints_.empty()) throw std::invalid_argument("Navigator: waypoints is empty");
+  CheckRangeOpen("Navigator", "goal_radius", goal_radius_, 0.0, 1e6, "m");
+}
+
+void Navigator::SetBlind(bool blind) {
+  blind_ = blind;
+  planned_ = false;
+}
+
+void Navigator::SetSpeedMap(Raster speed) {
+  speed_ = std::move(speed);
+  have_map_ = speed_.cell_size > 0;
+  if (have_map_ && speed_.cell_size != driven_cell_size_) {
+    driven_.clear();
+    driven_cell_size_ = speed_.cell_size;
+    for (const DrivenShape& s : driven_shapes_) Rasterize(s);
+  }
+}
+
+void Navigator::Rasterize(const DrivenShape& s) {
+  const double cs = driven_cell_size_;
+  if (cs <= 0) return;
+  if (s.disc) {
+    const int64_t i0 = AxisIndex(s.pose.x - s.radius, cs), i1 = AxisIndex(s.pose.x + s.radius, cs);
+    const int64_t j0 = AxisIndex(s.pose.y - s.radius, cs), j1 = AxisIndex(s.pose.y + s.radius, cs);
+    for (int64_t j = j0; j <= j1; ++j) {
+      for (int64_t i = i0; i <= i1; ++i) {
+        if (std::hypot(CellCenter(i, cs) - s.pose.x, CellCenter(j, cs) - s.pose.y) <= s.radius) {
+          driven_.insert(CellKey({i, j}));
+        }
+      }
+    }
+  } else {
+    ForEachCellOverlapping(s.pose.x, s.pose.y, s.pose.yaw, footprint_.half_length,
+                           footprint_.half_width, cs,
+                           [&](CellIndex c) { driven_.insert(CellKey(c)); });
+  }
+}
+
+void Navigator::MarkDriven(const Pose2& pose) {
+  DrivenShape s;
+  s.pose = pose;
+  s.radius = 0;
+  driven_shapes_.push_back(s);
+  Rasterize(s);
+}
+
+void Navigator::MarkDrivenDisc(const Eigen::Vector2d& center, double radius) {
+  DrivenShape s;
+  s.disc = true;
+  s.pose = {center.x(), center.y(), 0.0};
+  s.radius = radius;
+  driven_shapes_.push_back(s);
+  Rasterize(s);
+}
+
+bool Navigator::IsDriven(CellIndex c) const {
+  return !driven_.empty() && driven_.count(CellKey(c)) > 0;
+}
+
+double Navigator::CellSpeed(CellIndex c) const {
+  const double v = RasterValue(speed_, c);
+  if (!std::isnan(v)) return v;
+  return IsDriven(c) ? params_.v_max : kNaN;
+}
+
+double Navigator::StoppingDistance(double v) const {
+  return v * v / (2.0 * params_.a_brake) + params_.margin;
+}
+
+double Navigator::FootprintSpeed(const Pose2& pose, double unknown_value) const {
+  const double cs = have_map_ ? speed_.cell_size : kDefaultCellSize;
+  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
+  // The chassis outline: no known blocked cell under it.
+  bool blocked = false;
+  ForEachCellOverlapping(pose.x, pose.y, pose.yaw, footprint_.half_length, footprint_.half_width,
+                         cs, [&](CellIndex cell) {
+                           if (RasterValue(speed_, cell) <= 0.0) blocked = true;
+                         });
+  if (blocked) return 0.0;
+  double w = params_.v_max;
+  std::vector<double> values;
+  values.reserve(32);
+  for (const Eigen::Vector2d& wheel : footprint_.wheels) {
+    const double wx = pose.x + c * wheel.x() - s * wheel.y();
+    const double wy = pose.y + s * wheel.x() + c * wheel.y();
+    values.clear();
+    ForEachCellOverlapping(wx, wy, pose.yaw, footprint_.wheel_half_length,
+                           footprint_.wheel_half_width, cs, [&](CellIndex cell) {
+                             const double v = CellSpeed(cell);
+                             values.push_back(std::isnan(v) ? unknown_value : v);
+                           });
+    w = std::min(w, FootprintQuantile(values, params_.footprint_quantile));
+  }
+  return std::min(w, params_.v_max);
+}
+
+void Navigator::AdvanceWaypoints(const Pose2& pose) {
+  const Eigen::Vector2d p(pose.x, pose.y);
+  while (!goal_reached_ && (waypoints_[current_] - p).norm() <= goal_radius_) {
+    if (current_ + 1 == static_cast<int>(waypoints_.size())) {
+      goal_reached_ = true;
+    } else {
+      ++current_;
+    }
+  }
+}
+
+void Navigator::BuildBlindPath(const Pose2& pose) {
+  path_.clear();
+  path_.emplace_back(pose.x, pose.y);
+  for (size_t k = current_; k < waypoints_.size(); ++k) path_.push_back(waypoints_[k]);
+}
+
+PlanStatus Navigator::Replan(const Pose2& pose, double speed) {
+  planned_ = true;
+  AdvanceWaypoints(pose);
+  path_seg_ = 0;
+  if (goal_reached_) {
+    path_.clear();
+    status_ = PlanStatus::kGoalReached;
+  } else if (blind_) {
+    BuildBlindPath(pose);
+    status_ = PlanStatus::kOk;
+  } else {
+    status_ = Search(pose, speed);
+    if (status_ != PlanStatus::kOk) path_.clear();
+  }
+  path_s_.assign(path_.size(), 0.0);
+  for (size_t k = 1; k < path_.size(); ++k) {
+    path_s_[k] = path_s_[k - 1] + (path_[k] - path_[k - 1]).norm();
+  }
+  return status_;
+}
+
+// ---- The planner -----------------------------------------------------------------------------
+
+PlanStatus Navigator::Search(const Pose2& pose, double speed) {
+  ++stats_.plans;
+  const double cs = have_map_ ? speed_.cell_size : kDefaultCellSize;
+  const Eigen::Vector2d start_p(pose.x, pose.y);
+  const Eigen::Vector2d goal_p = waypoints_[current_];
+  const CellIndex start = CellOf(pose.x, pose.y, cs);
+  const CellIndex goal = CellOf(goal_p.x(), goal_p.y(), cs);
+  const double inflate = footprint_.half_width + params_.clearance;  // m
+  const auto pad = static_cast<int64_t>(std::ceil((inflate + 1.0) / cs)) + 1;
+
+  // The grid: the map's box and the rover, and the goal unless that makes it too large.
+  CellBox box{start.i, start.j, start.i + 1, start.j + 1};
+  if (have_map_ && !speed_.box.empty()) {
+    box = {std::min(box.i_min, speed_.box.i_min), std::min(box.j_min, speed_.box.j_min),
+           std::max(box.i_max, speed_.box.i_max), std::max(box.j_max, speed_.box.j_max)};
+  }
+  auto padded = [&](CellBox b) {
+    return CellBox{b.i_min - pad, b.j_min - pad, b.i_max + pad, b.j_max + pad};
+  };
+  CellBox with_goal{std::min(box.i_min, goal.i), std::min(box.j_min, goal.j),
+                    std::max(box.i_max, goal.i + 1), std::max(box.j_max, goal.j + 1)};
+  with_goal = padded(with_goal);
+  const bool goal_inside = with_goal.rows() * with_goal.cols() <= kMaxGridCells;
+  box = goal_inside ? with_goal : padded(box);
+  const int64_t nx = box.cols(), ny = box.rows();
+  const int64_t n = nx * ny;
+  auto index = [&](int64_t i, int64_t j) { return (j - box.j_min) * nx + (i - box.i_min); };
+  auto center = [&](int64_t k) {
+    return Eigen::Vector2d(CellCenter(box.i_min + k % nx, cs), CellCenter(box.j_min + k / nx, cs));
+  };
+
+  // Per-cell cost (s/m) and passability.
+  enum : uint8_t { kFree = 0, kLethal = 1, kInflated = 2, kNearUnknown = 4 };
+  std::vector<float> cost(static_cast<size_t>(n));
+  std::vector<uint8_t> flags(static_cast<size_t>(n), kFree);
+  std::vector<uint8_t> driven(static_cast<size_t>(n), 0);
+  if (driven_cell_size_ == cs) {
+    for (uint64_t key : driven_) {
+      const auto i = static_cast<int64_t>(static_cast<int32_t>(key >> 32));
+      const auto j = static_cast<int64_t>(static_cast<int32_t>(key & 0xffffffffu));
+      if (box.Contains({i, j})) driven[static_cast<size_t>(index(i, j))] = 1;
+    }
+  } else if (!driven_shapes_.empty()) {
+    // No map yet: the driven shapes at the default cell size.
+    for (const DrivenShape& s : driven_shapes_) {
+      auto mark = [&](CellIndex c) {
+        if (box.Contains(c)) driven[static_cast<size_t>(index(c.i, c.j))] = 1;
+      };
+      if (s.disc) {
+        const int64_t r = static_cast<int64_t>(std::ceil(s.radius / cs)) + 1;
+        const CellIndex c0 = CellOf(s.pose.x, s.pose.y, cs);
+        for (int64_t j = c0.j - r; j <= c0.j + r; ++j) {
+          for (int64_t i = c0.i - r; i <= c0.i + r; ++i) {
+            if (std::hypot(CellCenter(i, cs) - s.pose.x, CellCenter(j, cs) - s.pose.y) <=
+                s.radius) {
+              mark({i, j});
+            }
+          }
+        }
+      } else {
+        ForEachCellOverlapping(s.pose.x, s.pose.y, s.pose.yaw, footprint_.half_length,
+                               footprint_.half_width, cs, mark);
+      }
+    }
+  }
+  const double near_unknown = StoppingDistance(speed);
+  const double lethal_range = near_unknown + params_.block_horizon;
+  const float unknown_cost = static_cast<float>(1.0 / params_.unknown_speed);
+  for (int64_t j = box.j_min; j < box.j_max; ++j) {
+    for (int64_t i = box.i_min; i < box.i_max; ++i) {
+      const auto k = static_cast<size_t>(index(i, j));
+      double v = RasterValue(speed_, {i, j});
+      if (std::isnan(v) && driven[k]) v = params_.v_max;
+      const double d = std::hypot(CellCenter(i, cs) - pose.x, CellCenter(j, cs) - pose.y);
+      if (std::isnan(v)) {
+        cost[k] = unknown_cost;
+        if (d <= near_unknown) flags[k] = kNearUnknown;
+      } else if (v <= 0.0) {
+        cost[k] = unknown_cost;
+        if (d <= lethal_range) flags[k] = kLethal;
+      } else {
+        cost[k] = static_cast<float>(1.0 / v);
+      }
+    }
+  }
+  // Inflation: every cell whose centre is within `inflate` of a lethal cell's square. Only the
+  // lethal cells on the region's edge need stamping.
+  std::vector<std::pair<int, int>> disc;
+  {
+    const auto r = static_cast<int>(std::ceil(inflate / cs + 0.5));
+    for (int dj = -r; dj <= r; ++dj) {
+      for (int di = -r; di <= r; ++di) {
+        const double ex = std::max(0.0, std::abs(di) - 0.5) * cs;
+        const double ey = std::max(0.0, std::abs(dj) - 0.5) * cs;
+        if (ex * ex + ey * ey < inflate * inflate) disc.emplace_back(di, dj);
+      }
+    }
+  }
+  for (int64_t y = 0; y < ny; ++y) {
+    for (int64_t x = 0; x < nx; ++x) {
+      const int64_t k = y * nx + x;
+      if (!(flags[static_cast<size_t>(k)] & kLethal)) continue;
+      bool edge = false;
+      for (int dy = -1; dy <= 1 && !edge; ++dy) {
+        for (int dx = -1; dx <= 1 && !edge; ++dx) {
+          const int64_t xx = x + dx, yy = y + dy;
+          if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
+          if (!(flags[static_cast<size_t>(yy * nx + xx)] & kLethal)) edge = true;
+        }
+      }
+      if (!edge) continue;
+      for (const auto& [di, dj] : disc) {
+        const int64_t xx = x + di, yy = y + dj;
+        if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
+        flags[static_cast<size_t>(yy * nx + xx)] |= kInflated;
+      }
+    }
+  }
+  const int64_t s_idx = index(start.i, start.j);
+  // Escape: a rover that stands in an inflated zone may leave it (inflated, not lethal, cells
+  // within `inflate` of the start are passable).
+  const bool escape = (flags[static_cast<size_t>(s_idx)] & kInflated) != 0;
+  auto passable = [&](int64_t k) {
+    const uint8_t f = flags[static_cast<size_t>(k)];
+    if (k == s_idx) return true;
+    if (f & (kLethal | kNearUnknown)) return false;
+    if (f & kInflated) return escape && (center(k) - start_p).norm() <= inflate;
+    return true;
+  };
+
+  // Targets.
+  const int64_t virtual_goal = n;
+  std::vector<uint8_t> target;
+  double h_offset = 0;  // m subtracted from the heuristic's distance (goal radius targets)
+  Eigen::Vector2d h_point = goal_p;
+  if (goal_inside) {
+    const int64_t g_idx = index(goal.i, goal.j);
+    target.assign(static_cast<size_t>(n), 0);
+    if (passable(g_idx)) {
+      target[static_cast<size_t>(g_idx)] = 1;
+      h_point = center(g_idx);
+    } else {
+      bool any = false;
+      const auto r = static_cast<int64_t>(std::ceil(goal_radius_ / cs)) + 1;
+      for (int64_t j = goal.j - r; j <= goal.j + r; ++j) {
+        for (int64_t i = goal.i - r; i <= goal.i + r; ++i) {
+          if (!box.Contains({i, j})) continue;
+          const int64_t k = index(i, j);
+          if ((center(k) - goal_p).norm() <= goal_radius_ && passable(k)) {
+            target[static_cast<size_t>(k)] = 1;
+            any = true;
+          }
+        }
+      }
+      if (!any) return PlanStatus::kNoPath;
+      h_offset = goal_radius_ + cs;
+    }
+  }
+  const double inv_vh = 1.0 / std::max(params_.v_max, params_.unknown_speed);
+  auto heuristic = [&](int64_t k) {
+    return std::max(0.0, (center(k) - h_point).norm() - h_offset) * inv_vh;
+  };
+
+  // A*.
+  std::vector<double> g(static_cast<size_t>(n + 1), kInf);
+  std::vector<int32_t> parent(static_cast<size_t>(n + 1), -1);
+  std::vector<uint8_t> closed(static_cast<size_t>(n + 1), 0);
+  using Entry = std::pair<double, int64_t>;  // (f, index): ties break on the smaller index
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
+  g[static_cast<size_t>(s_idx)] = 0;
+  open.emplace(heuristic(s_idx), s_idx);
+  constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
+  constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+  const double diag = cs * std::numbers::sqrt2;
+  int64_t reached = -1;
+  while (!open.empty()) {
+    const auto [f, k] = open.top();
+    open.pop();
+    if (closed[static_cast<size_t>(k)]) continue;
+    closed[static_cast<size_t>(k)] = 1;
+    ++stats_.nodes_expanded;
+    if (k == virtual_goal || (goal_inside && target[static_cast<size_t>(k)])) {
+      reached = k;
+      break;
+    }
+    const int64_t x = k % nx, y = k / nx;
+    const double gk = g[static_cast<size_t>(k)];
+    const double ck = cost[static_cast<size_t>(k)];
+    for (int d = 0; d < 8; ++d) {
+      const int64_t xx = x + kDx[d], yy = y + kDy[d];
+      if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
+      const int64_t m = yy * nx + xx;
+      if (closed[static_cast<size_t>(m)] || !passable(m)) continue;
+      if (d >= 4 && (!passable(y * nx + xx) || !passable(yy * nx + x))) continue;
+      const double gm = gk + (d >= 4 ? diag : cs) * 0.5 * (ck + cost[static_cast<size_t>(m)]);
+      if (gm < g[static_cast<size_t>(m)]) {
+        g[static_cast<size_t>(m)] = gm;
+        parent[static_cast<size_t>(m)] = static_cast<int32_t>(k);
+        open.emplace(gm + heuristic(m), m);
+      }
+    }
+    if (!goal_inside && (x == 0 || y == 0 || x == nx - 1 || y == ny - 1)) {
+      const double gm = gk + (center(k) - goal_p).norm() * unknown_cost;
+      if (gm < g[static_cast<size_t>(virtual_goal)]) {
+        g[static_cast<size_t>(virtual_goal)] = gm;
+        parent[static_cast<size_t>(virtual_goal)] = static_cast<int32_t>(k);
+        open.emplace(gm, virtual_goal);
+      }
+    }
+  }
+  if (reached < 0) return PlanStatus::kNoPath;
+
+  // The cell path, start first.
+  std::vector<int64_t> cells;
+  for (int64_t k = reached == virtual_goal ? parent[static_cast<size_t>(reached)] : reached;
+       k >= 0; k = parent[static_cast<size_t>(k)]) {
+    cells.push_back(k);
+  }
+  std::reverse(cells.begin(), cells.end());
+  std::vector<Eigen::Vector2d> pts;
+  std::vector<double> gs;
+  pts.reserve(cells.size() + 1);
+  for (int64_t k : cells) {
+    pts.push_back(center(k));
+    gs.push_back(g[static_cast<size_t>(k)]);
+  }
+  pts.front() = start_p;
+  const bool exact_goal = reached == virtual_goal || h_offset == 0;
+  if (reached != virtual_goal && exact_goal) pts.back() = goal_p;
+
+  // Shortcuts: the straight segment a -> b replaces the cell path between them when every cell
+  // it crosses is passable and its time (exact lengths in each cell) is no more than the path's.
+  auto segment_ok = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b, double budget) {
+    // Amanatides-Woo traversal in grid units.
+    const double ax = a.x() / cs - static_cast<double>(box.i_min);
+    const double ay = a.y() / cs - static_cast<double>(box.j_min);
+    const double bx = b.x() / cs - static_cast<double>(box.i_min);
+    const double by = b.y() / cs - static_cast<double>(box.j_min);
+    const double len = (b - a).norm();
+    auto x = static_cast<int64_t>(std::floor(ax)), y = static_cast<int64_t>(std::floor(ay));
+    const auto x1 = static_cast<int64_t>(std::floor(bx)), y1 = static_cast<int64_t>(std::floor(by));
+    const double dx = bx - ax, dy = by - ay;
+    const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
+    const double tdx = dx != 0 ? 1.0 / std::abs(dx) : kInf;
+    const double tdy = dy != 0 ? 1.0 / std::abs(dy) : kInf;
+    double tx = dx != 0 ? (dx > 0 ? std::floor(ax) + 1 - ax : ax - std::floor(ax)) * tdx : kInf;
+    double ty = dy != 0 ? (dy > 0 ? std::floor(ay) + 1 - ay : ay - std::floor(ay)) * tdy : kInf;
+    double t = 0, total = 0;
+    for (int guard = 0; guard < 100000; ++guard) {
+      if (x < 0 || y < 0 || x >= nx || y >= ny) return false;
+      const int64_t k = y * nx + x;
+      if (!passable(k)) return false;
+      const double t_next = std::min({tx, ty, 1.0});
+      total += (t_next - t) * len * cost[static_cast<size_t>(k)];
+      if (total > budget) return false;
+      if ((x == x1 && y == y1) || t_next >= 1.0) break;
+      t = t_next;
+      if (tx < ty) {
+        x += sx;
+        tx += tdx;
+      } else if (ty < tx) {
+        y += sy;
+        ty += tdy;
+      } else {  // through a corner: both neighbours must be passable
+        if (!passable(y * nx + x + sx) || !passable((y + sy) * nx + x)) return false;
+        x += sx;
+        y += sy;
+        tx += tdx;
+        ty += tdy;
+      }
+    }
+    return true;
+  };
+  std::vector<Eigen::Vector2d> out;
+  out.push_back(pts.front());
+  for (size_t i = 0; i + 1 < pts.size();) {
+    size_t best = i + 1;
+    for (size_t j = i + 2; j < pts.size() && j <= i + kMaxShortcut; ++j) {
+      if (!segment_ok(pts[i], pts[j], (gs[j] - gs[i]) * (1.0 + 1e-9) + 1e-12)) break;
+      best = j;
+    }
+    out.push_back(pts[best]);
+    i = best;
+  }
+  if (reached == virtual_goal) out.push_back(goal_p);
+  if (out.size() == 1) out.push_back(goal_p);
+  path_ = std::move(out);
+  return PlanStatus::kOk;
+}
+
+// ---- The controller --------------------------------------------------------------------------
+
+NavCommand Navigator::Control(const Pose2& pose, double measured_speed, double dt) {
+  ++stats_.control_steps;
+  const ControllerParams& p = params_;
+  if (stats_.control_steps == 1) last_command_ = std::max(0.0, measured_speed);
+  if (!planned_) Replan(pose, measured_speed);
+  const int before = current_;
+  AdvanceWaypoints(pose);
+  if (goal_reached_) {
+    path_.clear();
+    path_s_.clear();
+    status_ = PlanStatus::kGoalReached;
+  } else if (current_ != before) {
+    Replan(pose, measured_speed);
+  }
+
+  NavCommand cmd;
+  double limit = 0.0;
+  double curvature = 0.0;
+  if (status_ == PlanStatus::kOk && path_.size() >= 2) {
+    const Eigen::Vector2d pos(pose.x, pose.y);
+    // Projection onto the path, searching forward from the last segment over 10 m.
+    double best = kInf, s_proj = 0;
+    size_t best_seg = path_seg_;
+    for (size_t k = path_seg_; k + 1 < path_.size(); ++k) {
+      if (path_s_[k] > path_s_[path_seg_] + 10.0 && k > path_seg_) break;
+      const Eigen::Vector2d a = path_[k], b = path_[k + 1];
+      const double l2 = (b - a).squaredNorm();
+      const double u = l2 > 0 ? std::clamp((pos - a).dot(b - a) / l2, 0.0, 1.0) : 0.0;
+      const double d = (a + u * (b - a) - pos).norm();
+      if (d < best) {
+        best = d;
+        best_seg = k;
+        s_proj = path_s_[k] + u * std::sqrt(l2);
+      }
+    }
+    path_seg_ = best_seg;
+    const double s_end = path_s_.back();
+    auto point_at = [&](double s, double* yaw) {
+      s = std::clamp(s, 0.0, s_end);
+      size_t k = static_cast<size_t>(
+          std::upper_bound(path_s_.begin(), path_s_.end(), s) - path_s_.begin());
+      k = std::clamp<size_t>(k, 1, path_.size() - 1) - 1;
+      while (k + 2 < path_.size() && path_s_[k + 1] - path_s_[k] <= 0) ++k;
+      const Eigen::Vector2d a = path_[k], b = path_[k + 1];
+      const double l = path_s_[k + 1] - path_s_[k];
+      const double u = l > 0 ? (s - path_s_[k]) / l : 0.0;
+      if (yaw != nullptr) *yaw = std::atan2(b.y() - a.y(), b.x() - a.x());
+      return Eigen::Vector2d(a + u * (b - a));
+    };
+
+    // Pure pursuit, the lookahead shortened until the chord stays near the path.
+    const double v_now = std::max(measured_speed, last_command_);
+    const double lookahead = p.lookahead_min + p.lookahead_gain * v_now;
+    const double tol = std::max(0.05, 0.5 * p.clearance);
+    double l = lookahead;
+    Eigen::Vector2d target = point_at(s_proj + l, nullptr);
+    for (int iter = 0; iter < 20 && l > 0.3; ++iter) {
+      double worst = 0;
+      const Eigen::Vector2d chord = target - pos;
+      const double c2 = chord.squaredNorm();
+      for (size_t k = path_seg_ + 1; k < path_.size() && path_s_[k] < s_proj + l; ++k) {
+        const double u = c2 > 0 ? std::clamp((path_[k] - pos).dot(chord) / c2, 0.0, 1.0) : 0.0;
+        worst = std::max(worst, (pos + u * chord - path_[k]).norm());
+      }
+      if (worst <= tol) break;
+      l *= 0.7;
+      target = point_at(s_proj + l, nullptr);
+    }
+    const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
+    const Eigen::Vector2d rel = target - pos;
+    const double lx = c * rel.x() + s * rel.y(), ly = -s * rel.x() + c * rel.y();
+    const double d2 = lx * lx + ly * ly;
+    curvature = d2 > 1e-12 ? 2.0 * ly / d2 : 0.0;
+    if (lx < 0 && std::abs(ly) < 1e-9) curvature = footprint_.max_curvature;  // straight behind
+    curvature = std::clamp(curvature, -footprint_.max_curvature, footprint_.max_curvature);
+
+    // The speed: the braking envelope over the swept footprint along the path (file comment).
+    const double cs = have_map_ ? speed_.cell_size : kDefaultCellSize;
+    const double step = 0.5 * cs;
+    const double a = p.a_brake;
+    const double v_ref = std::min(p.v_max, std::max(measured_speed, last_command_ + p.a_accel * dt));
+    const double d_unknown = StoppingDistance(v_ref);
+    const double d_scan = StoppingDistance(p.v_max) + 2.0 * step;
+    auto envelope = [&](double w, double d, double slack) {
+      return std::sqrt(w * w + 2.0 * a * std::max(0.0, d - slack));
+    };
+    limit = p.v_max;
+    // Turning: at the rover, the commanded curvature.
+    if (std::abs(curvature) > 0) {
+      limit = std::min(limit, std::sqrt(p.max_lateral_accel / std::abs(curvature)));
+    }
+    const int samples = static_cast<int>(std::ceil(d_scan / step));
+    for (int k = 0; k <= samples && limit > 0; ++k) {
+      const double d = k * step;
+      if (k > 0 && s_proj + d > s_end) break;
+      double yaw = pose.yaw;
+      Pose2 q = pose;
+      if (k > 0) {
+        const Eigen::Vector2d pt = point_at(s_proj + d, &yaw);
+        q = {pt.x(), pt.y(), yaw};
+      }
+      if (!blind_) {
+        const double w = FootprintSpeed(q, d <= d_unknown ? 0.0 : p.v_min);
+        limit = std::min(limit, envelope(w, d, p.margin + step));
+      }
+      if (k > 0) {
+        // The path's mean curvature over the lookahead from here.
+        double yaw2 = 0;
+        point_at(s_proj + d + lookahead, &yaw2);
+        const double span = std::min(lookahead, s_end - (s_proj + d));
+        if (span > step) {
+          const double kappa = std::abs(WrapAngle(yaw2 - yaw)) / span;
+          if (kappa > 1e-9) {
+            limit = std::min(limit, envelope(std::sqrt(p.max_lateral_accel / kappa), d, step));
+          }
+        }
+      }
+    }
+  }
+  cmd.speed_limit = limit;
+  cmd.speed = std::clamp(limit, std::max(0.0, last_command_ - p.a_brake * dt),
+                         last_command_ + p.a_accel * dt);
+  cmd.curvature = curvature;
+  last_command_ = cmd.speed;
+  last_curvature_ = curvature;
+  return cmd;
+}
+
+}  // namespace rover
