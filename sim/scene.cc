@@ -6,6 +6,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
@@ -56,6 +57,51 @@ int VertexCount(double size, double res, const char* axis) {
     throw std::invalid_argument(m.str());
   }
   return static_cast<int>(whole) + 1;
+}
+
+// The terrain's ground sampled at nrow x ncol vertices over its whole extent, in MuJoCo's
+// custom binary format, row 0 at -y. The file holds height - z_min (its minimum is exactly 0), so
+// MuJoCo's rescaling divides by the maximum only: the hfield's elevation size is that maximum
+// and its geom stands at z_min. A flat field is all zeros; MuJoCo leaves it at 0 and any
+// elevation size works.
+struct SampledField {
+  int nrow = 0, ncol = 0;
+  std::string bytes;
+  double z_min = 0, z_max = 0;  // m
+  double elevation = 1;         // m, size[2]
+};
+SampledField SampleField(const Terrain& terrain, int nrow, int ncol) {
+  const TerrainSpec& spec = terrain.spec();
+  const double hx = 0.5 * spec.size_x, hy = 0.5 * spec.size_y;
+  SampledField f;
+  f.nrow = nrow;
+  f.ncol = ncol;
+  std::vector<double> z(static_cast<size_t>(nrow) * ncol);
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (int r = 0; r < nrow; ++r) {
+    const double y = -hy + spec.size_y * r / (nrow - 1);
+    for (int c = 0; c < ncol; ++c) {
+      const double x = -hx + spec.size_x * c / (ncol - 1);
+      const double h = terrain.GroundHeight(x, y);
+      z[static_cast<size_t>(r) * ncol + c] = h;
+      lo = std::min(lo, h);
+      hi = std::max(hi, h);
+    }
+  }
+  std::vector<float> data(z.size());
+  float data_max = 0.0f;
+  for (size_t k = 0; k < z.size(); ++k) {
+    data[k] = static_cast<float>(z[k] - lo);
+    data_max = std::max(data_max, data[k]);
+  }
+  f.z_min = lo;
+  f.z_max = hi;
+  f.elevation = data_max > 0.0f ? static_cast<double>(data_max) : 1.0;
+  const int32_t header[2] = {nrow, ncol};
+  f.bytes.resize(sizeof(header) + data.size() * sizeof(float));
+  std::memcpy(f.bytes.data(), header, sizeof(header));
+  std::memcpy(f.bytes.data() + sizeof(header), data.data(), data.size() * sizeof(float));
+  return f;
 }
 
 // The rover's MJCF with its root body moved to (x, y, z) heading yaw and the model renamed.
@@ -126,35 +172,38 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
   out.hfield_resolution = spec.size_x / (out.ncol - 1);
   out.hfield_name = p.hfield_file;
   const double hx = 0.5 * spec.size_x, hy = 0.5 * spec.size_y;
+  const SampledField field = SampleField(terrain, out.nrow, out.ncol);
+  out.hfield_bytes = field.bytes;
+  out.z_min = field.z_min;
+  out.z_max = field.z_max;
 
-  // Vertex heights, row 0 at -y (MuJoCo's convention for custom files).
-  std::vector<double> z(static_cast<size_t>(out.nrow) * out.ncol);
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (int r = 0; r < out.nrow; ++r) {
-    const double y = -hy + spec.size_y * r / (out.nrow - 1);
-    for (int c = 0; c < out.ncol; ++c) {
-      const double x = -hx + spec.size_x * c / (out.ncol - 1);
-      const double h = terrain.GroundHeight(x, y);
-      z[static_cast<size_t>(r) * out.ncol + c] = h;
-      lo = std::min(lo, h);
-      hi = std::max(hi, h);
+  // The contact field: the nearest whole number of cells at about physics_resolution, when
+  // that is coarser than the ground's on either axis.
+  std::optional<SampledField> physics;
+  if (p.physics_resolution > 0) {
+    const auto cells = [&](double size, int ground_vertices) {
+      const double n = std::max(1.0, std::round(size / p.physics_resolution));
+      return std::min(static_cast<int>(n), ground_vertices - 1) + 1;
+    };
+    const int ncol = cells(spec.size_x, out.ncol), nrow = cells(spec.size_y, out.nrow);
+    if (ncol < out.ncol || nrow < out.nrow) {
+      if (p.physics_hfield_file.empty() || p.physics_hfield_file.ends_with(".png") ||
+          p.physics_hfield_file == p.hfield_file) {
+        throw std::invalid_argument("scene: physics_hfield_file must be a non-empty name not "
+                                    "ending in .png and not hfield_file, found '" +
+                                    p.physics_hfield_file + "'");
+      }
+      physics = SampleField(terrain, nrow, ncol);
+      out.physics_hfield_name = p.physics_hfield_file;
+      out.physics_hfield_bytes = physics->bytes;
+      out.physics_nrow = nrow;
+      out.physics_ncol = ncol;
+      out.physics_resolution_x = spec.size_x / (ncol - 1);
+      out.physics_resolution_y = spec.size_y / (nrow - 1);
+      out.physics_z_min = physics->z_min;
+      out.physics_z_max = physics->z_max;
     }
   }
-  // The file holds height - lo (its minimum exactly 0), so MuJoCo's rescaling divides by the
-  // maximum only. A flat field is all zeros; MuJoCo leaves it at 0 and any elevation size works.
-  std::vector<float> data(z.size());
-  float data_max = 0.0f;
-  for (size_t k = 0; k < z.size(); ++k) {
-    data[k] = static_cast<float>(z[k] - lo);
-    data_max = std::max(data_max, data[k]);
-  }
-  out.z_min = lo;
-  out.z_max = hi;
-  const double elevation = data_max > 0.0f ? static_cast<double>(data_max) : 1.0;
-  const int32_t header[2] = {out.nrow, out.ncol};
-  out.hfield_bytes.resize(sizeof(header) + data.size() * sizeof(float));
-  std::memcpy(out.hfield_bytes.data(), header, sizeof(header));
-  std::memcpy(out.hfield_bytes.data() + sizeof(header), data.data(), data.size() * sizeof(float));
 
   // The rover: on the highest ground under any wheel (sampled over each wheel's square of
   // side 2 radius), wheel bottoms drop_m above it.
@@ -187,14 +236,28 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
     << "\"/>\n  </visual>\n"
     << "  <asset>\n"
     << "    <hfield name=\"terrain\" file=\"" << Escape(p.hfield_file) << "\" size=\"" << Num(hx)
-    << " " << Num(hy) << " " << Num(elevation) << " " << Num(p.base_m) << "\"/>\n"
-    << "    <material name=\"ground\" rgba=\"0.62 0.45 0.32 1\"/>\n"
+    << " " << Num(hy) << " " << Num(field.elevation) << " " << Num(p.base_m) << "\"/>\n";
+  if (physics) {
+    w << "    <hfield name=\"terrain_physics\" file=\"" << Escape(p.physics_hfield_file)
+      << "\" size=\"" << Num(hx) << " " << Num(hy) << " " << Num(physics->elevation) << " "
+      << Num(p.base_m) << "\"/>\n";
+  }
+  w << "    <material name=\"ground\" rgba=\"0.62 0.45 0.32 1\"/>\n"
     << "    <material name=\"rock\" rgba=\"0.45 0.4 0.36 1\"/>\n"
     << "  </asset>\n"
     << "  <worldbody>\n"
     << "    <light name=\"sun\" directional=\"true\" pos=\"0 0 50\" dir=\"-0.3 -0.2 -1\"/>\n"
-    << "    <geom name=\"ground\" type=\"hfield\" hfield=\"terrain\" pos=\"0 0 " << Num(lo)
-    << "\" group=\"0\" material=\"ground\"/>\n";
+    << "    <geom name=\"ground\" type=\"hfield\" hfield=\"terrain\" pos=\"0 0 "
+    << Num(field.z_min) << "\" group=\"0\" material=\"ground\""
+    << (physics ? " contype=\"0\" conaffinity=\"0\"" : "") << "/>\n";
+  if (physics) {
+    w << "    <!-- the contact field: the same terrain at " << Num(out.physics_resolution_x)
+      << " x " << Num(out.physics_resolution_y) << " m (" << physics->ncol << " x "
+      << physics->nrow << " vertices), invisible to rays and viewers -->\n"
+      << "    <geom name=\"ground_physics\" type=\"hfield\" hfield=\"terrain_physics\" "
+         "pos=\"0 0 "
+      << Num(physics->z_min) << "\" group=\"4\" rgba=\"0 0 0 0\"/>\n";
+  }
   for (const Rock& rock : terrain.rocks()) {
     const double a = 0.5 * rock.length, b = 0.5 * rock.width;
     const std::string quat =
@@ -238,10 +301,18 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
   return out;
 }
 
+std::vector<VirtualFile> HeightfieldFiles(const SceneFiles& files) {
+  std::vector<VirtualFile> out = {{files.hfield_name, files.hfield_bytes}};
+  if (files.physics_nrow > 0) {
+    out.push_back({files.physics_hfield_name, files.physics_hfield_bytes});
+  }
+  return out;
+}
+
 Scene LoadScene(const Terrain& terrain, const SceneParams& params, RoverParams rover_params) {
   Scene s;
   s.files = BuildScene(terrain, params);
-  s.model = LoadModelFromString(s.files.xml, {{s.files.hfield_name, s.files.hfield_bytes}});
+  s.model = LoadModelFromString(s.files.xml, HeightfieldFiles(s.files));
   s.rover = std::make_unique<Rover>(s.model.get(), rover_params);
   return s;
 }

@@ -3,16 +3,20 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "sim/mujoco_model.h"
+#include "sim/ray_caster.h"
 #include "sim/rover.h"
 #include "sim/terrain.h"
 
@@ -368,6 +372,215 @@ TEST(SceneBuildTest, CoarserPhysicsHeightfield) {
   EXPECT_THROW(BuildScene(t, p), std::invalid_argument);
   p.hfield_resolution = -1;
   EXPECT_THROW(BuildScene(t, p), std::invalid_argument);
+}
+
+TEST(SceneBuildTest, SeparateContactHeightfieldIsTheSameTerrainCoarser) {
+  const Terrain t(SmallSpec());
+  SceneParams p = SmallParams();
+  const SceneFiles one = BuildScene(t, p);
+  p.physics_resolution = 0.35;  // 12 / 0.35 = 34.3 and 8 / 0.35 = 22.9 cells: 34 x 23
+  const Scene s = LoadScene(t, p);
+  const SceneFiles& f = s.files;
+  EXPECT_EQ(f.physics_ncol, 35);
+  EXPECT_EQ(f.physics_nrow, 24);
+  EXPECT_DOUBLE_EQ(f.physics_resolution_x, 12.0 / 34);
+  EXPECT_DOUBLE_EQ(f.physics_resolution_y, 8.0 / 23);
+  EXPECT_EQ(f.physics_hfield_name, "terrain_physics.bin");
+  // The LiDAR's field is the one-field scene's, byte for byte.
+  EXPECT_EQ(f.hfield_bytes, one.hfield_bytes);
+  EXPECT_EQ(f.ncol, 121);
+  const mjModel* m = s.model.get();
+  ASSERT_EQ(m->nhfield, 2);
+  const int ground = mj_name2id(m, mjOBJ_GEOM, "ground");
+  const int physics = mj_name2id(m, mjOBJ_GEOM, "ground_physics");
+  ASSERT_GE(ground, 0);
+  ASSERT_GE(physics, 0);
+  EXPECT_EQ(m->geom_contype[ground], 0);
+  EXPECT_EQ(m->geom_conaffinity[ground], 0);
+  EXPECT_EQ(m->geom_contype[physics], 1);
+  EXPECT_EQ(m->geom_conaffinity[physics], 1);
+  EXPECT_EQ(m->geom_group[ground], 0);
+  EXPECT_EQ(m->geom_group[physics], 4);
+  EXPECT_EQ(m->geom_rgba[4 * physics + 3], 0.0f);
+  EXPECT_EQ(m->geom_matid[physics], -1);
+  // Every vertex of the contact field is the terrain's ground there.
+  const int hp = m->geom_dataid[physics];
+  ASSERT_EQ(m->hfield_ncol[hp], 35);
+  double worst = 0;
+  for (int r = 0; r < 24; ++r) {
+    for (int c = 0; c < 35; ++c) {
+      const double x = -6 + c * 12.0 / 34, y = -4 + r * 8.0 / 23;
+      const double z = m->geom_pos[3 * physics + 2] +
+                       m->hfield_size[4 * hp + 2] * m->hfield_data[m->hfield_adr[hp] + r * 35 + c];
+      worst = std::max(worst, std::abs(z - t.GroundHeight(x, y)));
+    }
+  }
+  EXPECT_LT(worst, 1e-5);
+  // mj_ray with every group on sees the exact field (or a rock), never the contact field.
+  DataPtr d = MakeData(m);
+  mj_forward(m, d.get());
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> ux(-5.9, 5.9), uy(-3.9, 3.9);
+  int on_ground = 0;
+  for (int k = 0; k < 500; ++k) {
+    const double x = ux(rng), y = uy(rng);
+    const mjtNum start[3] = {x, y, 100.0};
+    const mjtNum dir[3] = {0, 0, -1};
+    int id = -1;
+    const double dist = mj_ray(m, d.get(), start, dir, nullptr, 1, -1, &id);
+    ASSERT_NE(id, physics);
+    if (id != ground) continue;
+    ++on_ground;
+    EXPECT_NEAR(100.0 - dist, TriangleHeight(t, 0.1, x, y), 1e-5);
+  }
+  EXPECT_GT(on_ground, 400);
+  // The LiDAR's caster sees the exact field only: the same ranges, bit for bit, as on the
+  // one-field scene, for rays from a sensor 2 m up in every direction (the rover unseen).
+  const ModelPtr m_one = LoadModelFromString(one.xml, HeightfieldFiles(one));
+  SceneCasterParams cp;
+  cp.geomgroup = {1, 1, 0, 0, 0, 1};
+  const SceneCaster two_fields(m, nullptr, cp), one_field(m_one.get(), nullptr, cp);
+  ASSERT_EQ(two_fields.heightfields().size(), 1u);
+  EXPECT_EQ(two_fields.heightfields()[0].geom_id(), ground);
+  std::uniform_real_distribution<double> angle(-kPi, kPi);
+  int hits = 0;
+  for (int k = 0; k < 5000; ++k) {
+    const double x = ux(rng), y = uy(rng);
+    const mjtNum o[3] = {x, y, t.GroundHeight(x, y) + 2.0};
+    const double az = angle(rng), el = 0.5 * angle(rng);
+    const mjtNum dir[3] = {std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
+                           std::sin(el)};
+    int id_two = -1, id_one = -1;
+    const double r2 = two_fields.Cast(o, dir, 70, &id_two);
+    ASSERT_EQ(r2, one_field.Cast(o, dir, 70, &id_one)) << k;
+    ASSERT_NE(id_two, physics);
+    hits += r2 >= 0;
+  }
+  EXPECT_GT(hits, 1000);  // about half the rays point down
+  // Not coarser than the ground's 0.1 m: one field.
+  for (double res : {0.1, 0.05, 0.1 + 1e-9}) {
+    p.physics_resolution = res;
+    const SceneFiles single = BuildScene(t, p);
+    EXPECT_EQ(single.physics_nrow, 0) << res;
+    EXPECT_EQ(single.xml, one.xml) << res;
+  }
+  p.physics_resolution = 0.4;
+  p.physics_hfield_file = p.hfield_file;
+  EXPECT_THROW(BuildScene(t, p), std::invalid_argument);
+}
+
+// The rover on scenes with a 0.1 m contact field under a 0.05 m LiDAR field, as marscape runs:
+// it touches the contact field only and still does what rover_test.cc asks on hand-made fields.
+class ContactFieldTest : public ::testing::Test {
+ protected:
+  void Load(TerrainSpec spec, double x, double y) {
+    terrain_ = std::make_unique<Terrain>(spec);
+    SceneParams p;
+    p.start_x = x;
+    p.start_y = y;
+    p.physics_resolution = 0.1;
+    scene_ = LoadScene(*terrain_, p);
+    ASSERT_GT(scene_.files.physics_nrow, 0);
+    d_ = MakeData(scene_.model.get());
+    ground_ = mj_name2id(scene_.model.get(), mjOBJ_GEOM, "ground");
+    physics_ = mj_name2id(scene_.model.get(), mjOBJ_GEOM, "ground_physics");
+  }
+  // Steps for `seconds` at `speed_mps` straight ahead (0.5 s at rest first), failing on any
+  // MuJoCo warning or a contact with the LiDAR's field.
+  void Drive(double seconds, double speed_mps) {
+    Rover& rover = *scene_.rover;
+    const long steps = std::lround(seconds / scene_.model->opt.timestep);
+    for (long k = 0; k < steps + 250; ++k) {
+      rover.SetCommand(d_.get(), k < 250 ? 0.0 : speed_mps, 0.0);
+      rover.Step(d_.get());
+      ASSERT_EQ(rover.outcome().health, SimHealth::kOk) << rover.outcome().warnings;
+      for (const ContactOnset& o : rover.last_onsets()) onsets_.push_back(o);
+      for (int c = 0; c < d_->ncon; ++c) {
+        ASSERT_NE(d_->contact[c].geom1, ground_);
+        ASSERT_NE(d_->contact[c].geom2, ground_);
+        wheel_on_physics_ |= d_->contact[c].geom1 == physics_ || d_->contact[c].geom2 == physics_;
+      }
+    }
+  }
+
+  std::unique_ptr<Terrain> terrain_;
+  Scene scene_;
+  DataPtr d_;
+  int ground_ = -1, physics_ = -1;
+  bool wheel_on_physics_ = false;
+  std::vector<ContactOnset> onsets_;
+};
+
+TerrainSpec FlatSpec(double size_x, double size_y) {
+  TerrainSpec s;
+  s.size_x = size_x;
+  s.size_y = size_y;
+  s.resolution = 0.05;
+  return s;
+}
+
+TEST_F(ContactFieldTest, RollsOverBumpsWithoutTipping) {
+  TerrainSpec s = FlatSpec(14, 8);
+  Feature bumps;
+  bumps.type = FeatureType::kBumps;
+  bumps.name = "uneven";
+  bumps.size_x = bumps.size_y = 6;
+  bumps.height = 0.15;
+  bumps.wavelength = 0.6;
+  s.features = {bumps};
+  Load(s, -5.5, 0.1);
+  Drive(12.0, 0.5);
+  const RoverOutcome& o = scene_.rover->outcome();
+  const ChassisPose p = scene_.rover->Pose(d_.get());
+  EXPECT_TRUE(wheel_on_physics_);
+  EXPECT_GT(p.x, -5.5 + 5.0);
+  EXPECT_NEAR(p.y, 0.1, 0.3);
+  EXPECT_GT(o.max_abs_pitch, 1 * kPi / 180);  // it did feel the bumps
+  EXPECT_LT(o.max_abs_roll, 10 * kPi / 180);
+  EXPECT_LT(o.max_abs_pitch, 10 * kPi / 180);
+  EXPECT_EQ(o.collisions, 0);
+}
+
+TEST_F(ContactFieldTest, ClimbsATwentyDegreeHillside) {
+  // A 22 deg (steepest) rough_slope without roughness along +x: 20 deg or more over 2.5 m, up
+  // tan(22 deg) 8 / 1.5 = 2.15 m to a terrace.
+  TerrainSpec s = FlatSpec(24, 10);
+  Feature slope;
+  slope.type = FeatureType::kRoughSlope;
+  slope.name = "hillside";
+  slope.size_x = 8;
+  slope.size_y = 8;
+  slope.slope_deg = 22;
+  slope.roughness = 0;
+  s.features = {slope};
+  Load(s, -8, 0);
+  Drive(16.0, 1.0);
+  const ChassisPose p = scene_.rover->Pose(d_.get());
+  EXPECT_GT(p.x, 6.0) << "stuck";
+  EXPECT_NEAR(p.z - terrain_->GroundHeight(p.x, p.y), scene_.rover->wheel_radius(), 0.05);
+  EXPECT_GT(scene_.rover->outcome().max_abs_pitch, 19 * kPi / 180);
+  EXPECT_EQ(scene_.rover->outcome().collisions, 0);
+}
+
+TEST_F(ContactFieldTest, ChassisHitsA45CentimetreRock) {
+  TerrainSpec s = FlatSpec(12, 6);
+  Feature rock;
+  rock.type = FeatureType::kRock;
+  rock.name = "rock_a";
+  rock.center_x = 3;
+  rock.size_x = rock.size_y = 0.6;
+  rock.height = 0.45;
+  rock.yaw_deg = 30;
+  s.features = {rock};
+  Load(s, 0, 0);
+  Drive(5.0, 1.0);
+  const RoverOutcome& o = scene_.rover->outcome();
+  EXPECT_EQ(o.collisions, 1);
+  ASSERT_EQ(onsets_.size(), 1u);
+  EXPECT_EQ(onsets_[0].kind, ContactKind::kCollision);
+  EXPECT_STREQ(mj_id2name(scene_.model.get(), mjOBJ_GEOM, onsets_[0].world_geom), "rock:rock_a");
+  EXPECT_STREQ(mj_id2name(scene_.model.get(), mjOBJ_GEOM, onsets_[0].rover_geom), "chassis");
+  EXPECT_LT(scene_.rover->Pose(d_.get()).x, 2.0);
 }
 
 }  // namespace
