@@ -19,6 +19,7 @@ find_package(Threads REQUIRED)
 configure_file(common/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/rover/bench/version.h)
 
 add_library(rover_bench_lib
+  cli/check_command.cc
   cli/map_command.cc
   cli/scan_command.cc
   cli/scene_command.cc
@@ -28,6 +29,8 @@ add_library(rover_bench_lib
   io/raster_io.cc
   report/map_image.cc
   report/regions.cc
+  score/outcome.cc
+  score/summary.cc
 )
 target_include_directories(rover_bench_lib PUBLIC
   ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)

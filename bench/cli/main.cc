@@ -8,6 +8,7 @@
 #include <string>
 #include <unistd.h>
 
+#include "bench/cli/check_command.h"
 #include "bench/cli/map_command.h"
 #include "bench/cli/scan_command.h"
 #include "bench/cli/scene_command.h"
@@ -121,6 +122,18 @@ int main(int argc, char** argv) {
   scan_cmd->add_option("--out", scan.out, "output directory")->required();
   scan_cmd->add_flag("--quiet", scan.quiet, "print nothing on success");
 
+  rover::bench::CheckOptions check;
+  CLI::App* check_cmd = app.add_subcommand(
+      "check", "Compares two summary.json: exit 1 and one line per regression of CURRENT "
+               "against BASELINE (status, reached_goal, collisions, wheel strikes, time, map "
+               "AUC), else 0");
+  check_cmd->add_option("baseline", check.baseline, "BASELINE summary.json")->required();
+  check_cmd->add_option("current", check.current, "CURRENT summary.json")->required();
+  check_cmd->add_option("--time-tolerance", check.time_tolerance,
+                        "allowed relative growth of time_s (fraction, default 0.10)");
+  check_cmd->add_option("--auc-tolerance", check.auc_tolerance,
+                        "allowed drop of map_quality.auc (absolute, default 0.02)");
+
   try {
     try {
       app.parse(argc, argv);
@@ -149,6 +162,7 @@ int main(int argc, char** argv) {
       scan.command_line = command_line;
       return rover::bench::RunScan(scan);
     }
+    if (check_cmd->parsed()) return rover::bench::RunCheck(check);
     if (scene_cmd->parsed()) {
       TakeScenarioArgs(scene_args, &scene);
       scene.command_line = command_line;

@@ -1,0 +1,291 @@
+#include "bench/score/summary.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <tuple>
+
+#include "bench/common/input_error.h"
+#include "bench/score/outcome.h"
+#include "rover/bench/version.h"
+
+namespace rover::bench {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string Found(const json& v) {
+  std::string s = v.dump();
+  if (s.size() > 60) s = s.substr(0, 57) + "...";
+  return s;
+}
+
+[[noreturn]] void Fail(const std::string& where, const std::string& key,
+                       const std::string& expected, const json* found) {
+  throw InputError(where + ": " + key + ": expected " + expected + ", found " +
+                   (found ? Found(*found) : std::string("nothing (the key is missing)")));
+}
+
+const json& Require(const json& object, const char* name, const std::string& where,
+                    const std::string& prefix, const std::string& expected) {
+  const auto it = object.find(name);
+  if (it == object.end()) Fail(where, prefix + name, expected, nullptr);
+  return *it;
+}
+
+void ValidateRun(const json& run, const std::string& where, const std::string& p) {
+  if (!run.is_object()) Fail(where, p, "an object (one run)", &run);
+  for (const char* name : {"scenario", "method"}) {
+    const json& v = Require(run, name, where, p + ".", "a string");
+    if (!v.is_string()) Fail(where, p + "." + name, "a string", &v);
+  }
+  const json& seed = Require(run, "seed", where, p + ".", "an integer >= 0");
+  if (!seed.is_number_unsigned() && !(seed.is_number_integer() && seed.get<int64_t>() >= 0)) {
+    Fail(where, p + ".seed", "an integer >= 0", &seed);
+  }
+  const std::string po = p + ".outcome";
+  const json& outcome = Require(run, "outcome", where, p + ".", "an object");
+  if (!outcome.is_object()) Fail(where, po, "an object", &outcome);
+  const json& status = Require(outcome, "status", where, po + ".",
+                               "one of goal, timeout, stuck, tipover, diverged");
+  if (!status.is_string() || !ParseRunStatus(status.get<std::string>())) {
+    Fail(where, po + ".status", "one of goal, timeout, stuck, tipover, diverged", &status);
+  }
+  const json& reached = Require(outcome, "reached_goal", where, po + ".", "true or false");
+  if (!reached.is_boolean()) Fail(where, po + ".reached_goal", "true or false", &reached);
+  const json& time = Require(outcome, "time_s", where, po + ".", "a number (s)");
+  if (!time.is_number()) Fail(where, po + ".time_s", "a number (s)", &time);
+  for (const char* name : {"collisions", "wheel_strikes"}) {
+    const json& v = Require(outcome, name, where, po + ".", "an integer >= 0");
+    if (!v.is_number_integer() || v.get<int64_t>() < 0) {
+      Fail(where, po + "." + name, "an integer >= 0", &v);
+    }
+  }
+  const auto mq = run.find("map_quality");
+  if (mq != run.end() && !mq->is_null()) {
+    if (!mq->is_object()) Fail(where, p + ".map_quality", "an object or null", &*mq);
+    const auto auc = mq->find("auc");
+    if (auc != mq->end() && !auc->is_null() && !auc->is_number()) {
+      Fail(where, p + ".map_quality.auc", "a number or null", &*auc);
+    }
+  }
+}
+
+json ParseFile(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string() + ": cannot open the file (missing or unreadable)");
+  std::stringstream text;
+  text << in.rdbuf();
+  try {
+    return json::parse(text.str());
+  } catch (const json::parse_error& e) {
+    throw InputError(path.string() + ": not valid JSON: " + e.what());
+  }
+}
+
+std::string RunKey(const json& run) {
+  return run.at("scenario").get<std::string>() + "/" + run.at("method").get<std::string>() +
+         "/" + std::to_string(run.at("seed").get<uint64_t>());
+}
+
+}  // namespace
+
+void ValidateSummary(const json& summary, const std::string& where) {
+  if (!summary.is_object()) Fail(where, "(top level)", "an object with \"runs\"", &summary);
+  const json& runs = Require(summary, "runs", where, "", "an array of runs");
+  if (!runs.is_array()) Fail(where, "runs", "an array of runs", &runs);
+  std::set<std::string> seen;
+  for (size_t k = 0; k < runs.size(); ++k) {
+    const std::string p = "runs[" + std::to_string(k) + "]";
+    ValidateRun(runs[k], where, p);
+    const std::string key = RunKey(runs[k]);
+    if (!seen.insert(key).second) {
+      throw InputError(where + ": " + p + ": a second run " + key +
+                       " (runs are matched by scenario/method/seed, which must be unique)");
+    }
+  }
+}
+
+json SummaryEntry(const json& run, const std::string& dir) {
+  json entry = run;
+  entry.erase("scenario_expanded");
+  entry["dir"] = dir;
+  return entry;
+}
+
+json SummaryFromRunFiles(const std::vector<fs::path>& run_files, const fs::path& relative_to) {
+  json summary = {{"version", std::string(ROVER_BENCH_VERSION)}, {"runs", json::array()}};
+  for (const fs::path& file : run_files) {
+    const json run = ParseFile(file);
+    ValidateRun(run, file.string(), "run");
+    fs::path dir = file.parent_path();
+    if (!relative_to.empty()) {
+      dir = fs::weakly_canonical(fs::absolute(dir))
+                .lexically_relative(fs::weakly_canonical(fs::absolute(relative_to)));
+    }
+    if (dir.empty()) dir = ".";
+    summary["runs"].push_back(SummaryEntry(run, dir.generic_string()));
+  }
+  ValidateSummary(summary, "summary of the run.json files");
+  return summary;
+}
+
+json ReadSummary(const fs::path& path) {
+  json summary = ParseFile(path);
+  ValidateSummary(summary, path.string());
+  return summary;
+}
+
+void WriteSummary(const fs::path& path, const json& summary) {
+  std::ofstream out(path, std::ios::binary);
+  out << summary.dump(2) << "\n";
+  out.close();
+  if (!out) throw std::runtime_error(path.string() + ": cannot write");
+}
+
+namespace {
+
+// A table cell: "n/a" for missing or null, integers as they are, other numbers to 4
+// significant digits.
+std::string Cell(const json* v) {
+  if (v == nullptr || v->is_null()) return "n/a";
+  if (v->is_string()) return v->get<std::string>();
+  if (v->is_boolean()) return v->get<bool>() ? "yes" : "no";
+  if (v->is_number_integer()) return std::to_string(v->get<int64_t>());
+  if (v->is_number()) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%.4g", v->get<double>());
+    return buf;
+  }
+  return Found(*v);
+}
+
+const json* Field(const json& run, const char* group, const char* name) {
+  const auto g = run.find(group);
+  if (g == run.end() || !g->is_object()) return nullptr;
+  const auto f = g->find(name);
+  return f == g->end() ? nullptr : &*f;
+}
+
+void Row(std::ostringstream& md, const std::string& label, const std::vector<std::string>& cells) {
+  md << "| " << label;
+  for (const std::string& c : cells) md << " | " << c;
+  md << " |\n";
+}
+
+}  // namespace
+
+std::string SummaryMarkdown(const json& summary) {
+  // Scenarios in order of first appearance, each with its runs in order.
+  std::vector<std::string> scenarios;
+  std::map<std::string, std::vector<const json*>> runs_of;
+  for (const json& run : summary.at("runs")) {
+    const std::string s = run.at("scenario").get<std::string>();
+    if (!runs_of.count(s)) scenarios.push_back(s);
+    runs_of[s].push_back(&run);
+  }
+  struct RowSpec {
+    const char* label;
+    const char* group;
+    const char* name;
+  };
+  static const RowSpec kRows[] = {
+      {"status", "outcome", "status"},
+      {"reached goal", "outcome", "reached_goal"},
+      {"time, s", "outcome", "time_s"},
+      {"distance, m", "outcome", "distance_m"},
+      {"mean speed, m/s", "outcome", "mean_speed"},
+      {"collisions", "outcome", "collisions"},
+      {"wheel strikes", "outcome", "wheel_strikes"},
+      {"hazard cells entered", "outcome", "hazard_cells_entered"},
+      {"max roll, deg", "outcome", "max_roll"},
+      {"max pitch, deg", "outcome", "max_pitch"},
+      {"vibration rms", "outcome", "vibration_rms"},
+      {"score (BARN)", "outcome", "score"},
+      {"map AUC", "map_quality", "auc"},
+      {"map F1", "map_quality", "f1"},
+      {"map Spearman", "map_quality", "spearman"},
+      {"map known fraction", "map_quality", "known_fraction"},
+  };
+
+  std::ostringstream md;
+  md << "# rover-bench summary\n\n";
+  if (summary.contains("version")) md << "rover-bench " << Cell(&summary["version"]) << "\n\n";
+  for (const std::string& s : scenarios) {
+    const std::vector<const json*>& runs = runs_of[s];
+    std::set<uint64_t> seeds;
+    for (const json* r : runs) seeds.insert(r->at("seed").get<uint64_t>());
+    std::vector<std::string> heads;
+    for (const json* r : runs) {
+      std::string h = r->at("method").get<std::string>();
+      if (seeds.size() > 1) h += " (seed " + std::to_string(r->at("seed").get<uint64_t>()) + ")";
+      heads.push_back(h);
+    }
+    md << "## " << s;
+    if (seeds.size() == 1) md << " (seed " << *seeds.begin() << ")";
+    md << "\n\n";
+    Row(md, "", heads);
+    Row(md, "---", std::vector<std::string>(heads.size(), "---"));
+    for (const RowSpec& spec : kRows) {
+      std::vector<std::string> cells;
+      for (const json* r : runs) cells.push_back(Cell(Field(*r, spec.group, spec.name)));
+      Row(md, spec.label, cells);
+    }
+    md << "\n";
+
+    // Features: names in order of first appearance over the runs.
+    std::vector<std::string> names;
+    std::set<std::string> named;
+    for (const json* r : runs) {
+      const auto f = r->find("features");
+      if (f == r->end() || !f->is_object()) continue;
+      for (const auto& [name, v] : f->items()) {
+        if (named.insert(name).second) names.push_back(name);
+      }
+    }
+    if (names.empty()) continue;
+    std::vector<std::string> fheads = {"truth hazard fraction"};
+    for (const std::string& h : heads) {
+      fheads.push_back(h + " mean");
+      fheads.push_back(h + " max");
+    }
+    md << "### " << s << ": features (score over the cells whose centre is inside)\n\n";
+    Row(md, "feature", fheads);
+    Row(md, "---", std::vector<std::string>(fheads.size(), "---"));
+    for (const std::string& name : names) {
+      const json* truth = nullptr;
+      std::vector<std::string> cells = {""};
+      for (const json* r : runs) {
+        const json* f = Field(*r, "features", name.c_str());
+        const json* mean = nullptr;
+        const json* max = nullptr;
+        if (f != nullptr && f->is_object()) {
+          if (f->contains("mean_score")) mean = &(*f)["mean_score"];
+          if (f->contains("max_score")) max = &(*f)["max_score"];
+          if (truth == nullptr && f->contains("truth_hazard_fraction")) {
+            truth = &(*f)["truth_hazard_fraction"];
+          }
+        }
+        cells.push_back(Cell(mean));
+        cells.push_back(Cell(max));
+      }
+      cells[0] = Cell(truth);
+      Row(md, name, cells);
+    }
+    md << "\n";
+  }
+  return md.str();
+}
+
+void WriteSummaryMarkdown(const fs::path& path, const json& summary) {
+  std::ofstream out(path, std::ios::binary);
+  out << SummaryMarkdown(summary);
+  out.close();
+  if (!out) throw std::runtime_error(path.string() + ": cannot write");
+}
+
+}  // namespace rover::bench
