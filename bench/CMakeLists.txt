@@ -27,6 +27,7 @@ add_library(rover_bench_lib
   common/output_dir.cc
   io/point_cloud.cc
   io/raster_io.cc
+  report/draw_internal.cc
   report/map_image.cc
   report/regions.cc
   score/outcome.cc

@@ -17,26 +17,38 @@
 #include <system_error>
 #include <vector>
 
+#include "bench/report/draw_internal.h"
+
 namespace rover::bench {
 namespace {
 
 namespace fs = std::filesystem;
 
-constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
-const cv::Scalar kText(30, 30, 30);
-const cv::Scalar kSubtleText(90, 90, 90);
-const cv::Scalar kWhite(255, 255, 255);
-const cv::Scalar kFrame(60, 60, 60);
+using draw::CenteredText;
+using draw::FormatTick;
+using draw::FormatValue;
+using draw::kBarWidth;
+using draw::kFrame;
+using draw::kLabelScale;
+using draw::kLegendScale;
+using draw::kPad;
+using draw::kSubtleText;
+using draw::kSwatchHeight;
+using draw::kText;
+using draw::kTickLength;
+using draw::kTitleScale;
+using draw::kTitleThickness;
+using draw::kWhite;
+using draw::MakeTicks;
+using draw::Measure;
+using draw::NiceCeil;
+using draw::NiceFloor;
+using draw::Swatch;
+using draw::Text;
+using draw::TextBox;
+using draw::Ticks;
 
-constexpr double kTitleScale = 0.75;
-constexpr int kTitleThickness = 2;
-constexpr double kLabelScale = 0.45;
-constexpr double kLegendScale = 0.5;
-constexpr int kPad = 16;
-constexpr int kTickLength = 5;
 constexpr int kLegendGap = 36;  // map frame to legend column
-constexpr int kBarWidth = 22;   // colour bar and swatch width
-constexpr int kSwatchHeight = 16;
 
 cv::Vec3b Lerp(const cv::Vec3b& a, const cv::Vec3b& b, float t) {
   cv::Vec3b out;
@@ -44,64 +56,6 @@ cv::Vec3b Lerp(const cv::Vec3b& a, const cv::Vec3b& b, float t) {
     out[k] = static_cast<uint8_t>(std::lround(a[k] + (static_cast<float>(b[k]) - a[k]) * t));
   }
   return out;
-}
-
-struct TextBox {
-  int width = 0;
-  int height = 0;    // above the baseline
-  int baseline = 0;  // below it
-};
-
-TextBox Measure(const std::string& text, double scale, int thickness = 1) {
-  int baseline = 0;
-  const cv::Size size = cv::getTextSize(text, kFont, scale, thickness, &baseline);
-  return {size.width, size.height, baseline};
-}
-
-// Draws `text` with its baseline's left end at `origin`.
-void Text(cv::Mat* image, const std::string& text, cv::Point origin, double scale,
-          const cv::Scalar& color = kText, int thickness = 1) {
-  cv::putText(*image, text, origin, kFont, scale, color, thickness, cv::LINE_AA);
-}
-
-// Draws `text` horizontally centred on x, vertically centred on y.
-void CenteredText(cv::Mat* image, const std::string& text, int x, int y, double scale,
-                  const cv::Scalar& color = kText, int thickness = 1) {
-  const TextBox box = Measure(text, scale, thickness);
-  Text(image, text, {x - box.width / 2, y + box.height / 2}, scale, color, thickness);
-}
-
-// 1, 2, 5 x 10^k: the largest such value <= v (v > 0).
-double NiceFloor(double v) {
-  const double decade = std::pow(10.0, std::floor(std::log10(v)));
-  for (double m : {5.0, 2.0, 1.0}) {
-    if (m * decade <= v * (1.0 + 1e-9)) return m * decade;
-  }
-  return decade;
-}
-
-// 1, 2, 5 x 10^k: the smallest such value >= v (v > 0).
-double NiceCeil(double v) {
-  const double decade = std::pow(10.0, std::floor(std::log10(v)));
-  for (double m : {1.0, 2.0, 5.0, 10.0}) {
-    if (m * decade >= v * (1.0 - 1e-9)) return m * decade;
-  }
-  return 10.0 * decade;
-}
-
-// A coordinate on a grid of `step` (1, 2, 5 x 10^k) with just the decimals the step needs.
-std::string FormatTick(double v, double step) {
-  const int decimals = step >= 1.0 ? 0 : static_cast<int>(std::ceil(-std::log10(step) - 1e-9));
-  if (std::abs(v) < 1e-9 * step) v = 0.0;  // no "-0"
-  char text[64];
-  std::snprintf(text, sizeof(text), "%.*f", decimals, v);
-  return text;
-}
-
-std::string FormatValue(double v) {
-  char text[64];
-  std::snprintf(text, sizeof(text), "%.3g", v);
-  return text;
 }
 
 std::string FormatMetres(double v) {
@@ -214,47 +168,6 @@ void RampRange(const RasterValues& values, const PanelStyle& style, double* lo, 
   }
 }
 
-// A map of the ticks along one axis: world positions and their labels.
-struct Ticks {
-  double step = 1.0;
-  std::vector<double> positions;
-  std::vector<std::string> labels;
-  int max_label_width = 0;
-};
-
-// Ticks on multiples of a nice step in [lo, hi], at least `min_spacing` px apart (and wider
-// than their labels when `horizontal`).
-Ticks MakeTicks(double lo, double hi, double px_per_metre, int min_spacing, bool horizontal) {
-  Ticks ticks;
-  ticks.step = NiceCeil(min_spacing / px_per_metre);
-  for (int attempt = 0; attempt < 8; ++attempt) {
-    ticks.positions.clear();
-    ticks.labels.clear();
-    ticks.max_label_width = 0;
-    const double first = std::ceil(lo / ticks.step - 1e-9) * ticks.step;
-    for (double v = first; v <= hi + 1e-9 * ticks.step; v += ticks.step) {
-      ticks.positions.push_back(v);
-      ticks.labels.push_back(FormatTick(v, ticks.step));
-      ticks.max_label_width =
-          std::max(ticks.max_label_width, Measure(ticks.labels.back(), kLabelScale).width);
-      if (ticks.positions.size() > 200) break;
-    }
-    if (!horizontal || ticks.step * px_per_metre >= ticks.max_label_width + 14) break;
-    ticks.step = NiceCeil(ticks.step * 1.5);
-  }
-  return ticks;
-}
-
-// One legend entry: a colour swatch and its label.
-void Swatch(cv::Mat* image, cv::Point at, const cv::Vec3b& color, const std::string& label) {
-  const cv::Rect box(at.x, at.y, kBarWidth, kSwatchHeight);
-  cv::rectangle(*image, box, cv::Scalar(color[0], color[1], color[2]), cv::FILLED);
-  cv::rectangle(*image, box, kFrame, 1);
-  const TextBox text = Measure(label, kLegendScale);
-  Text(image, label, {at.x + kBarWidth + 10, at.y + (kSwatchHeight + text.height) / 2},
-       kLegendScale);
-}
-
 // What the legend column holds and how big it is.
 struct Legend {
   std::string heading;
@@ -340,20 +253,9 @@ void DrawLegend(cv::Mat* image, const Legend& legend, int x, int y) {
   Text(image, legend.heading, {x, y}, kLegendScale);
   y += 18;
   if (legend.has_bar) {
-    const int h = legend.bar_height;
-    for (int r = 0; r < h; ++r) {
-      const cv::Vec3b c = legend.bar_color(1.0f - static_cast<float>(r) / (h - 1));
-      cv::line(*image, {x, y + r}, {x + kBarWidth - 1, y + r}, cv::Scalar(c[0], c[1], c[2]));
-    }
-    cv::rectangle(*image, cv::Rect(x - 1, y - 1, kBarWidth + 2, h + 2), kFrame, 1);
-    for (int k = 0; k < 3; ++k) {
-      const int ty = y + (h - 1) * k / 2;
-      cv::line(*image, {x + kBarWidth, ty}, {x + kBarWidth + kTickLength, ty}, kText);
-      const TextBox text = Measure(legend.bar_labels[k], kLegendScale);
-      Text(image, legend.bar_labels[k], {x + kBarWidth + kTickLength + 6, ty + text.height / 2},
-           kLegendScale);
-    }
-    y += h + 22;
+    draw::ColorBar(image, x, y, legend.bar_height, legend.bar_color,
+                   {legend.bar_labels.begin(), legend.bar_labels.end()});
+    y += legend.bar_height + 22;
   }
   for (const auto& [color, label] : legend.swatches) {
     Swatch(image, {x, y}, color, label);
@@ -425,6 +327,12 @@ cv::Mat ColorizePta(const Raster& scores, double threshold) {
 // ---- panels -------------------------------------------------------------------------------
 
 cv::Mat RenderLayerPanel(const Raster& raster, const PanelStyle& style, PanelLayout* layout) {
+  return draw::RenderLayerPanelWithLegendColumn(raster, style, {0, 0}, layout, nullptr);
+}
+
+cv::Mat draw::RenderLayerPanelWithLegendColumn(const Raster& raster, const PanelStyle& style,
+                                               cv::Size extra_legend, PanelLayout* layout,
+                                               cv::Point* extra_origin) {
   CheckRaster(raster, "RenderLayerPanel");
   const int max_pixels = std::max(50, style.max_map_pixels);
   const int64_t long_side = std::max(raster.rows(), raster.cols());
@@ -496,7 +404,14 @@ cv::Mat RenderLayerPanel(const Raster& raster, const PanelStyle& style, PanelLay
   int width = legend_x + legend.width + kPad;
   width = std::max(width, map_x + bar_px + 10 + Measure(bar_label, kLabelScale).width + kPad);
   width = std::max({width, title_box.width + 2 * kPad, subtitle_box.width + 2 * kPad});
-  const int height = std::max(bottom, map_y + legend.height + kPad);
+  int height = std::max(bottom, map_y + legend.height + kPad);
+  // A second legend column, its first baseline level with the legend's heading.
+  const cv::Point extra(legend_x + legend.width + kLegendGap, map_y + kNorthHeight + 24);
+  if (extra_legend.width > 0) {
+    width = std::max(width, extra.x + extra_legend.width + kPad);
+    height = std::max(height, extra.y + extra_legend.height + kPad);
+  }
+  if (extra_origin != nullptr) *extra_origin = extra;
 
   cv::Mat panel(height, width, CV_8UC3, kWhite);
   Text(&panel, style.title, {(width - title_box.width) / 2, title_y}, kTitleScale, kText,
@@ -572,47 +487,6 @@ cv::Mat RenderLayerPanel(const Raster& raster, const PanelStyle& style, PanelLay
   return panel;
 }
 
-namespace {
-
-// The caption split at '\n' and wrapped at spaces (or inside words longer than a line) to
-// lines no wider than `width` pixels.
-std::vector<std::string> WrapCaption(const std::string& caption, int width, double scale) {
-  std::vector<std::string> lines;
-  size_t start = 0;
-  while (start <= caption.size()) {
-    const size_t end = std::min(caption.find('\n', start), caption.size());
-    const std::string paragraph = caption.substr(start, end - start);
-    std::string line;
-    size_t i = 0;
-    while (i < paragraph.size()) {
-      const size_t space = std::min(paragraph.find(' ', i), paragraph.size());
-      std::string word = paragraph.substr(i, space - i);
-      i = space + 1;
-      const std::string candidate = line.empty() ? word : line + " " + word;
-      if (Measure(candidate, scale).width <= width) {
-        line = candidate;
-        continue;
-      }
-      if (!line.empty()) lines.push_back(line);
-      line.clear();
-      // A word wider than a line is cut.
-      while (Measure(word, scale).width > width && word.size() > 1) {
-        size_t n = word.size() - 1;
-        while (n > 1 && Measure(word.substr(0, n), scale).width > width) --n;
-        lines.push_back(word.substr(0, n));
-        word = word.substr(n);
-      }
-      line = word;
-    }
-    lines.push_back(line);
-    if (end == caption.size()) break;
-    start = end + 1;
-  }
-  return lines;
-}
-
-}  // namespace
-
 cv::Mat SideBySide(const std::vector<cv::Mat>& panels, const std::string& caption) {
   if (panels.empty()) throw std::invalid_argument("SideBySide: no panels");
   int width = kPanelMargin;
@@ -628,7 +502,7 @@ cv::Mat SideBySide(const std::vector<cv::Mat>& panels, const std::string& captio
   constexpr int kLineHeight = 22;
   const std::vector<std::string> lines =
       caption.empty() ? std::vector<std::string>{}
-                      : WrapCaption(caption, width - 2 * kPanelMargin, kCaptionScale);
+                      : draw::WrapCaption(caption, width - 2 * kPanelMargin, kCaptionScale);
   const int caption_height =
       lines.empty() ? 0 : static_cast<int>(lines.size()) * kLineHeight + kPanelMargin / 2;
   cv::Mat image(kPanelMargin + panels_height + caption_height + kPanelMargin, width, CV_8UC3,
