@@ -29,7 +29,9 @@ add_library(rover_bench_lib
   io/raster_io.cc
   report/draw_internal.cc
   report/map_image.cc
+  report/plots.cc
   report/regions.cc
+  report/trajectory_image.cc
   score/outcome.cc
   score/summary.cc
 )
