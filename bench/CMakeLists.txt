@@ -32,6 +32,8 @@ add_library(rover_bench_lib
   report/plots.cc
   report/regions.cc
   report/trajectory_image.cc
+  score/features.cc
+  score/map_quality.cc
   score/outcome.cc
   score/summary.cc
 )

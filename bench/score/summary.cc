@@ -119,9 +119,16 @@ json SummaryEntry(const json& run, const std::string& dir) {
 
 json SummaryFromRunFiles(const std::vector<fs::path>& run_files, const fs::path& relative_to) {
   json summary = {{"version", std::string(ROVER_BENCH_VERSION)}, {"runs", json::array()}};
+  std::map<std::string, fs::path> first_file;  // run key -> the run.json that has it
   for (const fs::path& file : run_files) {
     const json run = ParseFile(file);
     ValidateRun(run, file.string(), "run");
+    const auto [it, fresh] = first_file.emplace(RunKey(run), file);
+    if (!fresh) {
+      throw InputError(file.string() + ": a second run " + it->first + " (the first is " +
+                       it->second.string() + "; runs are matched by scenario/method/seed, which "
+                       "must be unique)");
+    }
     fs::path dir = file.parent_path();
     if (!relative_to.empty()) {
       dir = fs::weakly_canonical(fs::absolute(dir))
