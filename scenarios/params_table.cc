@@ -121,6 +121,9 @@ const std::vector<Field<ControllerParams>>& ControllerFields() {
                                "blocked cells are impassable within stopping distance + it"}),
       Real(&P::max_lateral_accel, {"max_lateral_accel", false, "m/s^2", 0, 100, true, false,
                                    "speed limit in turns: v^2 curvature <= it"}),
+      Integer(&P::min_blocked_neighbours,
+              {"min_blocked_neighbours", true, "cells", 0, 8, false, false,
+               "blocked 8-neighbours a blocked cell needs to count as an obstacle"}),
   };
   return fields;
 }

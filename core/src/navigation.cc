@@ -19,7 +19,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kDefaultCellSize = 0.2;  // m, the planner's cells before any map arrives
 // Largest planning grid that includes a far goal; beyond it the goal is reached from the edge.
 constexpr int64_t kMaxGridCells = int64_t{2000} * 2000;
-constexpr int kMaxShortcut = 64;  // path vertices one straight shortcut may skip
+constexpr int kMaxShortcut = 2000;  // path vertices one straight shortcut may skip
 
 uint64_t CellKey(CellIndex c) { return ChunkKey(c.i, c.j); }
 
@@ -84,6 +84,7 @@ void ControllerParams::Validate() const {
   CheckRangeOpen(s, "unknown_speed", unknown_speed, 0.0, 10.0, "m/s");
   CheckRange(s, "block_horizon", block_horizon, 0.0, 1e4, "m");
   CheckRangeOpen(s, "max_lateral_accel", max_lateral_accel, 0.0, 100.0, "m/s^2");
+  CheckRange(s, "min_blocked_neighbours", min_blocked_neighbours, 0, 8, "cells");
 }
 
 void RoverFootprint::Validate() const {
@@ -111,8 +112,10 @@ double SpeedFromRoughness(double r, const ControllerParams& p) {
 
 Raster SpeedMapFromRoughness(const Raster& roughness, const ControllerParams& p) {
   Raster out = roughness;
+  const auto r_stop = static_cast<float>(p.r_stop);
   for (Eigen::Index k = 0; k < out.values.size(); ++k) {
-    out.values.data()[k] = static_cast<float>(SpeedFromRoughness(roughness.values.data()[k], p));
+    const float r = roughness.values.data()[k];
+    out.values.data()[k] = r >= r_stop ? 0.0f : static_cast<float>(SpeedFromRoughness(r, p));
   }
   return out;
 }
@@ -122,7 +125,7 @@ Raster SpeedMapFromPta(const Raster& pta_score, double obstacle_threshold,
   Raster out = pta_score;
   for (Eigen::Index k = 0; k < out.values.size(); ++k) {
     const float v = pta_score.values.data()[k];
-    out.values.data()[k] = std::isnan(v)                    ? std::numeric_limits<float>::quiet_NaN()
+    out.values.data()[k] = std::isnan(v)            ? std::numeric_limits<float>::quiet_NaN()
                            : v > obstacle_threshold ? 0.0f
                                                     : static_cast<float>(p.v_max);
   }
@@ -153,7 +156,9 @@ const char* ToString(PlanStatus s) {
 
 Navigator::Navigator(const ControllerParams& params, const RoverFootprint& footprint,
                      std::vector<Eigen::Vector2d> waypoints, double goal_radius)
-    : params_(params), footprint_(footprint), waypoints_(std::move(waypoints)),
+    : params_(params),
+      footprint_(footprint),
+      waypoints_(std::move(waypoints)),
       goal_radius_(goal_radius) {
   params_.Validate();
   footprint_.Validate();
@@ -223,6 +228,17 @@ double Navigator::CellSpeed(CellIndex c) const {
   return IsDriven(c) ? params_.v_max : kNaN;
 }
 
+bool Navigator::IsObstacle(CellIndex c) const {
+  if (!(RasterValue(speed_, c) <= 0.0)) return false;
+  int n = 0;
+  for (int64_t dj = -1; dj <= 1; ++dj) {
+    for (int64_t di = -1; di <= 1; ++di) {
+      if ((di != 0 || dj != 0) && RasterValue(speed_, {c.i + di, c.j + dj}) <= 0.0) ++n;
+    }
+  }
+  return n >= params_.min_blocked_neighbours;
+}
+
 double Navigator::StoppingDistance(double v) const {
   return v * v / (2.0 * params_.a_brake) + params_.margin;
 }
@@ -234,12 +250,11 @@ double Navigator::FootprintSpeed(const Pose2& pose, double unknown_value) const 
   bool blocked = false;
   ForEachCellOverlapping(pose.x, pose.y, pose.yaw, footprint_.half_length, footprint_.half_width,
                          cs, [&](CellIndex cell) {
-                           if (RasterValue(speed_, cell) <= 0.0) blocked = true;
+                           if (!blocked && IsObstacle(cell)) blocked = true;
                          });
   if (blocked) return 0.0;
   double w = params_.v_max;
-  std::vector<double> values;
-  values.reserve(32);
+  std::vector<double>& values = scratch_;
   for (const Eigen::Vector2d& wheel : footprint_.wheels) {
     const double wx = pose.x + c * wheel.x() - s * wheel.y();
     const double wy = pose.y + s * wheel.x() + c * wheel.y();
@@ -372,8 +387,12 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
         cost[k] = unknown_cost;
         if (d <= near_unknown) flags[k] = kNearUnknown;
       } else if (v <= 0.0) {
-        cost[k] = unknown_cost;
-        if (d <= lethal_range) flags[k] = kLethal;
+        if (!IsObstacle({i, j})) {
+          cost[k] = static_cast<float>(1.0 / params_.v_min);  // a lone noisy cell
+        } else {
+          cost[k] = unknown_cost;
+          if (d <= lethal_range) flags[k] = kLethal;
+        }
       } else {
         cost[k] = static_cast<float>(1.0 / v);
       }
@@ -508,8 +527,8 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
 
   // The cell path, start first.
   std::vector<int64_t> cells;
-  for (int64_t k = reached == virtual_goal ? parent[static_cast<size_t>(reached)] : reached;
-       k >= 0; k = parent[static_cast<size_t>(k)]) {
+  for (int64_t k = reached == virtual_goal ? parent[static_cast<size_t>(reached)] : reached; k >= 0;
+       k = parent[static_cast<size_t>(k)]) {
     cells.push_back(k);
   }
   std::reverse(cells.begin(), cells.end());
@@ -520,9 +539,16 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
     pts.push_back(center(k));
     gs.push_back(g[static_cast<size_t>(k)]);
   }
+  // The path starts at the rover and ends at the goal, not at their cells' centres: the time
+  // budgets of the shortcuts get the difference (at most half a cell's diagonal each end).
+  const double start_slack = (start_p - pts.front()).norm() * cost[static_cast<size_t>(s_idx)];
+  for (size_t k = 1; k < gs.size(); ++k) gs[k] += start_slack;
   pts.front() = start_p;
   const bool exact_goal = reached == virtual_goal || h_offset == 0;
-  if (reached != virtual_goal && exact_goal) pts.back() = goal_p;
+  if (reached != virtual_goal && exact_goal && pts.size() > 1) {
+    gs.back() += (goal_p - pts.back()).norm() * cost[static_cast<size_t>(cells.back())];
+    pts.back() = goal_p;
+  }
 
   // Shortcuts: the straight segment a -> b replaces the cell path between them when every cell
   // it crosses is passable and its time (exact lengths in each cell) is no more than the path's.
@@ -625,8 +651,8 @@ NavCommand Navigator::Control(const Pose2& pose, double measured_speed, double d
     const double s_end = path_s_.back();
     auto point_at = [&](double s, double* yaw) {
       s = std::clamp(s, 0.0, s_end);
-      size_t k = static_cast<size_t>(
-          std::upper_bound(path_s_.begin(), path_s_.end(), s) - path_s_.begin());
+      size_t k = static_cast<size_t>(std::upper_bound(path_s_.begin(), path_s_.end(), s) -
+                                     path_s_.begin());
       k = std::clamp<size_t>(k, 1, path_.size() - 1) - 1;
       while (k + 2 < path_.size() && path_s_[k + 1] - path_s_[k] <= 0) ++k;
       const Eigen::Vector2d a = path_[k], b = path_[k + 1];
@@ -666,21 +692,23 @@ NavCommand Navigator::Control(const Pose2& pose, double measured_speed, double d
     const double cs = have_map_ ? speed_.cell_size : kDefaultCellSize;
     const double step = 0.5 * cs;
     const double a = p.a_brake;
-    const double v_ref = std::min(p.v_max, std::max(measured_speed, last_command_ + p.a_accel * dt));
+    const double v_ref =
+        std::min(p.v_max, std::max(measured_speed, last_command_ + p.a_accel * dt));
     const double d_unknown = StoppingDistance(v_ref);
     const double d_scan = StoppingDistance(p.v_max) + 2.0 * step;
     auto envelope = [&](double w, double d, double slack) {
       return std::sqrt(w * w + 2.0 * a * std::max(0.0, d - slack));
     };
     limit = p.v_max;
-    // Turning: at the rover, the commanded curvature.
-    if (std::abs(curvature) > 0) {
-      limit = std::min(limit, std::sqrt(p.max_lateral_accel / std::abs(curvature)));
-    }
+    // Beyond this distance no constraint can lower the limit any more (w >= 0).
+    auto beyond_reach = [&](double d) {
+      return 2.0 * a * std::max(0.0, d - p.margin - step) >= limit * limit;
+    };
     const int samples = static_cast<int>(std::ceil(d_scan / step));
     for (int k = 0; k <= samples && limit > 0; ++k) {
       const double d = k * step;
       if (k > 0 && s_proj + d > s_end) break;
+      if (beyond_reach(d)) break;
       double yaw = pose.yaw;
       Pose2 q = pose;
       if (k > 0) {
@@ -703,6 +731,43 @@ NavCommand Navigator::Control(const Pose2& pose, double measured_speed, double d
           }
         }
       }
+    }
+    // The turn at the rover (v^2 |curvature| <= max_lateral_accel), and the same envelope along
+    // the arc the rover drives while it keeps this curvature: off the path (a fresh plan, a
+    // sharp corner) it still stops before what lies ahead of it.
+    auto arc_limit = [&](double k_arc) {
+      double lim = p.v_max;
+      if (blind_) return lim;
+      const double arc_end = StoppingDistance(v_ref) + 2.0 * step;
+      for (int k = 1; k * step <= arc_end && lim > 0; ++k) {
+        const double d = k * step;
+        if (2.0 * a * std::max(0.0, d - p.margin - step) >= lim * lim) break;
+        Pose2 q{pose.x + c * d, pose.y + s * d, pose.yaw};
+        if (std::abs(k_arc) > 1e-9) {
+          q.yaw = pose.yaw + k_arc * d;
+          q.x = pose.x + (std::sin(q.yaw) - s) / k_arc;
+          q.y = pose.y - (std::cos(q.yaw) - c) / k_arc;
+        }
+        const double w = FootprintSpeed(q, d <= d_unknown ? 0.0 : p.v_min);
+        lim = std::min(lim, envelope(w, d, p.margin + step));
+      }
+      return lim;
+    };
+    double arc = arc_limit(curvature);
+    // A new curvature whose arc the rover can no longer stop on (a replan that switched sides
+    // of an obstacle) is refused while the previous arc, checked last step, is better: the
+    // rover keeps turning as it did and brakes.
+    if (stats_.control_steps > 1 && curvature != last_curvature_ &&
+        arc < last_command_ - p.a_brake * dt) {
+      const double keep = arc_limit(last_curvature_);
+      if (keep > arc) {
+        arc = keep;
+        curvature = last_curvature_;
+      }
+    }
+    limit = std::min(limit, arc);
+    if (std::abs(curvature) > 0) {
+      limit = std::min(limit, std::sqrt(p.max_lateral_accel / std::abs(curvature)));
     }
   }
   cmd.speed_limit = limit;

@@ -206,7 +206,8 @@ TEST(ScenarioErrorTest, WrongTypes) {
             "t.yaml:3:13: controller: expected a mapping with keys kappa, v_min, v_max, "
             "r_stop, a_brake, a_accel, margin, footprint_quantile, replan_period, "
             "lookahead_min, lookahead_gain, clearance, unknown_speed, block_horizon, "
-            "max_lateral_accel (the parameters of controller), found 3");
+            "max_lateral_accel, min_blocked_neighbours (the parameters of controller), found "
+            "3");
   EXPECT_EQ(ErrorOf(std::string(kMinimal) + "mission:\n"),
             "t.yaml:3:1: mission: expected each key once, found a second 'mission' (the first "
             "is on line 2)");
@@ -645,7 +646,7 @@ pta: {delta: 0.21, alpha: 0.07, sigma0: 0.011, b: 0.003, M: 7}
 controller: {kappa: 1.7, v_min: 0.3, v_max: 2.1, r_stop: 0.85, a_brake: 1.3, a_accel: 0.7,
              margin: 0.4, footprint_quantile: 0.1, replan_period: 0.25, lookahead_min: 1.3,
              lookahead_gain: 0.35, clearance: 0.15, unknown_speed: 0.4, block_horizon: 3.5,
-             max_lateral_accel: 1.1}
+             max_lateral_accel: 1.1, min_blocked_neighbours: 2}
 )";
 
 void ExpectRoundTrip(const Scenario& s) {

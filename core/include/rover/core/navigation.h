@@ -33,7 +33,8 @@
 //    patch, k = floor(footprint_quantile * n) (0-based) of the n cells the patch overlaps: at
 //    most floor(q n) cells of a patch may be slower than the wheel's speed. With q = 0.25 a
 //    0.4 m x 0.3 m patch on 0.2 m cells (n >= 4) ignores one noisy cell; a rock covering most of
-//    the patch stops it. The chassis outline adds one hard rule: no known blocked cell under it.
+//    the patch stops it. The chassis outline adds one hard rule: no known blocked cell under it
+//    (one with min_blocked_neighbours blocked neighbours: a lone noisy cell is not a rock).
 //  * Braking. The speed allowed at the rover because of a constraint w (m/s) at distance s
 //    along the path is sqrt(w^2 + 2 a_brake max(0, s - margin - step)), step = half a cell (the
 //    sampling step of the path): the rover reaches w with margin (and a sample) to spare. So it
@@ -72,14 +73,19 @@ struct ControllerParams {
   // (0 = the minimum, stop on any one cell; 0.5 = the median): the robust statistic of §10.
   double footprint_quantile = 0.25;
   // Added in core/ with the controller:
-  double replan_period = 0.5;     // s, period of Navigator::Replan in the loop, (0, 0.5] (>= 2 Hz)
-  double lookahead_min = 1.0;     // m, pure-pursuit lookahead at rest, (0, 100]
-  double lookahead_gain = 0.4;    // s, lookahead grows by this times the speed, [0, 100]
-  double clearance = 0.2;         // m, lateral clearance beyond the rover's half width, [0, 10]
-  double unknown_speed = 0.2;     // m/s, the planner's speed on unknown cells, (0, 10]
-  double block_horizon = 2.0;     // m, blocked cells are impassable to the planner within the
-                                  //   stopping distance plus this of the rover, [0, 1e4]
-  double max_lateral_accel = 1.5; // m/s^2, speed limit in turns: v^2 kappa <= it, (0, 100]
+  double replan_period = 0.5;      // s, the loop's replan period, (0, 0.5] (>= 2 Hz)
+  double lookahead_min = 1.0;      // m, pure-pursuit lookahead at rest, (0, 100]
+  double lookahead_gain = 0.4;     // s, lookahead grows by this times the speed, [0, 100]
+  double clearance = 0.2;          // m, lateral clearance beyond the rover's half width, [0, 10]
+  double unknown_speed = 0.2;      // m/s, the planner's speed on unknown cells, (0, 10]
+  double block_horizon = 2.0;      // m, blocked cells are impassable to the planner within the
+                                   //   stopping distance plus this of the rover, [0, 1e4]
+  double max_lateral_accel = 1.5;  // m/s^2, speed limit in turns: v^2 kappa <= it, (0, 100]
+  // A blocked cell counts for the planner and the chassis rule only when at least this many of
+  // its 8 neighbours are blocked too, [0, 8]. 1 (the default) leaves isolated single cells
+  // (range noise; §10: 10% of flat cells above r = 0.5) to the wheels' quantile; the planner
+  // then costs them as v_min. 0: every blocked cell.
+  int min_blocked_neighbours = 1;
 
   // Throws std::invalid_argument naming the parameter, its value and the valid range.
   void Validate() const;
@@ -94,12 +100,11 @@ struct RoverFootprint {
   // Wheel contact centres (fl, fr, rl, rr); the defaults are sim::Rover's (wheelbase 1.2 m,
   // track 1.4 m).
   std::array<Eigen::Vector2d, 4> wheels = {Eigen::Vector2d(0.6, 0.7), Eigen::Vector2d(0.6, -0.7),
-                                           Eigen::Vector2d(-0.6, 0.7),
-                                           Eigen::Vector2d(-0.6, -0.7)};
-  double wheel_half_length = 0.2;         // half extent of one wheel's ground patch along x
-  double wheel_half_width = 0.15;         // ... and along y
+                                           Eigen::Vector2d(-0.6, 0.7), Eigen::Vector2d(-0.6, -0.7)};
+  double wheel_half_length = 0.2;               // half extent of one wheel's ground patch along x
+  double wheel_half_width = 0.15;               // ... and along y
   double half_length = 1.1, half_width = 0.85;  // outline of chassis + wheels
-  double max_curvature = 1.0;             // 1/m
+  double max_curvature = 1.0;                   // 1/m
   // Throws std::invalid_argument naming the field (sizes > 0, wheels inside the outline).
   void Validate() const;
 };
@@ -108,6 +113,8 @@ struct RoverFootprint {
 // r is clamped to [0, 1] (roughness is in it by Eq. 23); NaN gives NaN (unknown).
 double SpeedFromRoughness(double r, const ControllerParams& p);
 // Rasters of cell speeds in m/s, same box/cell size as the input: 0 = blocked, NaN = unknown.
+// Rasters hold floats, so a roughness cell blocks when its value >= float(r_stop) (a cell that
+// reads 0.9 is blocked by r_stop = 0.9 although 0.9f < 0.9).
 Raster SpeedMapFromRoughness(const Raster& roughness, const ControllerParams& p);
 Raster SpeedMapFromPta(const Raster& pta_score, double obstacle_threshold,  // score > it: blocked
                        const ControllerParams& p);                          // drivable: v_max
@@ -157,9 +164,10 @@ class Navigator {
   // max(v_max, unknown_speed) (admissible), blocked cells inflated by half_width + clearance
   // (a disc), unknown at unknown_speed, to the goal cell or, when it is impassable, the
   // cheapest passable cell within goal_radius of it; a goal beyond the planning grid (the map's
-  // box and the rover, padded) is reached from the grid's edge in a straight unknown line. Ties break on the cell index (deterministic). The cell path is then
-  // shortened by straight segments that cross no impassable cell and cost no more time.
-  // `speed` (m/s) sets the stopping distance for the unknown and blocked rules above.
+  // box and the rover, padded) is reached from the grid's edge in a straight unknown line. Ties
+  // break on the cell index (deterministic). The cell path is then shortened by straight segments
+  // that cross no impassable cell and cost no more time. `speed` (m/s) sets the stopping distance
+  // for the unknown and blocked rules above.
   PlanStatus Replan(const Pose2& pose, double speed);
 
   // Every control step: pure-pursuit steering toward the point one lookahead (lookahead_min +
@@ -193,6 +201,8 @@ class Navigator {
   void Rasterize(const DrivenShape& s);
   bool IsDriven(CellIndex c) const;
   double StoppingDistance(double v) const;
+  // A known blocked cell with at least min_blocked_neighbours blocked 8-neighbours.
+  bool IsObstacle(CellIndex c) const;
   void AdvanceWaypoints(const Pose2& pose);
   PlanStatus Search(const Pose2& pose, double speed);
   void BuildBlindPath(const Pose2& pose);
@@ -219,6 +229,7 @@ class Navigator {
   double last_command_ = 0;
   double last_curvature_ = 0;
   NavStats stats_;
+  mutable std::vector<double> scratch_;  // FootprintSpeed's cell speeds (not thread-safe)
 };
 
 }  // namespace rover
