@@ -1,5 +1,6 @@
 // Micro-benchmarks of core/: point ingest, the update after one LiDAR revolution, a full
-// recompute, and how the cost scales. Run: build/bin/rover_micro_bench
+// recompute, how the cost scales, and the navigator's Replan (A* over 400 x 400 cells) and
+// Control step. Run: build/bin/rover_micro_bench
 // (--benchmark_filter=... to pick; counters report points/s and cells touched).
 #include <benchmark/benchmark.h>
 
@@ -9,6 +10,7 @@
 #include <random>
 #include <vector>
 
+#include "rover/core/navigation.h"
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
 
@@ -195,6 +197,67 @@ void BM_PtaRecomputeAll(benchmark::State& state) {
   for (auto _ : state) map.RecomputeAll();
 }
 BENCHMARK(BM_PtaRecomputeAll)->Arg(25)->Arg(100)->Unit(benchmark::kMillisecond);
+
+// ---- Navigation (rover/core/navigation.h) ----------------------------------------------------
+
+// An 80 m x 80 m speed map at 0.2 m (400 x 400 cells) like marscape's: roughness 0.02-0.3 with
+// 10% noisy cells at 0.6, rough patches, and `rocks` rocks of 0.4-1.0 m (blocked clusters),
+// the rover at the west edge, the goal at the east edge.
+Raster NavigationMap(int rocks, const ControllerParams& p) {
+  const CellBox box{-200, -200, 200, 200};
+  Raster r = Raster::Unknown(box, 0.2);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (Eigen::Index k = 0; k < r.values.size(); ++k) {
+    r.values.data()[k] = static_cast<float>(u(rng) < 0.1 ? 0.6 : 0.02 + 0.28 * u(rng));
+  }
+  auto disc = [&](double cx, double cy, double radius, float value) {
+    for (int64_t j = box.j_min; j < box.j_max; ++j) {
+      for (int64_t i = box.i_min; i < box.i_max; ++i) {
+        if (std::hypot(CellCenter(i, 0.2) - cx, CellCenter(j, 0.2) - cy) <= radius) {
+          r.at({i, j}) = value;
+        }
+      }
+    }
+  };
+  for (int k = 0; k < 6; ++k) disc(-30 + 12 * k, 20 * u(rng) - 10, 3 + 3 * u(rng), 0.8f);
+  for (int k = 0; k < rocks; ++k) {
+    disc(76 * u(rng) - 38, 76 * u(rng) - 38, 0.2 + 0.3 * u(rng), 1.0f);
+  }
+  disc(-38, 0, 3, 0.02f);  // the start area is clear
+  return SpeedMapFromRoughness(r, p);
+}
+
+// Replan over the whole 400 x 400 map from the west edge to the east edge (the loop's 2 Hz
+// budget is 500 ms); Arg = number of rocks. Counters: nodes expanded per plan.
+void BM_NavigationReplan(benchmark::State& state) {
+  ControllerParams p;
+  const Raster speed = NavigationMap(static_cast<int>(state.range(0)), p);
+  Navigator nav(p, RoverFootprint(), {{38, 0}}, 1.5);
+  nav.SetSpeedMap(speed);
+  nav.MarkDrivenDisc({-38, 0}, 3.5);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(nav.Replan({-38, 0, 0}, 2.0));
+  }
+  state.counters["nodes_per_plan"] =
+      benchmark::Counter(static_cast<double>(nav.stats().nodes_expanded) / nav.stats().plans);
+  state.counters["path_vertices"] = static_cast<double>(nav.path().size());
+}
+BENCHMARK(BM_NavigationReplan)->Arg(0)->Arg(200)->Arg(800)->Unit(benchmark::kMillisecond);
+
+// One control step at 3 m/s on the same map (the loop runs it at 20 Hz or more).
+void BM_NavigationControl(benchmark::State& state) {
+  ControllerParams p;
+  const Raster speed = NavigationMap(200, p);
+  Navigator nav(p, RoverFootprint(), {{38, 0}}, 1.5);
+  nav.SetSpeedMap(speed);
+  nav.MarkDrivenDisc({-38, 0}, 3.5);
+  nav.Replan({-38, 0, 0}, 3.0);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(nav.Control({-38, 0, 0}, 3.0, 0.05));
+  }
+}
+BENCHMARK(BM_NavigationControl)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace rover
