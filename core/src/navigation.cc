@@ -685,7 +685,8 @@ NavCommand Navigator::Control(const Pose2& pose, double measured_speed, double d
     const double lx = c * rel.x() + s * rel.y(), ly = -s * rel.x() + c * rel.y();
     const double d2 = lx * lx + ly * ly;
     curvature = d2 > 1e-12 ? 2.0 * ly / d2 : 0.0;
-    if (lx < 0 && std::abs(ly) < 1e-9) curvature = footprint_.max_curvature;  // straight behind
+    // A target behind the rover: turn toward it as tightly as it can (2 ly / d^2 would be small).
+    if (lx < 0) curvature = ly >= 0 ? footprint_.max_curvature : -footprint_.max_curvature;
     curvature = std::clamp(curvature, -footprint_.max_curvature, footprint_.max_curvature);
 
     // The speed: the braking envelope over the swept footprint along the path (file comment).

@@ -42,7 +42,16 @@
 //    a_brake brakes later and harder, not closer. The window scanned for known cells is the
 //    stopping distance from v_max (fixed), which makes the command monotonic in the map.
 //  * Turning. The speed is also limited to sqrt(max_lateral_accel / kappa) where kappa is the
-//    path's mean curvature over the lookahead, with the same braking envelope.
+//    path's mean curvature over the lookahead, with the same braking envelope, and by the
+//    commanded curvature itself.
+//  * Off the path. The envelope is also taken along the arc the rover drives with the commanded
+//    curvature (the rover lags a new plan, and turns wider than a sharp corner), and a new
+//    curvature whose arc the rover can no longer stop on (a replan that switched sides of an
+//    obstacle) is refused while the previous one, checked the step before, does better: the
+//    rover holds its turn and brakes instead of swinging its outline into the obstacle.
+//  * The stopping distance in the unknown rule uses v = max(measured, last command + a_accel
+//    dt), capped at v_max; the rate limit starts from the previous command (the first call, from
+//    measured_speed).
 #ifndef ROVER_CORE_NAVIGATION_H_
 #define ROVER_CORE_NAVIGATION_H_
 
