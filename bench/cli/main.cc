@@ -10,6 +10,7 @@
 
 #include "bench/cli/check_command.h"
 #include "bench/cli/map_command.h"
+#include "bench/cli/run_command.h"
 #include "bench/cli/scan_command.h"
 #include "bench/cli/scene_command.h"
 #include "bench/cli/terrain_command.h"
@@ -111,6 +112,28 @@ int main(int argc, char** argv) {
   terrain_cmd->add_option("--out", terrain.out, "output directory")->required();
   terrain_cmd->add_flag("--quiet", terrain.quiet, "print nothing on success");
 
+  rover::bench::RunOptions run;
+  ScenarioArgs run_args;
+  CLI::App* run_cmd = app.add_subcommand(
+      "run", "The closed loop, once per method: run.json, trajectory.csv and pictures per "
+             "method, truth.png, roc.png, speed.png, summary.json and summary.md");
+  AddScenarioOptions(run_cmd, &run.scenario, &run_args);
+  run_cmd->add_option("--method", run.methods,
+                      "roughness, pta, blind, oracle, a comma-separated list, or all "
+                      "(default roughness,pta)");
+  run_cmd->add_option("--out", run.out, "output directory")->required();
+  run_cmd->add_option("--jobs", run.jobs, "methods run at once (default 1)");
+  run_cmd->add_flag("--quiet", run.quiet, "no progress and no table");
+
+  rover::bench::SuiteOptions suite;
+  CLI::App* suite_cmd = app.add_subcommand(
+      "suite", "Every (scenario, method, seed) a suite file lists: one run directory each, "
+               "summary.json and summary.md");
+  suite_cmd->add_option("suite", suite.suite, "suite file (YAML)")->required();
+  suite_cmd->add_option("--out", suite.out, "output directory")->required();
+  suite_cmd->add_option("--jobs", suite.jobs, "runs at once (default 1)");
+  suite_cmd->add_flag("--quiet", suite.quiet, "no progress and no table");
+
   rover::bench::ScanOptions scan;
   ScenarioArgs scan_args;
   CLI::App* scan_cmd = app.add_subcommand(
@@ -156,6 +179,15 @@ int main(int argc, char** argv) {
       TakeScenarioArgs(terrain_args, &terrain);
       terrain.command_line = command_line;
       return rover::bench::RunTerrain(terrain);
+    }
+    if (run_cmd->parsed()) {
+      TakeScenarioArgs(run_args, &run);
+      run.command_line = command_line;
+      return rover::bench::RunRun(run);
+    }
+    if (suite_cmd->parsed()) {
+      suite.command_line = command_line;
+      return rover::bench::RunSuite(suite);
     }
     if (scan_cmd->parsed()) {
       TakeScenarioArgs(scan_args, &scan);

@@ -22,6 +22,10 @@ class StagedOutput {
 
   // Where to write the file that will become dir/relative.
   std::filesystem::path Path(const std::filesystem::path& relative);
+  // Where dir/relative is staged, for reading back a file already staged (stages nothing).
+  std::filesystem::path StagedPath(const std::filesystem::path& relative) const {
+    return staging_ / relative;
+  }
   // Moves every staged file into dir, replacing files of the same name.
   void Commit();
 

@@ -1,0 +1,482 @@
+#include "bench/run/closed_loop.h"
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <numbers>
+#include <optional>
+#include <set>
+#include <stdexcept>
+
+#include "bench/common/input_error.h"
+#include "bench/run/pose_error.h"
+#include "rover/core/navigation.h"
+#include "rover/core/pta.h"
+#include "rover/core/roughness.h"
+#include "sim/lidar.h"
+#include "sim/mujoco_model.h"
+#include "sim/ray_caster.h"
+#include "sim/rover.h"
+#include "sim/scene.h"
+
+namespace rover::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+// The start area taken as known and drivable: the lowest laser (-30.67 deg from the 2 m mast)
+// first meets flat ground 3.4 m from the mast, so a rover that has just been put down knows
+// nothing of the ground between its nose and there, and never will: those cells stay inside
+// the blind circle as it drives toward them. Unknown cells within the stopping distance are
+// blocked (§9), so without this the rover could not start. The disc is the blind circle on
+// flat ground around the mast plus this much (cells at its edge catch too few points to be
+// known). Cells the map knows keep the map's verdict (Navigator::CellSpeed).
+constexpr double kStartKnownMargin = 1.0;  // m
+
+// The speed map of the roughness method. A cell whose own points lie on one scan line
+// (coverage 0, Eq. 9) has r = 1 by Eq. 17: the paper's "no confidence", not an observed rough
+// surface. From a standing start most cells beyond 5 m are such cells (ALGORITHMS.md §10), and
+// the planner, inflating every blocked cell by the rover's half width, would find the rover
+// walled in by them. So the speed map takes them as unknown (v_min, blocked within the stopping
+// distance) until more points arrive; every other cell keeps its r. The map itself (its
+// pictures and its scores against the truth) is the paper's, untouched.
+Raster RoughnessForSpeed(const RoughnessMap& map, const CellBox& box) {
+  Raster r = map.Rasterize(RoughnessLayer::kRoughness, box);
+  const Raster coverage = map.Rasterize(RoughnessLayer::kCoverage, box);
+  for (int64_t k = 0; k < r.values.size(); ++k) {
+    if (!(coverage.values.data()[k] > 0.5f)) {
+      r.values.data()[k] = std::numeric_limits<float>::quiet_NaN();
+    }
+  }
+  return r;
+}
+
+// Seconds of wall time since `t0`, added to `acc`.
+class StageTimer {
+ public:
+  explicit StageTimer(double* acc) : acc_(acc), t0_(Clock::now()) {}
+  ~StageTimer() { *acc_ += std::chrono::duration<double>(Clock::now() - t0_).count(); }
+  StageTimer(const StageTimer&) = delete;
+  StageTimer& operator=(const StageTimer&) = delete;
+
+ private:
+  double* acc_;
+  Clock::time_point t0_;
+};
+
+std::string GeomName(const mjModel* m, int geom) {
+  const char* name = mj_id2name(m, mjOBJ_GEOM, geom);
+  return name ? std::string(name) : "geom " + std::to_string(geom);
+}
+
+double PeakRssMb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+}
+
+Pose2 ToPose2(const Eigen::Isometry3d& chassis) {
+  const Eigen::Vector3d x_axis = chassis.linear().col(0);
+  return {chassis.translation().x(), chassis.translation().y(),
+          std::atan2(x_axis.y(), x_axis.x())};
+}
+
+// The cells covering the whole field at the map's cell size (centred on the origin).
+CellBox FieldBox(const sim::TerrainSpec& spec, double cs) {
+  return {std::llround(-0.5 * spec.size_x / cs), std::llround(-0.5 * spec.size_y / cs),
+          std::llround(0.5 * spec.size_x / cs), std::llround(0.5 * spec.size_y / cs)};
+}
+
+sim::GroundTruth TruthOf(const scenarios::Scenario& s, const sim::Terrain& terrain,
+                         const CellBox& box) {
+  sim::GroundTruthParams p;
+  p.obstacle_height = s.rover.obstacle_height;
+  p.roll_limit = s.rover.roll_limit;
+  p.pitch_limit = s.rover.pitch_limit;
+  return sim::ComputeGroundTruth(terrain, box, s.map.cell_size, p);
+}
+
+// The oracle's map: the ground truth as a roughness, hazard = 1, otherwise the severity
+// (clamped to 1), so that the speed map of §9 applies to it as to the roughness map.
+Raster OracleRoughness(const sim::GroundTruth& truth) {
+  Raster r = truth.severity;
+  for (int64_t row = 0; row < r.rows(); ++row) {
+    for (int64_t col = 0; col < r.cols(); ++col) {
+      const float h = truth.hazard.values(row, col);
+      float& v = r.values(row, col);
+      v = h >= 0.5f ? 1.0f : std::min(v, 1.0f);
+    }
+  }
+  return r;
+}
+
+double StraightLength(const scenarios::Scenario& s) {
+  double length = 0, x = s.rover.start_x, y = s.rover.start_y;
+  for (const scenarios::Waypoint& w : s.mission.waypoints) {
+    length += std::hypot(w.x - x, w.y - y);
+    x = w.x, y = w.y;
+  }
+  return length;
+}
+
+RoverFootprint FootprintOf(const sim::Rover& rover) {
+  RoverFootprint f;
+  double max_x = 0, max_y = 0;
+  for (int k = 0; k < sim::kNumWheels; ++k) {
+    f.wheels[k] = rover.wheel_positions()[k];
+    max_x = std::max(max_x, std::abs(f.wheels[k].x()));
+    max_y = std::max(max_y, std::abs(f.wheels[k].y()));
+  }
+  // The outline: the wheels' outer edges (the chassis is 2.0 x 1.0 m, inside them sideways).
+  f.half_length = std::max(max_x + rover.wheel_radius(), 1.0);
+  f.half_width = max_y + f.wheel_half_width;
+  f.max_curvature = rover.max_curvature();
+  return f;
+}
+
+}  // namespace
+
+const char* MethodName(Method m) {
+  switch (m) {
+    case Method::kRoughness:
+      return "roughness";
+    case Method::kPta:
+      return "pta";
+    case Method::kBlind:
+      return "blind";
+    case Method::kOracle:
+      return "oracle";
+  }
+  return "?";
+}
+
+std::vector<Method> ParseMethods(const std::string& list) {
+  static constexpr Method kAll[] = {Method::kRoughness, Method::kPta, Method::kBlind,
+                                    Method::kOracle};
+  if (list == "all") return {std::begin(kAll), std::end(kAll)};
+  std::vector<Method> methods;
+  size_t start = 0;
+  while (start <= list.size()) {
+    const size_t comma = std::min(list.find(',', start), list.size());
+    const std::string name = list.substr(start, comma - start);
+    std::optional<Method> found;
+    for (Method m : kAll) {
+      if (name == MethodName(m)) found = m;
+    }
+    if (!found) {
+      throw InputError("--method " + list + ": expected roughness, pta, blind, oracle, a " +
+                       "comma-separated list of them or all, found '" + name + "'");
+    }
+    if (std::find(methods.begin(), methods.end(), *found) != methods.end()) {
+      throw InputError("--method " + list + ": '" + name + "' is listed twice");
+    }
+    methods.push_back(*found);
+    start = comma + 1;
+  }
+  return methods;
+}
+
+const char* EventName(EventKind k) {
+  switch (k) {
+    case EventKind::kCollision:
+      return "collision";
+    case EventKind::kWheelStrike:
+      return "wheel_strike";
+    case EventKind::kHazardEntered:
+      return "hazard_entered";
+  }
+  return "?";
+}
+
+World::World(const scenarios::Scenario& s)
+    : scenario(s), terrain(s.terrain), box(FieldBox(s.terrain, s.map.cell_size)) {
+  const auto t0 = Clock::now();
+  truth = TruthOf(s, terrain, box);
+  truth_wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o) {
+  const auto wall0 = Clock::now();
+  const scenarios::Scenario& s = world.scenario;
+  RunRecord rec;
+  rec.scenario = s.name;
+  rec.method = method;
+  rec.seed = s.seed;
+  rec.t_opt = OptimalTime(StraightLength(s), s.rover.max_speed);
+  LoopPerf& perf = rec.perf;
+
+  // ---- the world in MuJoCo, the rover settled at its start ----
+  sim::SceneParams scene_params;
+  scene_params.name = s.name;
+  scene_params.start_x = s.rover.start_x;
+  scene_params.start_y = s.rover.start_y;
+  scene_params.start_yaw = s.rover.start_yaw;
+  scene_params.physics_resolution = s.physics_resolution;
+  sim::Scene scene = sim::LoadScene(world.terrain, scene_params);
+  const mjModel* m = scene.model.get();
+  sim::DataPtr data = sim::MakeData(m);
+  mjData* d = data.get();
+  sim::Rover& rover = *scene.rover;
+  const double dt = m->opt.timestep;
+  const int root_dof = m->jnt_dofadr[m->body_jntadr[rover.root_body()]];
+  rover.SetCommand(d, 0.0, 0.0);
+  for (int k = 0, n = static_cast<int>(std::lround(o.settle_s / dt)); k < n; ++k) {
+    if (rover.Step(d).diverged) {
+      rec.status = RunStatus::kDiverged;
+      rec.end_reason = "the simulation diverged while the rover settled";
+      return rec;
+    }
+  }
+  const double t_start = d->time;
+
+  // ---- sensing and mapping ----
+  const bool uses_lidar = method == Method::kRoughness || method == Method::kPta;
+  sim::SceneCasterParams caster_params;
+  caster_params.geomgroup = {1, 1, 0, 0, 0, 1};  // the rover's own geoms (2, 3) are invisible
+  const sim::SceneCaster caster(m, d, caster_params);
+  sim::LidarParams lidar_params;
+  lidar_params.rate_hz = s.lidar.rate_hz;
+  lidar_params.max_range = s.lidar.max_range;
+  lidar_params.range_noise = s.lidar.range_noise;
+  lidar_params.seed = s.seed;
+  lidar_params.threads = o.lidar_threads;
+  sim::Lidar lidar(lidar_params);
+  std::optional<RoughnessMap> roughness;
+  std::optional<PtaMap> pta;
+  if (method == Method::kRoughness) roughness.emplace(s.map);
+  if (method == Method::kPta) pta.emplace(s.pta);
+  PoseError pose_error(s.localization, s.seed);
+
+  // ---- navigation ----
+  std::vector<Eigen::Vector2d> waypoints;
+  for (const scenarios::Waypoint& w : s.mission.waypoints) waypoints.emplace_back(w.x, w.y);
+  Navigator nav(s.controller, FootprintOf(rover), waypoints, s.mission.goal_radius);
+  nav.SetBlind(method == Method::kBlind);
+  std::optional<Raster> oracle_r;
+  if (method == Method::kOracle) {
+    oracle_r = OracleRoughness(world.truth);
+    nav.SetSpeedMap(SpeedMapFromRoughness(*oracle_r, s.controller));
+  }
+  {
+    const Eigen::Vector3d mast = rover.LidarPose(d).translation();
+    const double height = mast.z() - world.terrain.GroundHeight(mast.x(), mast.y());
+    const double blind = height / std::tan(-sim::Hdl32eElevation(0));
+    nav.MarkDrivenDisc(mast.head<2>(), blind + kStartKnownMargin);
+  }
+
+  const Raster& hazard = world.truth.hazard;
+  std::set<std::pair<int64_t, int64_t>> hazard_cells;
+  size_t truth_waypoint = 0;  // the next waypoint on the true track
+  const double cs = s.map.cell_size;
+
+  const int control_steps = std::max(1, static_cast<int>(std::lround(o.control_period / dt)));
+  const int vibration_steps = std::max(1, static_cast<int>(std::lround(o.vibration_period / dt)));
+  const double replan_period = s.controller.replan_period;
+  double next_replan = 0.0, next_path_record = 0.0, next_progress = 1.0;
+  int64_t revolution = -1;
+  double last_vz = 0.0, vib_sum = 0.0;
+  int64_t vib_n = 0;
+  std::deque<std::pair<double, Eigen::Vector2d>> recent;  // (t, true xy) for the stuck test
+  NavCommand cmd;
+  std::vector<sim::LidarPoint> lidar_points;
+  std::vector<Point> map_points;
+  Eigen::Isometry3d lidar_before = rover.LidarPose(d);
+  Eigen::Vector2d last_xy(rover.Pose(d).x, rover.Pose(d).y);
+  perf.setup_s = std::chrono::duration<double>(Clock::now() - wall0).count();
+
+  bool done = false;
+  for (int64_t step = 0; !done; ++step) {
+    const double t0 = d->time - t_start;
+
+    // Control at its rate, from the estimated pose.
+    const Eigen::Isometry3d chassis = rover.ChassisFrame(d);
+    if (step % control_steps == 0) {
+      StageTimer timer(&perf.control_s);
+      const Pose2 estimate = ToPose2(pose_error.error() * chassis);
+      nav.MarkDriven(estimate);
+      if (t0 >= next_replan - 1e-9) {
+        StageTimer plan_timer(&perf.planner_s);
+        nav.Replan(estimate, rover.Speed(d));
+        ++perf.plans;
+        next_replan += replan_period;
+        if (t0 >= next_path_record - 1e-9) {
+          rec.paths.push_back(nav.path());
+          next_path_record += o.path_record_period;
+        }
+      }
+      cmd = nav.Control(estimate, rover.Speed(d), control_steps * dt);
+      rover.SetCommand(d, cmd.speed, cmd.curvature);
+      const sim::ChassisPose p = rover.Pose(d);
+      rec.trajectory.push_back({t0, p.x, p.y, p.z, p.roll * kDeg, p.pitch * kDeg, p.yaw * kDeg,
+                                rover.Speed(d), cmd.speed, cmd.speed_limit});
+    }
+
+    // Physics.
+    if (o.inject_divergence_at_s >= 0 && t0 >= o.inject_divergence_at_s) {
+      d->qvel[root_dof] = std::numeric_limits<double>::quiet_NaN();
+    }
+    sim::StepEvents events;
+    {
+      StageTimer timer(&perf.physics_s);
+      events = rover.Step(d);
+      ++perf.physics_steps;
+    }
+    const double t1 = d->time - t_start;
+    const sim::ChassisPose pose = rover.Pose(d);
+    for (const sim::ContactOnset& c : rover.last_onsets()) {
+      const bool collision = c.kind == sim::ContactKind::kCollision;
+      rec.events.push_back({collision ? EventKind::kCollision : EventKind::kWheelStrike, t1,
+                            pose.x, pose.y,
+                            GeomName(m, c.rover_geom) + " / " + GeomName(m, c.world_geom)});
+    }
+    if (events.diverged) {  // MuJoCo has reset the state (and the clock): end here
+      rec.status = RunStatus::kDiverged;
+      rec.time_s = t0 + dt;
+      rec.end_reason = "the simulation diverged at t = " + std::to_string(rec.time_s) + " s (" +
+                       rover.outcome().warnings + ")";
+      break;
+    }
+    const Eigen::Vector2d xy(pose.x, pose.y);
+    rec.distance_m += (xy - last_xy).norm();
+    last_xy = xy;
+    pose_error.Update(rover.ChassisFrame(d).translation(),
+                      static_cast<int64_t>(std::floor(t1 * s.lidar.rate_hz)));
+
+    // Sensing: the lasers due in [t0, t1), from the sensor pose interpolated over the step.
+    const Eigen::Isometry3d lidar_after = rover.LidarPose(d);
+    if (uses_lidar) {
+      {
+        StageTimer timer(&perf.lidar_s);
+        lidar_points.clear();
+        lidar.Fire(caster, t0, t1, lidar_before, lidar_after, &lidar_points);
+      }
+      StageTimer timer(&perf.map_ingest_s);
+      map_points.clear();
+      const Eigen::Isometry3d& e = pose_error.error();
+      for (const sim::LidarPoint& q : lidar_points) {
+        Eigen::Vector3d v(q.x, q.y, q.z);
+        if (pose_error.active()) v = e * v;
+        map_points.push_back({v.x(), v.y(), v.z(), q.t});
+      }
+      if (roughness) roughness->AddPoints(map_points);
+      if (pta) pta->AddPoints(map_points);
+      perf.map_points += static_cast<int64_t>(map_points.size());
+    }
+    lidar_before = lidar_after;
+
+    // Each completed revolution: update the map, hand its speed map to the navigator.
+    const auto rev = static_cast<int64_t>(std::floor(t1 * s.lidar.rate_hz + 1e-9));
+    if (uses_lidar && rev != revolution) {
+      revolution = rev;
+      {
+        StageTimer timer(&perf.map_update_s);
+        if (roughness) roughness->Update();
+        if (pta) pta->Update();
+        ++perf.map_updates;
+      }
+      StageTimer timer(&perf.speed_map_s);
+      if (roughness) {
+        nav.SetSpeedMap(
+            SpeedMapFromRoughness(RoughnessForSpeed(*roughness, world.box), s.controller));
+      } else {
+        nav.SetSpeedMap(SpeedMapFromPta(pta->Rasterize(PtaLayer::kScore, world.box),
+                                        1.0 - s.pta.alpha, s.controller));
+      }
+    }
+
+    // Vibration, hazards entered and progress on the true state.
+    if (step % vibration_steps == 0) {
+      const double vz = d->qvel[root_dof + 2];  // the free joint's world-frame z velocity
+      if (step > 0) {
+        const double a = (vz - last_vz) / (vibration_steps * dt);
+        vib_sum += a * a;
+        ++vib_n;
+      }
+      last_vz = vz;
+      const Eigen::Isometry3d frame = rover.ChassisFrame(d);
+      for (const Eigen::Vector2d& w : rover.wheel_positions()) {
+        const Eigen::Vector3d p = frame * Eigen::Vector3d(w.x(), w.y(), 0.0);
+        const CellIndex c{AxisIndex(p.x(), cs), AxisIndex(p.y(), cs)};
+        if (!hazard.box.Contains(c) || !(hazard.at(c) >= 0.5f)) continue;
+        if (hazard_cells.insert({c.i, c.j}).second) {
+          rec.events.push_back({EventKind::kHazardEntered, t1, p.x(), p.y(), "wheel_" +
+                                std::string(sim::kWheelSuffixes[&w - &rover.wheel_positions()[0]])});
+        }
+      }
+    }
+    while (truth_waypoint < waypoints.size() &&
+           (xy - waypoints[truth_waypoint]).norm() <= s.mission.goal_radius) {
+      ++truth_waypoint;
+    }
+    recent.emplace_back(t1, xy);
+    while (recent.front().first < t1 - o.stuck_window_s) recent.pop_front();
+
+    const Eigen::Matrix3d rot = rover.ChassisFrame(d).linear();
+    if (truth_waypoint == waypoints.size()) {
+      rec.status = RunStatus::kGoal;
+      rec.reached_goal = true;
+      rec.end_reason = "reached the goal";
+      done = true;
+    } else if (std::acos(std::clamp(rot(2, 2), -1.0, 1.0)) > o.tipover_tilt) {
+      rec.status = RunStatus::kTipover;
+      rec.end_reason = "tipped over: the chassis tilted more than " +
+                       std::to_string(std::lround(o.tipover_tilt * kDeg)) + " deg";
+      done = true;
+    } else if (t1 >= s.mission.timeout - 1e-9) {
+      rec.status = RunStatus::kTimeout;
+      rec.end_reason = "the timeout passed";
+      done = true;
+    } else if (t1 >= o.stuck_window_s && recent.front().first <= t1 - o.stuck_window_s + dt &&
+               (xy - recent.front().second).norm() < o.stuck_distance) {
+      rec.status = RunStatus::kStuck;
+      rec.end_reason = std::string("moved less than ") + std::to_string(o.stuck_distance) +
+                       " m in " + std::to_string(o.stuck_window_s) + " s (" +
+                       (nav.goal_reached() ? "the navigator believes it reached the goal"
+                                           : std::string("last plan: ") +
+                                                 ToString(nav.last_plan_status())) +
+                       ")";
+      done = true;
+    }
+    if (done) rec.time_s = t1;
+    if (o.progress && t1 >= next_progress) {
+      o.progress(t1, pose.x, pose.y, rover.Speed(d));
+      next_progress += 1.0;
+    }
+  }
+
+  // ---- the outcome ----
+  const sim::RoverOutcome& out = rover.outcome();
+  rec.collisions = out.collisions;
+  rec.wheel_strikes = out.wheel_strikes;
+  rec.hazard_cells_entered = static_cast<int>(hazard_cells.size());
+  rec.max_roll_deg = out.max_abs_roll * kDeg;
+  rec.max_pitch_deg = out.max_abs_pitch * kDeg;
+  rec.vibration_rms = vib_n > 0 ? std::sqrt(vib_sum / static_cast<double>(vib_n)) : 0.0;
+  rec.mean_speed = rec.time_s > 0 ? rec.distance_m / rec.time_s : 0.0;
+  rec.final_yaw_error_deg = pose_error.yaw_error() * kDeg;
+  rec.final_position_error_m = pose_error.position_error().norm();
+  if (roughness) {
+    rec.score = roughness->Rasterize(RoughnessLayer::kRoughness, world.box);
+    rec.score_threshold = 0.5;
+  } else if (pta) {
+    rec.score = pta->Rasterize(PtaLayer::kScore, world.box);
+    rec.score_threshold = 1.0 - s.pta.alpha;
+  } else if (oracle_r) {
+    rec.score = *oracle_r;
+    rec.score_threshold = 0.5;
+  }
+  perf.sim_time_s = rec.time_s;
+  perf.lidar_rays = lidar.rays_cast();
+  perf.lidar_hits = lidar.hits();
+  perf.wall_time_s = std::chrono::duration<double>(Clock::now() - wall0).count();
+  perf.peak_rss_mb = PeakRssMb();
+  return rec;
+}
+
+}  // namespace rover::bench

@@ -1,0 +1,120 @@
+// The closed loop of ARCHITECTURE.md, one run of one method: each physics step the LiDAR fires
+// the lasers due in it and its points go into the method's map (built from the estimated pose);
+// each revolution the map is updated and turned into a speed map; the navigator replans at its
+// rate and steers and sets the speed at the control rate. Scored on the true state.
+#ifndef ROVER_BENCH_RUN_CLOSED_LOOP_H_
+#define ROVER_BENCH_RUN_CLOSED_LOOP_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "bench/score/outcome.h"
+#include "rover/core/raster.h"
+#include "scenarios/scenario.h"
+#include "sim/ground_truth.h"
+#include "sim/terrain.h"
+
+namespace rover::bench {
+
+// What drives the rover (ALGORITHMS.md §9). Every method shares the planner and controller.
+enum class Method {
+  kRoughness,  // the paper's roughness map
+  kPta,        // PTA (Stanley 2006), binary obstacles
+  kBlind,      // no map: straight to the waypoints at top speed
+  kOracle,     // the ground truth as the map: hazard blocked, else r = min(severity, 1)
+};
+const char* MethodName(Method m);
+// "roughness", "pta", "blind", "oracle", a comma-separated list of them, or "all" (every
+// method). Throws InputError naming the bad entry.
+std::vector<Method> ParseMethods(const std::string& list);
+
+struct LoopOptions {
+  double control_period = 0.05;  // s: navigator control and trajectory.csv rows (20 Hz)
+  double settle_s = 1.0;         // s standing still before the run starts (suspension at rest)
+  // Stuck: the true position moved less than stuck_distance in the last stuck_window seconds.
+  double stuck_window_s = 15.0;
+  double stuck_distance = 0.5;  // m
+  // Tip-over: the chassis's up axis more than this from vertical (rad; 60 degrees).
+  double tipover_tilt = 1.0471975511965976;
+  // Vibration: the chassis's vertical velocity is sampled at this period and differenced.
+  double vibration_period = 0.01;  // s
+  // Planned paths kept for the trajectory picture: one every this many seconds.
+  double path_record_period = 2.0;  // s
+  int lidar_threads = 2;
+  // Fault injection for tests of the divergence path: at this simulated time (s, >= 0) the
+  // chassis velocity is set to NaN before the physics step, as a blown-up integration would
+  // leave it. Negative: never.
+  double inject_divergence_at_s = -1.0;
+  // Called about once per simulated second (progress display); may be empty.
+  std::function<void(double t, double x, double y, double speed)> progress;
+};
+
+// One control step (trajectory.csv): true chassis pose and speed, and the commanded speed.
+struct TrajectoryRow {
+  double t = 0, x = 0, y = 0, z = 0;    // s, m
+  double roll = 0, pitch = 0, yaw = 0;  // deg
+  double speed = 0, commanded_speed = 0, speed_limit = 0;  // m/s
+};
+
+enum class EventKind { kCollision, kWheelStrike, kHazardEntered };
+const char* EventName(EventKind k);
+struct RunEvent {
+  EventKind kind = EventKind::kCollision;
+  double t = 0, x = 0, y = 0;  // s, true position (m) of the chassis or wheel
+  std::string what;            // e.g. the geoms in contact
+};
+
+// Where the wall time went, by stage (s), and the counts behind the rates.
+struct LoopPerf {
+  double sim_time_s = 0, wall_time_s = 0;
+  double physics_s = 0, lidar_s = 0, map_ingest_s = 0, map_update_s = 0, speed_map_s = 0,
+         planner_s = 0, control_s = 0, setup_s = 0;
+  int64_t physics_steps = 0, lidar_rays = 0, lidar_hits = 0, map_points = 0, map_updates = 0,
+          plans = 0;
+  double peak_rss_mb = 0;  // of the whole process, at the end of the run
+};
+
+struct RunRecord {
+  std::string scenario;
+  Method method = Method::kRoughness;
+  uint64_t seed = 0;
+  RunStatus status = RunStatus::kTimeout;
+  std::string end_reason;  // a sentence: why the run ended
+  bool reached_goal = false;
+  double time_s = 0, distance_m = 0, mean_speed = 0;
+  int collisions = 0, wheel_strikes = 0, hazard_cells_entered = 0;
+  double max_roll_deg = 0, max_pitch_deg = 0;
+  double vibration_rms = 0;  // m/s^2, RMS vertical acceleration of the chassis
+  double t_opt = 0;          // s, straight-line waypoint length / max_speed
+  double final_yaw_error_deg = 0, final_position_error_m = 0;  // localization, at the end
+  std::vector<TrajectoryRow> trajectory;
+  std::vector<RunEvent> events;
+  std::vector<std::vector<Eigen::Vector2d>> paths;  // planned paths, every path_record_period
+  // The method's map at the end over the ground truth's cells: roughness r, PTA score, the
+  // oracle's r; empty for blind.
+  Raster score;
+  double score_threshold = 0.5;  // score >= this: the method calls the cell a hazard
+  LoopPerf perf;
+};
+
+// A scenario's world, shared by every method's run: the terrain and its ground truth over the
+// map cells of the whole field.
+struct World {
+  scenarios::Scenario scenario;
+  sim::Terrain terrain;
+  CellBox box;  // the map cells covering the field
+  sim::GroundTruth truth;
+  double truth_wall_s = 0;
+  explicit World(const scenarios::Scenario& s);
+};
+
+// Runs one method through the scenario. Throws std::runtime_error only on internal failures;
+// a divergence ends the run as kDiverged.
+RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& options = {});
+
+}  // namespace rover::bench
+
+#endif  // ROVER_BENCH_RUN_CLOSED_LOOP_H_

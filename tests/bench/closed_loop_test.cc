@@ -1,0 +1,174 @@
+// The closed loop (bench/run/closed_loop.h) on short scenarios: methods, determinism, the ways
+// a run ends, and the localization error model.
+#include "bench/run/closed_loop.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "bench/common/input_error.h"
+#include "bench/run/pose_error.h"
+#include "scenarios/scenario.h"
+
+namespace rover::bench {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string ScenarioFile(const std::string& name) {
+  return std::string(ROVER_SOURCE_DIR) + "/scenarios/" + name;
+}
+
+TEST(ParseMethodsTest, NamesListsAndAll) {
+  EXPECT_EQ(ParseMethods("roughness,pta"),
+            (std::vector<Method>{Method::kRoughness, Method::kPta}));
+  EXPECT_EQ(ParseMethods("oracle"), (std::vector<Method>{Method::kOracle}));
+  EXPECT_EQ(ParseMethods("all").size(), 4u);
+  try {
+    ParseMethods("roughness,ptaa");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("found 'ptaa'"));
+  }
+  EXPECT_THROW(ParseMethods("pta,pta"), InputError);
+  EXPECT_THROW(ParseMethods(""), InputError);
+}
+
+// ---- the localization error model ----------------------------------------------------------
+
+TEST(PoseErrorTest, InactiveIsTheTruePose) {
+  PoseError e({}, 7);
+  e.Update({1, 2, 3}, 0);
+  e.Update({5, 2, 3}, 1);
+  EXPECT_TRUE(e.error().isApprox(Eigen::Isometry3d::Identity()));
+  EXPECT_DOUBLE_EQ(e.distance_travelled(), 4.0);
+}
+
+TEST(PoseErrorTest, DriftGrowsWithTheDistanceTravelled) {
+  scenarios::LocalizationConfig c;
+  c.position_drift = 0.02;
+  c.heading_drift = 0.001;  // rad per m
+  PoseError e(c, 11);
+  for (int k = 0; k <= 100; ++k) e.Update({0.1 * k, 0, 0}, 0);  // 10 m along x
+  EXPECT_NEAR(e.distance_travelled(), 10.0, 1e-12);
+  EXPECT_NEAR(std::abs(e.yaw_error()), 0.01, 1e-12);
+  EXPECT_NEAR(e.position_error().norm(), 0.2, 1e-12);
+  // The rover's own position moves by the position error; a point 10 m ahead also swings by
+  // the heading error about the rover.
+  const Eigen::Vector3d rover(10, 0, 0);
+  const Eigen::Vector3d moved = e.error() * rover;
+  EXPECT_NEAR((moved - rover).head<2>().norm(), 0.2, 1e-12);
+  const Eigen::Vector3d ahead = e.error() * Eigen::Vector3d(20, 0, 0) - moved;
+  EXPECT_NEAR(std::atan2(ahead.y(), ahead.x()), e.yaw_error(), 1e-12);
+  EXPECT_NEAR(ahead.norm(), 10.0, 1e-12);
+}
+
+TEST(PoseErrorTest, JitterIsRedrawnPerRevolutionAndSeeded) {
+  scenarios::LocalizationConfig c;
+  c.attitude_noise = 0.01;
+  c.position_noise = 0.05;
+  PoseError a(c, 3), b(c, 3), other(c, 4);
+  a.Update({0, 0, 0}, 0);
+  b.Update({0, 0, 0}, 0);
+  other.Update({0, 0, 0}, 0);
+  const Eigen::Isometry3d first = a.error();
+  EXPECT_TRUE(a.error().isApprox(b.error(), 0.0));
+  EXPECT_FALSE(a.error().isApprox(other.error(), 1e-9));
+  a.Update({0, 0, 0}, 0);  // same revolution: held
+  EXPECT_TRUE(a.error().isApprox(first, 0.0));
+  a.Update({0, 0, 0}, 1);  // next revolution: redrawn
+  EXPECT_FALSE(a.error().isApprox(first, 1e-9));
+  // Tilts of about attitude_noise: the mapped ground's normal leans by about that much.
+  double sum = 0;
+  const int n = 400;
+  for (int k = 2; k < n + 2; ++k) {
+    a.Update({0, 0, 0}, k);
+    const Eigen::Vector3d up = a.error().linear() * Eigen::Vector3d::UnitZ();
+    sum += 1.0 - up.z() * up.z();  // sin^2 of the tilt ~ roll^2 + pitch^2
+  }
+  EXPECT_NEAR(std::sqrt(sum / n / 2), 0.01, 0.0015);
+}
+
+// ---- whole runs -----------------------------------------------------------------------------
+
+scenarios::Scenario Load(const std::string& name,
+                         const std::vector<scenarios::Setting>& sets = {}) {
+  return scenarios::LoadScenario(ScenarioFile(name), sets);
+}
+
+void ExpectSameRun(const RunRecord& a, const RunRecord& b) {
+  EXPECT_EQ(a.status, b.status);
+  EXPECT_EQ(a.time_s, b.time_s);
+  EXPECT_EQ(a.distance_m, b.distance_m);
+  EXPECT_EQ(a.vibration_rms, b.vibration_rms);
+  EXPECT_EQ(a.collisions, b.collisions);
+  ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
+  for (size_t k = 0; k < a.trajectory.size(); ++k) {
+    const TrajectoryRow &p = a.trajectory[k], &q = b.trajectory[k];
+    ASSERT_TRUE(p.x == q.x && p.y == q.y && p.z == q.z && p.yaw == q.yaw && p.speed == q.speed &&
+                p.commanded_speed == q.commanded_speed)
+        << "row " << k;
+  }
+  ASSERT_EQ(a.score.values.size(), b.score.values.size());
+  EXPECT_TRUE((a.score.values.array() == b.score.values.array() ||
+               (a.score.values.array().isNaN() && b.score.values.array().isNaN()))
+                  .all());
+}
+
+TEST(ClosedLoopTest, SameSeedSameRunBitForBitWhateverTheThreads) {
+  const World world(Load("ci/ci_flat_straight.yaml", {{"mission.timeout", "6"}}));
+  LoopOptions two, one;
+  one.lidar_threads = 1;
+  const RunRecord a = RunClosedLoop(world, Method::kRoughness, two);
+  const RunRecord b = RunClosedLoop(world, Method::kRoughness, one);
+  EXPECT_EQ(a.status, RunStatus::kTimeout);
+  EXPECT_GT(a.distance_m, 1.0) << "the rover drove";
+  EXPECT_GT(a.perf.lidar_rays, 6 * 694000 * 9 / 10);
+  ExpectSameRun(a, b);
+}
+
+TEST(ClosedLoopTest, ADivergenceEndsTheRunAsDivergedNotACrash) {
+  const World world(Load("ci/ci_flat_straight.yaml"));
+  LoopOptions o;
+  o.inject_divergence_at_s = 2.0;
+  const RunRecord r = RunClosedLoop(world, Method::kPta, o);
+  EXPECT_EQ(r.status, RunStatus::kDiverged);
+  EXPECT_FALSE(r.reached_goal);
+  EXPECT_NEAR(r.time_s, 2.0, 0.01);
+  EXPECT_THAT(r.end_reason, HasSubstr("diverged"));
+}
+
+TEST(ClosedLoopTest, AnUnreachableGoalEndsAsStuckOrTimeout) {
+  // The goal stands on a 0.8 m plateau with sheer sides: no way up, so no path.
+  const World world(Load(
+      "ci/ci_flat_straight.yaml",
+      {{"terrain.features",
+        "[{type: step, name: plateau, center: [8, 0], size: [6, 8], height: 0.8, yaw: 10}]"},
+       {"mission.waypoints", "[[8, 0]]"},
+       {"mission.timeout", "30"}}));
+  const RunRecord r = RunClosedLoop(world, Method::kOracle);
+  EXPECT_TRUE(r.status == RunStatus::kStuck || r.status == RunStatus::kTimeout)
+      << RunStatusName(r.status) << ": " << r.end_reason;
+  EXPECT_FALSE(r.reached_goal);
+  EXPECT_EQ(r.collisions, 0) << "it stopped before the plateau";
+  EXPECT_EQ(r.hazard_cells_entered, 0);
+}
+
+TEST(ClosedLoopTest, BlindHitsTheRockAndRoughnessGoesAround) {
+  const World world(Load("ci/ci_rock_in_path.yaml"));
+  const RunRecord blind = RunClosedLoop(world, Method::kBlind);
+  EXPECT_GE(blind.collisions + blind.wheel_strikes, 1) << blind.end_reason;
+  const RunRecord rough = RunClosedLoop(world, Method::kRoughness);
+  EXPECT_EQ(rough.status, RunStatus::kGoal) << rough.end_reason;
+  EXPECT_EQ(rough.collisions, 0);
+  EXPECT_EQ(rough.wheel_strikes, 0);
+  // It saw the rock: the cells on it score high.
+  const CellIndex rock{AxisIndex(0.0, world.scenario.map.cell_size),
+                       AxisIndex(0.0, world.scenario.map.cell_size)};
+  EXPECT_GE(rough.score.at(rock), 0.9);
+}
+
+}  // namespace
+}  // namespace rover::bench
