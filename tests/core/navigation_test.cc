@@ -680,6 +680,20 @@ TEST(PathFollowerTest, FollowsAnLShapedPath) {
   EXPECT_EQ(most, 0.3);
 }
 
+// A goal behind the rover: it turns as tightly as it can toward the side the goal is on (not
+// the nearly straight arc 2 y / d^2 would give) and gets there.
+TEST(PathFollowerTest, TurnsAroundForAGoalBehind) {
+  ControllerParams p;
+  for (double side : {1.0, -1.0}) {
+    Navigator nav(p, RoverFootprint(), {{-10, 0.3 * side}}, 0.5);
+    nav.SetBlind(true);
+    nav.Replan({0, 0, 0}, 0);
+    EXPECT_EQ(nav.Control({0, 0, 0}, 0, 0.01).curvature, side * RoverFootprint().max_curvature);
+    const Trace t = Drive(nav, {0, 0, 0}, 0.0, 30.0);
+    EXPECT_TRUE(nav.goal_reached()) << side;
+  }
+}
+
 TEST(PathFollowerTest, MapDrivenRunReachesEveryWaypoint) {
   ControllerParams p;
   Raster map = Uniform(-5, -10, 25, 15, 3.0);
