@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -25,12 +26,13 @@ using draw::Text;
 constexpr double kFixed = 1 << kShift;  // a pixel in OpenCV's fixed point
 
 const cv::Scalar kOutline(25, 25, 25);
-const cv::Scalar kPlanned(235, 235, 235);  // light grey
+const cv::Scalar kPlanned(190, 190, 190);  // light grey, visible on the maps and on white
 constexpr int kPathThickness = 4;     // px, the speed-coloured line
 constexpr int kOutlineThickness = 7;  // px, the dark line under it
 constexpr int kMarkHalf = 7;          // px, half the size of a collision X / wheel strike
 constexpr int kKeyRow = 26;           // px between the marks' key entries
 constexpr int kSpeedBarHeight = 180;  // px
+constexpr double kMinStep = 1.5;      // px between the samples drawn
 
 cv::Scalar ToScalar(const cv::Vec3b& c) { return cv::Scalar(c[0], c[1], c[2]); }
 
@@ -278,21 +280,51 @@ cv::Mat RenderTrajectoryPanel(const Raster& map, const PanelStyle& style,
   }
 
   // The driven path: a dark outline, then each sample's halves of its segments in its colour.
-  const std::vector<TrajectorySample>& s = overlay.samples;
-  std::vector<cv::Point2d> points(s.size());
-  for (size_t k = 0; k < s.size(); ++k) points[k] = canvas.Local(s[k].x, s[k].y);
-  for (size_t k = 1; k < s.size(); ++k) {
-    canvas.Line(points[k - 1], points[k], kOutline, kOutlineThickness);
-  }
-  auto color = [&](size_t k) {
-    return ToScalar(SpeedColor(static_cast<float>(s[k].speed / overlay.max_speed)));
+  // A sample closer than kMinStep px to the last one drawn is skipped (a run logged at 100 Hz
+  // has several per pixel), unless it ends the line; a non-finite sample breaks the line.
+  struct Vertex {
+    cv::Point2d p;
+    size_t sample;
   };
-  for (size_t k = 1; k < s.size(); ++k) {
-    const cv::Point2d middle = 0.5 * (points[k - 1] + points[k]);
-    canvas.Line(points[k - 1], middle, color(k - 1), kPathThickness);
-    canvas.Line(middle, points[k], color(k), kPathThickness);
+  std::vector<std::vector<Vertex>> polylines(1);
+  std::optional<Vertex> skipped;
+  auto end_line = [&] {
+    if (skipped) polylines.back().push_back(*skipped);
+    skipped.reset();
+    if (!polylines.back().empty()) polylines.emplace_back();
+  };
+  for (size_t k = 0; k < overlay.samples.size(); ++k) {
+    const cv::Point2d p = canvas.Local(overlay.samples[k].x, overlay.samples[k].y);
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) {
+      end_line();
+      continue;
+    }
+    std::vector<Vertex>& line = polylines.back();
+    if (line.empty() || std::hypot(p.x - line.back().p.x, p.y - line.back().p.y) >= kMinStep) {
+      line.push_back({p, k});
+      skipped.reset();
+    } else {
+      skipped = Vertex{p, k};
+    }
   }
-  if (s.size() == 1) canvas.Line(points[0], points[0], color(0), kPathThickness);
+  end_line();
+  auto color = [&](const Vertex& v) {
+    return ToScalar(
+        SpeedColor(static_cast<float>(overlay.samples[v.sample].speed / overlay.max_speed)));
+  };
+  for (const std::vector<Vertex>& line : polylines) {
+    for (size_t k = 1; k < line.size(); ++k) {
+      canvas.Line(line[k - 1].p, line[k].p, kOutline, kOutlineThickness);
+    }
+  }
+  for (const std::vector<Vertex>& line : polylines) {
+    if (line.size() == 1) canvas.Line(line[0].p, line[0].p, color(line[0]), kPathThickness);
+    for (size_t k = 1; k < line.size(); ++k) {
+      const cv::Point2d middle = 0.5 * (line[k - 1].p + line[k].p);
+      canvas.Line(line[k - 1].p, middle, color(line[k - 1]), kPathThickness);
+      canvas.Line(middle, line[k].p, color(line[k]), kPathThickness);
+    }
+  }
 
   // Marks: hazard entries, wheel strikes, collisions (most important on top), then the start,
   // the waypoints and the goal.

@@ -151,6 +151,27 @@ TEST(TrajectoryImageTest, SamplesAreDrawnInTheirSpeedColourWithADarkOutline) {
   EXPECT_EQ(SpeedColor(std::numeric_limits<float>::quiet_NaN()), SpeedColor(0.0f));
 }
 
+TEST(TrajectoryImageTest, DenseSamplesKeepTheirColoursAndTheLineItsEnds) {
+  // 100 Hz at 0.5 m/s: 5 mm apart, under half a pixel; the speed grows along x.
+  const Raster map = Field();
+  TrajectoryOverlay overlay;
+  overlay.start = {1.0, 9.0};
+  for (int k = 0; k <= 1200; ++k) {
+    const double x = 2.0 + 0.005 * k;
+    overlay.samples.push_back({0.01 * k, x, 5.0, 0.5 * (x - 2.0), 3.0});
+  }
+  PanelLayout layout;
+  const cv::Mat panel = RenderTrajectoryPanel(map, Style("dense"), overlay, &layout);
+  for (double x : {2.5, 4.0, 6.5, 7.9}) {
+    const cv::Vec3b expected = SpeedColor(static_cast<float>(0.5 * (x - 2.0) / 3.0));
+    EXPECT_TRUE(Near(At(panel, layout, map, x, 5.0), expected, 6))
+        << x << " " << Describe(At(panel, layout, map, x, 5.0)) << " vs " << Describe(expected);
+  }
+  // The line ends at the last sample (x = 8 m): drawn there, not 10 px further.
+  EXPECT_TRUE(Near(At(panel, layout, map, 8.0, 5.0, -1, 0), SpeedColor(1.0f), 6));
+  EXPECT_EQ(At(panel, layout, map, 8.0, 5.0, 10, 0), RoughnessColor(0.0f));
+}
+
 TEST(TrajectoryImageTest, MarksAreCentredAtTheirPoints) {
   const Raster map = Field();
   TrajectoryOverlay overlay;
