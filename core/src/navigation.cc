@@ -689,6 +689,15 @@ NavCommand Navigator::Control(const Pose2& pose, double measured_speed, double d
     if (lx < 0) curvature = ly >= 0 ? footprint_.max_curvature : -footprint_.max_curvature;
     curvature = std::clamp(curvature, -footprint_.max_curvature, footprint_.max_curvature);
 
+    // Length of the pure-pursuit arc from the rover to the target (the chord when the clamp
+    // keeps the arc from reaching it); beyond the target the path's own samples hold.
+    const double chord = std::sqrt(d2);
+    double arc_to_target = chord;
+    if (std::abs(curvature) > 1e-9 && std::abs(curvature) * chord <= 2.0) {
+      arc_to_target =
+          std::max(chord, 2.0 * std::asin(std::abs(curvature) * chord / 2) / std::abs(curvature));
+    }
+
     // The speed: the braking envelope over the swept footprint along the path (file comment).
     const double cs = have_map_ ? speed_.cell_size : kDefaultCellSize;
     const double step = 0.5 * cs;
@@ -734,12 +743,12 @@ NavCommand Navigator::Control(const Pose2& pose, double measured_speed, double d
       }
     }
     // The turn at the rover (v^2 |curvature| <= max_lateral_accel), and the same envelope along
-    // the arc the rover drives while it keeps this curvature: off the path (a fresh plan, a
-    // sharp corner) it still stops before what lies ahead of it.
+    // the arc the rover drives to the pursuit target with this curvature: off the path (a fresh
+    // plan, a sharp corner) it still stops before what lies ahead of it.
     auto arc_limit = [&](double k_arc) {
       double lim = p.v_max;
       if (blind_) return lim;
-      const double arc_end = StoppingDistance(v_ref) + 2.0 * step;
+      const double arc_end = std::min(StoppingDistance(v_ref), arc_to_target) + 2.0 * step;
       for (int k = 1; k * step <= arc_end && lim > 0; ++k) {
         const double d = k * step;
         if (2.0 * a * std::max(0.0, d - p.margin - step) >= lim * lim) break;

@@ -45,7 +45,8 @@
 //    path's mean curvature over the lookahead, with the same braking envelope, and by the
 //    commanded curvature itself.
 //  * Off the path. The envelope is also taken along the arc the rover drives with the commanded
-//    curvature (the rover lags a new plan, and turns wider than a sharp corner), and a new
+//    curvature up to the pursuit target (the rover lags a new plan, and turns wider than a
+//    sharp corner; beyond the target the path's samples hold), and a new
 //    curvature whose arc the rover can no longer stop on (a replan that switched sides of an
 //    obstacle) is refused while the previous one, checked the step before, does better: the
 //    rover holds its turn and brakes instead of swinging its outline into the obstacle.
