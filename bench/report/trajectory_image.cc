@@ -272,10 +272,16 @@ cv::Mat RenderTrajectoryPanel(const Raster& map, const PanelStyle& style,
   const double px_per_metre = out.cell_pixels / (out.cells_per_pixel * map.cell_size);
 
   // Planned paths, thin and grey, under everything.
+  // Points under kMinStep px from the last one drawn are skipped, except a path's last.
   for (const auto& path : overlay.planned_paths) {
-    for (size_t k = 1; k < path.size(); ++k) {
-      canvas.Line(canvas.Local(path[k - 1].x(), path[k - 1].y()),
-                  canvas.Local(path[k].x(), path[k].y()), kPlanned, 2);
+    cv::Point2d last;
+    for (size_t k = 0; k < path.size(); ++k) {
+      const cv::Point2d p = canvas.Local(path[k].x(), path[k].y());
+      if (k > 0 && k + 1 < path.size() && std::hypot(p.x - last.x, p.y - last.y) < kMinStep) {
+        continue;
+      }
+      if (k > 0) canvas.Line(last, p, kPlanned, 2);
+      last = p;
     }
   }
 

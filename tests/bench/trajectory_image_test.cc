@@ -262,6 +262,12 @@ TEST(TrajectoryImageTest, PointsOutsideTheMapDrawNothingOutsideIt) {
   EXPECT_TRUE(Near(At(panel, layout, map, 6.0, 5.0), SpeedColor(2.0f / 3.0f)))
       << Describe(At(panel, layout, map, 6.0, 5.0));
   EXPECT_TRUE(Near(At(panel, layout, map, 2.0, 5.0), SpeedColor(1.0f / 3.0f)));
+  // The planned path from (-100, -100) to (100, 100) crosses the map as a light grey line.
+  for (double t : {1.0, 3.0, 8.5}) {
+    const cv::Vec3b v = At(panel, layout, map, t, t);
+    EXPECT_TRUE(std::abs(v[0] - v[1]) < 8 && std::abs(v[1] - v[2]) < 8 && v[0] > 160 && v[0] < 220)
+        << t << " " << Describe(v);
+  }
   // The collision just west of the map shows the ends of its arms inside it.
   const int collision_y = static_cast<int>(WorldToPanel(layout, map, 0.0, 7.5).y);
   int red = 0;
