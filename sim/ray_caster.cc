@@ -926,15 +926,18 @@ void CastPool::Run(size_t n, size_t chunk, const std::function<void(size_t, size
     chunk_ = chunk;
     next_.store(0, std::memory_order_relaxed);
     error_ = nullptr;
-    pending_ = workers_.size();
+    open_ = true;
     ++generation_;
   }
   start_cv_.notify_all();
   TakeChunks();
+  // Close the batch: a worker the scheduler wakes only now (a busy machine) does not join it,
+  // and the caller waits only for those that did.
   std::exception_ptr error;
   {
     std::unique_lock<std::mutex> lock(mu_);
-    done_cv_.wait(lock, [this] { return pending_ == 0; });
+    open_ = false;
+    done_cv_.wait(lock, [this] { return active_ == 0; });
     task_ = nullptr;
     error = std::exchange(error_, nullptr);
   }
@@ -942,7 +945,7 @@ void CastPool::Run(size_t n, size_t chunk, const std::function<void(size_t, size
 }
 
 void CastPool::TakeChunks() {
-  // task_, n_ and chunk_ were written under mu_ before this batch's generation was published.
+  // task_, n_ and chunk_ were written under mu_ before this batch was opened.
   for (size_t begin = next_.fetch_add(chunk_); begin < n_; begin = next_.fetch_add(chunk_)) {
     try {
       (*task_)(begin, std::min(n_, begin + chunk_));
@@ -962,10 +965,12 @@ void CastPool::WorkerLoop() {
       start_cv_.wait(lock, [&] { return stop_ || generation_ != seen; });
       if (stop_) return;
       seen = generation_;
+      if (!open_) continue;  // woken after the batch was done
+      ++active_;
     }
     TakeChunks();
     const std::lock_guard<std::mutex> lock(mu_);
-    if (--pending_ == 0) done_cv_.notify_one();
+    if (--active_ == 0) done_cv_.notify_one();
   }
 }
 

@@ -139,8 +139,9 @@ class CastPool {
   std::mutex run_mu_;  // one batch at a time
   std::mutex mu_;      // guards the batch description below and the counters
   std::condition_variable start_cv_, done_cv_;
-  uint64_t generation_ = 0;  // bumped for every batch the workers must join
-  size_t pending_ = 0;       // workers still busy with the current batch
+  uint64_t generation_ = 0;  // bumped for every batch
+  bool open_ = false;        // the current batch still takes workers
+  size_t active_ = 0;        // workers that joined the current batch and are not done
   bool stop_ = false;
   const std::function<void(size_t, size_t)>* task_ = nullptr;
   size_t n_ = 0, chunk_ = 1;
