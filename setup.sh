@@ -17,6 +17,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev libyaml-cpp-dev # bench/, scenarios/
   libgtest-dev libgmock-dev libbenchmark-dev      # tests/, bench/micro
   gdal-bin                                        # tests: gdalinfo reads our TIFFs
+  pcl-tools                                       # tests: PCL's own tools read scan.pcd
 )
 
 missing=()

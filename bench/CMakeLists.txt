@@ -20,7 +20,6 @@ configure_file(common/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/rover/b
 
 add_library(rover_bench_lib
   cli/check_command.cc
-  cli/run_command.cc
   cli/map_command.cc
   cli/scan_command.cc
   cli/scene_command.cc
@@ -33,10 +32,6 @@ add_library(rover_bench_lib
   report/plots.cc
   report/regions.cc
   report/trajectory_image.cc
-  run/closed_loop.cc
-  run/pose_error.cc
-  score/features.cc
-  score/map_quality.cc
   score/outcome.cc
   score/summary.cc
 )
@@ -58,7 +53,8 @@ find_package(benchmark REQUIRED)
 add_executable(rover_micro_bench micro/core_bench.cc)
 target_link_libraries(rover_micro_bench PRIVATE rover::core benchmark::benchmark)
 add_executable(rover_ray_bench micro/ray_bench.cc)  # the LiDAR's ray caster vs mj_ray
-target_link_libraries(rover_ray_bench PRIVATE rover_sim benchmark::benchmark)
+target_link_libraries(rover_ray_bench PRIVATE rover_sim rover_scenarios benchmark::benchmark)
+target_compile_definitions(rover_ray_bench PRIVATE ROVER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 rover_warnings(rover_ray_bench)
 
 rover_warnings(example_dem)

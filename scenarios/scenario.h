@@ -32,6 +32,8 @@
 namespace rover::scenarios {
 
 inline constexpr int kFormatVersion = 1;
+// m: terrain.physics_resolution's default (FORMAT.md gives the measurements behind it).
+inline constexpr double kDefaultPhysicsResolution = 0.1;
 
 // A bad scenario: where (file and 1-based line and column, or the --set that is to blame) and
 // which key, besides the full message.
@@ -116,6 +118,10 @@ struct Scenario {
   // The world: size, resolution, base and features in order, each with its name. Its seed is
   // `seed`.
   sim::TerrainSpec terrain;
+  // terrain.physics_resolution: the spacing (m, about) of the heightfield the rover's wheels
+  // touch, sampled from the same terrain (sim::SceneParams::physics_resolution); the LiDAR
+  // always sees the terrain at `resolution`. 0, or not coarser than `resolution`: one field.
+  double physics_resolution = kDefaultPhysicsResolution;
   RoverConfig rover;
   MissionConfig mission;
   LidarConfig lidar;

@@ -32,6 +32,7 @@ int RunScan(const ScanOptions& o) {
   params.start_x = s.rover.start_x;
   params.start_y = s.rover.start_y;
   params.start_yaw = s.rover.start_yaw;
+  params.physics_resolution = s.physics_resolution;
   sim::Scene scene = sim::LoadScene(terrain, params);
   const mjModel* m = scene.model.get();
   sim::DataPtr d = sim::MakeData(m);
@@ -44,9 +45,10 @@ int RunScan(const ScanOptions& o) {
     if (rover.Step(d.get()).diverged) throw std::runtime_error("the simulation diverged");
   }
 
-  // The rover's own geoms (groups 2 and 3) are invisible to its LiDAR.
+  // The rover's own geoms (groups 2 and 3) are invisible to its LiDAR, and so is the contact
+  // heightfield (group 4; transparent, which is what hides a heightfield from rays).
   sim::SceneCasterParams caster_params;
-  caster_params.geomgroup = {1, 1, 0, 0, 1, 1};
+  caster_params.geomgroup = {1, 1, 0, 0, 0, 1};
   const sim::SceneCaster caster(m, d.get(), caster_params);
   sim::LidarParams lidar_params;
   lidar_params.rate_hz = s.lidar.rate_hz;

@@ -47,6 +47,7 @@ int RunScene(const SceneOptions& o) {
   params.start_y = s.rover.start_y;
   params.start_yaw = s.rover.start_yaw;
   params.hfield_resolution = o.hfield_resolution;
+  params.physics_resolution = s.physics_resolution;
   params.hfield_file = "terrain.bin";
   sim::SceneFiles files;
   try {
@@ -55,8 +56,7 @@ int RunScene(const SceneOptions& o) {
     throw InputError(e.what());  // a --hfield-resolution that does not divide the terrain
   }
   // It must compile before anything is written.
-  const sim::ModelPtr model =
-      sim::LoadModelFromString(files.xml, {{files.hfield_name, files.hfield_bytes}});
+  const sim::ModelPtr model = sim::LoadModelFromString(files.xml, sim::HeightfieldFiles(files));
 
   nlohmann::json j;
   j["scenario"] = s.name;
@@ -65,6 +65,11 @@ int RunScene(const SceneOptions& o) {
                 {files.hfield_name,
                  "heightfield: MuJoCo's custom binary format (int32 nrow, int32 ncol, float32 "
                  "heights, row 0 at -y), heights above z_min"}};
+  if (files.physics_nrow > 0) {
+    j["files"][files.physics_hfield_name] =
+        "the contact heightfield (the wheels touch it; rays see the other): the same terrain "
+        "at physics_resolution, same format, heights above physics_z_min";
+  }
   j["terrain"] = {{"size", {s.terrain.size_x, s.terrain.size_y}},
                   {"resolution", s.terrain.resolution},
                   {"hfield_resolution", files.hfield_resolution},
@@ -73,6 +78,12 @@ int RunScene(const SceneOptions& o) {
                   {"z_min", files.z_min},
                   {"z_max", files.z_max},
                   {"rocks", files.num_rocks}};
+  if (files.physics_nrow > 0) {
+    j["terrain"]["physics_resolution"] = {files.physics_resolution_x, files.physics_resolution_y};
+    j["terrain"]["physics_rows"] = files.physics_nrow;
+    j["terrain"]["physics_cols"] = files.physics_ncol;
+    j["terrain"]["physics_z_min"] = files.physics_z_min;
+  }
   const double yaw_deg = s.rover.start_yaw * 180.0 / std::numbers::pi;
   j["rover"] = {{"start", {s.rover.start_x, s.rover.start_y, yaw_deg}},
                 {"start_z", files.start_z}};
@@ -86,6 +97,9 @@ int RunScene(const SceneOptions& o) {
   StagedOutput out(o.out);
   WriteBytes(out.Path("scene.xml"), files.xml);
   WriteBytes(out.Path(files.hfield_name), files.hfield_bytes);
+  if (files.physics_nrow > 0) {
+    WriteBytes(out.Path(files.physics_hfield_name), files.physics_hfield_bytes);
+  }
   WriteBytes(out.Path("scene.json"), j.dump(2) + "\n");
   out.Commit();
   if (!o.quiet) {

@@ -3,16 +3,21 @@
 // (1601 x 1601 samples) from sim::Terrain with rolling hills, a hill, a crater and a rock
 // field, and one HDL-32E revolution (32 lasers from -30.67 to +10.67 deg, 2170 azimuths, 70 m)
 // from the rover's LiDAR site (about 2 m above the ground; the rover, in geom groups 2 and 3,
-// is not seen). The scene is sim/scene.h's, as the simulator builds it.
+// is not seen). The scene is sim/scene.h's, as the simulator builds it (world 0), and
+// scenarios/marscape.yaml's from the rover's start (world 1).
 // Run: build/bin/rover_ray_bench. Counters: rays_per_s; BM_MjRay also casts its rays with the
 // caster and reports caster_speedup (mj_ray time / caster time, one thread) and mismatches.
 // BM_StepBatch casts one physics step's rays per call, as the closed loop does: threads started
-// per call (pooled = 0) against the persistent CastPool (pooled = 1).
+// per call (pooled = 0) against the persistent CastPool (pooled = 1). BM_Physics and
+// BM_ClosedLoop drive the rover on scenarios/marscape.yaml: physics steps per second for contact
+// heightfields of 0.05, 0.1 and 0.2 m, and the real-time factor with the full-rate LiDAR.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <map>
 #include <memory>
 #include <numbers>
 #include <optional>
@@ -21,8 +26,11 @@
 #include <string>
 #include <vector>
 
+#include "scenarios/scenario.h"
+#include "sim/lidar.h"
 #include "sim/mujoco_model.h"
 #include "sim/ray_caster.h"
+#include "sim/rover.h"
 #include "sim/scene.h"
 #include "sim/terrain.h"
 
@@ -44,9 +52,29 @@ struct Bench {
   std::vector<double> dirs;      // one revolution, firing order (azimuth-major)
 };
 
-const Bench& World() {
-  static const Bench* bench = [] {
-    auto* b = new Bench;
+// world 0: the synthetic Marscape-sized field below (hills, a hill, a crater, a rock field of
+// ~700 rocks), the rover at (-5, 0). world 1: scenarios/marscape.yaml as `rover-bench scan`
+// builds it (the 0.05 m LiDAR field, the 0.1 m contact field, rock_a and rock_b), the rover
+// at the scenario's start (-35, 0).
+Bench* MakeMarscape() {
+  auto* b = new Bench;
+  {
+    const scenarios::Scenario s = scenarios::LoadScenario(
+        std::filesystem::path(ROVER_SOURCE_DIR) / "scenarios" / "marscape.yaml");
+    SceneParams params;
+    params.name = s.name;
+    params.start_x = s.rover.start_x;
+    params.start_y = s.rover.start_y;
+    params.start_yaw = s.rover.start_yaw;
+    params.physics_resolution = s.physics_resolution;
+    b->scene = LoadScene(Terrain(s.terrain), params);
+  }
+  return b;
+}
+
+Bench* MakeSynthetic() {
+  auto* b = new Bench;
+  {
     TerrainSpec spec;
     spec.size_x = spec.size_y = 80;
     spec.resolution = 0.05;
@@ -66,10 +94,19 @@ const Bench& World() {
     SceneParams params;
     params.start_x = -5;
     b->scene = LoadScene(Terrain(spec), params);
+  }
+  return b;
+}
+
+const Bench& World(int which = 0) {
+  static Bench* worlds[2] = {nullptr, nullptr};
+  Bench*& b = worlds[which == 1 ? 1 : 0];
+  if (!b) b = which == 1 ? MakeMarscape() : MakeSynthetic();
+  if (!b->caster) {  // the caster, the sensor and the rays of one revolution
     const mjModel* m = b->scene.model.get();
     b->d = MakeData(m);
     mj_forward(m, b->d.get());
-    b->params.geomgroup = {1, 1, 0, 0, 1, 1};
+    b->params.geomgroup = {1, 1, 0, 0, 0, 1};  // no rover (2, 3), no contact field (4)
     b->caster = std::make_unique<SceneCaster>(m, b->d.get(), b->params);
     const int site = mj_name2id(m, mjOBJ_SITE, "lidar");
     if (site < 0) throw std::runtime_error("the rover has no 'lidar' site");
@@ -84,18 +121,17 @@ const Bench& World() {
                        {std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)});
       }
     }
-    return b;
-  }();
-  return *bench;
+  }
+  return *b;
 }
 
-// One revolution per iteration through SceneCaster::CastBatch on state.range(0) threads,
+// One revolution per iteration (world: see World) through SceneCaster::CastBatch on `threads`,
 // started per call (pooled = 0) or persistent in a CastPool (pooled = 1).
 void BM_SceneCaster(benchmark::State& state) {
-  const Bench& b = World();
+  const Bench& b = World(static_cast<int>(state.range(0)));
   const size_t n = b.dirs.size() / 3;
-  const int threads = static_cast<int>(state.range(0));
-  const bool pooled = state.range(1) != 0;
+  const int threads = static_cast<int>(state.range(1));
+  const bool pooled = state.range(2) != 0;
   std::optional<CastPool> pool;
   if (pooled) pool.emplace(threads);
   std::vector<double> range(n);
@@ -119,22 +155,22 @@ void BM_SceneCaster(benchmark::State& state) {
   state.counters["sensor_height_m"] = b.sensor_height_m;
 }
 BENCHMARK(BM_SceneCaster)
-    ->ArgsProduct({{1, 2}, {0, 1}})
-    ->ArgNames({"threads", "pooled"})
+    ->ArgsProduct({{0, 1}, {1, 2}, {0, 1}})
+    ->ArgNames({"world", "threads", "pooled"})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
 // What Lidar::Fire casts in the closed loop: one 2 ms physics step's firings at a time (the
 // HDL-32E fires 1,388.8 rays per 2 ms; 1,400 here), consecutive slices of the revolution, on
-// state.range(0) threads started per call (pooled = 0, CastBatch's thread-count overload) or
+// `threads` threads started per call (pooled = 0, CastBatch's thread-count overload) or
 // persistent (pooled = 1, a CastPool, as Lidar keeps one). realtime_factor = rays_per_s over
 // the HDL-32E's 694,400 rays/s.
 void BM_StepBatch(benchmark::State& state) {
-  const Bench& b = World();
+  const Bench& b = World(static_cast<int>(state.range(0)));
   const size_t n = b.dirs.size() / 3;
   constexpr size_t kStepRays = 1400;
-  const int threads = static_cast<int>(state.range(0));
-  const bool pooled = state.range(1) != 0;
+  const int threads = static_cast<int>(state.range(1));
+  const bool pooled = state.range(2) != 0;
   std::optional<CastPool> pool;
   if (pooled) pool.emplace(threads);
   std::vector<double> range(kStepRays);
@@ -160,15 +196,15 @@ void BM_StepBatch(benchmark::State& state) {
       static_cast<double>(rays) / (10.0 * kFirings * kLasers), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_StepBatch)
-    ->ArgsProduct({{1, 2}, {0, 1}})
-    ->ArgNames({"threads", "pooled"})
+    ->ArgsProduct({{0, 1}, {1, 2}, {0, 1}})
+    ->ArgNames({"world", "threads", "pooled"})
     ->UseRealTime()
     ->Unit(benchmark::kMicrosecond);
 
 // mj_ray on every 320th ray of the revolution (217 rays: it needs ~10 ms a ray here), and the
 // caster on the same rays, one thread each.
 void BM_MjRay(benchmark::State& state) {
-  const Bench& b = World();
+  const Bench& b = World(static_cast<int>(state.range(0)));
   const size_t n = b.dirs.size() / 3;
   std::vector<size_t> picks;
   for (size_t i = 0; i < n; i += 320) picks.push_back(i);
@@ -212,7 +248,116 @@ void BM_MjRay(benchmark::State& state) {
   state.counters["mismatches"] = mismatches;
   state.counters["rays"] = static_cast<double>(picks.size());
 }
-BENCHMARK(BM_MjRay)->Iterations(1)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MjRay)
+    ->ArgName("world")
+    ->Arg(0)
+    ->Arg(1)
+    ->Iterations(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+// scenarios/marscape.yaml as rover-bench builds it (the LiDAR's field at the terrain's 0.05 m),
+// with the contact heightfield at physics_mm / 1000 m (50 = the one field does both), the rover
+// placed at (-20, 0) heading east: in 12 s at 2 m/s it crosses the `uneven` bumps (x -11 to -5)
+// and reaches rock_a.
+struct Marscape {
+  Scene scene;
+  std::unique_ptr<SceneCaster> caster;  // the rover and the contact field unseen
+};
+
+const Marscape& MarscapeWorld(int physics_mm) {
+  static std::map<int, std::unique_ptr<Marscape>> worlds;
+  std::unique_ptr<Marscape>& w = worlds[physics_mm];
+  if (!w) {
+    w = std::make_unique<Marscape>();
+    const scenarios::Scenario s = scenarios::LoadScenario(
+        std::filesystem::path(ROVER_SOURCE_DIR) / "scenarios" / "marscape.yaml");
+    SceneParams params;
+    params.name = s.name;
+    params.start_x = -20;
+    params.physics_resolution = physics_mm / 1000.0;
+    w->scene = LoadScene(Terrain(s.terrain), params);
+    SceneCasterParams cp;
+    cp.geomgroup = {1, 1, 0, 0, 0, 1};
+    w->caster = std::make_unique<SceneCaster>(w->scene.model.get(), nullptr, cp);
+  }
+  return *w;
+}
+
+constexpr int kLoopSteps = 6000;  // 12 s of simulated time at MuJoCo's 2 ms
+
+// The rover settled for 0.5 s, then driving at 2 m/s: one mj_step (+ contact bookkeeping) per
+// iteration, and with lidar_threads > 0 also the HDL-32E's firings of that step (Lidar::Fire
+// on a CastPool of that many threads), as the closed loop runs them. realtime_factor =
+// simulated time / wall time.
+void RunLoop(benchmark::State& state, int physics_mm, int lidar_threads) {
+  const Marscape& w = MarscapeWorld(physics_mm);
+  const mjModel* m = w.scene.model.get();
+  DataPtr d = MakeData(m);
+  Rover rover(m);
+  rover.SetCommand(d.get(), 0.0, 0.0);
+  for (int k = 0; k < 250; ++k) rover.Step(d.get());
+  std::optional<Lidar> lidar;
+  if (lidar_threads > 0) {
+    LidarParams lp;
+    lp.threads = lidar_threads;
+    lidar.emplace(lp);
+  }
+  std::vector<LidarPoint> points;
+  Eigen::Isometry3d before = rover.LidarPose(d.get());
+  int64_t steps = 0;
+  int max_ncon = 0;
+  for (auto _ : state) {
+    rover.SetCommand(d.get(), 2.0, 0.0);
+    const double t0 = d->time;
+    if (rover.Step(d.get()).diverged) {
+      state.SkipWithError("diverged");
+      break;
+    }
+    max_ncon = std::max(max_ncon, d->ncon);
+    if (lidar) {
+      const Eigen::Isometry3d after = rover.LidarPose(d.get());
+      points.clear();
+      lidar->Fire(*w.caster, t0, d->time, before, after, &points);
+      before = after;
+    }
+    ++steps;
+  }
+  state.counters["steps_per_s"] =
+      benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
+  state.counters["realtime_factor"] = benchmark::Counter(
+      static_cast<double>(steps) * m->opt.timestep, benchmark::Counter::kIsRate);
+  state.counters["x_end_m"] = rover.Pose(d.get()).x;
+  state.counters["max_ncon"] = max_ncon;
+  state.counters["collisions"] = rover.outcome().collisions;
+  state.counters["physics_cols"] =
+      w.scene.files.physics_nrow > 0 ? w.scene.files.physics_ncol : w.scene.files.ncol;
+  if (lidar) state.counters["lidar_rays"] = static_cast<double>(lidar->rays_cast());
+}
+
+// Physics alone (no LiDAR): steps per second for a contact field at physics_mm.
+void BM_Physics(benchmark::State& state) {
+  RunLoop(state, static_cast<int>(state.range(0)), 0);
+}
+BENCHMARK(BM_Physics)
+    ->ArgName("physics_mm")
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(200)
+    ->Iterations(kLoopSteps)
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
+
+// The closed loop's simulator side: physics and the full-rate HDL-32E.
+void BM_ClosedLoop(benchmark::State& state) {
+  RunLoop(state, static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+}
+BENCHMARK(BM_ClosedLoop)
+    ->ArgsProduct({{50, 100, 200}, {1, 2}})
+    ->ArgNames({"physics_mm", "lidar_threads"})
+    ->Iterations(kLoopSteps)
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace rover::sim

@@ -229,5 +229,57 @@ TEST_F(SceneCommandTest, CoarserPhysicsHeightfield) {
   EXPECT_EQ(m->hfield_ncol[0], 121);
 }
 
+// The terrain at its 0.05 m and the default terrain.physics_resolution 0.1 m: two heightfield
+// files, both loading from disk and in the stock tools; rays see the exact one.
+TEST_F(SceneCommandTest, SeparateContactHeightfieldLoadsEverywhere) {
+  const fs::path out = Scene("two", Scenario("ci_rock_in_path.yaml"), {});
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(out)) names.push_back(e.path().filename().string());
+  EXPECT_THAT(names, ::testing::UnorderedElementsAre("scene.xml", "terrain.bin",
+                                                     "terrain_physics.bin", "scene.json"));
+  const nlohmann::json j = nlohmann::json::parse(ReadText(out / "scene.json"));
+  EXPECT_EQ(j["terrain"]["hfield_cols"], 601);  // 30 m at 0.05 m
+  EXPECT_EQ(j["terrain"]["physics_cols"], 301);  // at 0.1 m
+  EXPECT_EQ(j["terrain"]["physics_rows"], 121);
+  EXPECT_EQ(j["scenario_expanded"]["terrain"]["physics_resolution"], 0.1);
+  const std::string bin = ReadText(out / "terrain_physics.bin");
+  EXPECT_EQ(bin.size(), 8u + 4u * 121 * 301);
+
+  const sim::ModelPtr m = sim::LoadModelFromFile(out / "scene.xml");
+  ASSERT_EQ(m->nhfield, 2);
+  const sim::DataPtr d = sim::MakeData(m.get());
+  mj_forward(m.get(), d.get());
+  const scenarios::Scenario s = scenarios::LoadScenario(Scenario("ci_rock_in_path.yaml"));
+  const sim::Terrain terrain(s.terrain);
+  const mjtNum down[3] = {0, 0, -1};
+  int geom = -1;
+  const mjtNum on_ground[3] = {5.03, -2.01, 10};
+  EXPECT_NEAR(10 - mj_ray(m.get(), d.get(), on_ground, down, nullptr, 1, -1, &geom),
+              terrain.GroundHeight(5.03, -2.01), 1e-5);
+  EXPECT_EQ(geom, mj_name2id(m.get(), mjOBJ_GEOM, "ground"));
+
+  const std::string compile = "mujoco-compile " + Quoted((out / "scene.xml").string()) + " " +
+                              Quoted((dir_ / "scene.mjb").string()) + " >" +
+                              Quoted((dir_ / "c.txt").string()) + " 2>&1";
+  EXPECT_EQ(ExitCode(std::system(compile.c_str())), 0) << ReadText(dir_ / "c.txt");
+  const std::string speed = "mujoco-testspeed " + Quoted((out / "scene.xml").string()) +
+                            " 200 >" + Quoted((dir_ / "t.txt").string()) + " 2>&1";
+  EXPECT_EQ(ExitCode(std::system(speed.c_str())), 0) << ReadText(dir_ / "t.txt");
+  EXPECT_THAT(ReadText(dir_ / "t.txt"), HasSubstr("Steps per second"));
+  EXPECT_THAT(ReadText(dir_ / "t.txt"), ::testing::Not(HasSubstr("WARNING")));
+
+  // 0: one field for both, as before.
+  const fs::path one = Scene("one", Scenario("ci_rock_in_path.yaml"),
+                             {"--set", "terrain.physics_resolution=0"});
+  EXPECT_FALSE(fs::exists(one / "terrain_physics.bin"));
+  EXPECT_EQ(ReadText(one / "terrain.bin"), ReadText(out / "terrain.bin"));
+  // Out of range: exit 2 naming the key.
+  const RunResult r = Run({"scene", Scenario("ci_rock_in_path.yaml").string(), "--out",
+                           (dir_ / "bad").string(), "--set", "terrain.physics_resolution=-0.1"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("terrain.physics_resolution"));
+  EXPECT_FALSE(fs::exists(dir_ / "bad"));
+}
+
 }  // namespace
 }  // namespace rover::bench
