@@ -20,6 +20,7 @@ configure_file(common/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/rover/b
 
 add_library(rover_bench_lib
   cli/check_command.cc
+  cli/run_command.cc
   cli/map_command.cc
   cli/scan_command.cc
   cli/scene_command.cc
@@ -32,6 +33,10 @@ add_library(rover_bench_lib
   report/plots.cc
   report/regions.cc
   report/trajectory_image.cc
+  run/closed_loop.cc
+  run/pose_error.cc
+  score/features.cc
+  score/map_quality.cc
   score/outcome.cc
   score/summary.cc
 )
