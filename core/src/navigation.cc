@@ -710,6 +710,9 @@ NavCommand Navigator::Control(const Pose2& pose, double measured_speed, double d
       return std::sqrt(w * w + 2.0 * a * std::max(0.0, d - slack));
     };
     limit = p.v_max;
+    double half_base = 0;  // m, half the distance between the front and rear axles
+    for (const Eigen::Vector2d& w : footprint_.wheels)
+      half_base = std::max(half_base, std::abs(w.x()));
     // Beyond this distance no constraint can lower the limit any more (w >= 0).
     auto beyond_reach = [&](double d) {
       return 2.0 * a * std::max(0.0, d - p.margin - step) >= limit * limit;
@@ -722,8 +725,15 @@ NavCommand Navigator::Control(const Pose2& pose, double measured_speed, double d
       double yaw = pose.yaw;
       Pose2 q = pose;
       if (k > 0) {
+        // On the path, heading along the chord between the points half a wheelbase behind and
+        // ahead (as a rover straddles a corner of the polyline, not pivoting about it).
         const Eigen::Vector2d pt = point_at(s_proj + d, &yaw);
-        q = {pt.x(), pt.y(), yaw};
+        const Eigen::Vector2d ahead = point_at(s_proj + d + half_base, nullptr);
+        const Eigen::Vector2d behind = point_at(s_proj + d - half_base, nullptr);
+        const double straddle = (ahead - behind).squaredNorm() > 1e-12
+                                    ? std::atan2(ahead.y() - behind.y(), ahead.x() - behind.x())
+                                    : yaw;
+        q = {pt.x(), pt.y(), straddle};
       }
       if (!blind_) {
         const double w = FootprintSpeed(q, d <= d_unknown ? 0.0 : p.v_min);
