@@ -99,8 +99,7 @@ void ColorBar(cv::Mat* image, int x, int y, int height, cv::Vec3b (*color)(float
     const int ty = y + (h - 1) * k / std::max(1, n - 1);
     cv::line(*image, {x + kBarWidth, ty}, {x + kBarWidth + kTickLength, ty}, kText);
     const TextBox text = Measure(labels[k], kLegendScale);
-    Text(image, labels[k], {x + kBarWidth + kTickLength + 6, ty + text.height / 2},
-         kLegendScale);
+    Text(image, labels[k], {x + kBarWidth + kTickLength + 6, ty + text.height / 2}, kLegendScale);
   }
 }
 

@@ -131,10 +131,10 @@ cv::Mat Render(const std::vector<PlotSeries>& series, const Frame& f, PlotLayout
   PlotLayout out;
   out.axes = cv::Rect(axes_x, axes_y, w, h);
   out.x_min = f.x_min, out.x_max = f.x_max, out.y_min = f.y_min, out.y_max = f.y_max;
-  out.legend = f.legend_inside ? cv::Rect(axes_x + w - legend_width - 10,
-                                          axes_y + h - legend_height - 10, legend_width,
-                                          legend_height)
-                               : cv::Rect(axes_x + w + 1 + 20, axes_y, legend_width, legend_height);
+  out.legend = f.legend_inside
+                   ? cv::Rect(axes_x + w - legend_width - 10, axes_y + h - legend_height - 10,
+                              legend_width, legend_height)
+                   : cv::Rect(axes_x + w + 1 + 20, axes_y, legend_width, legend_height);
   int width = std::max(out.legend.br().x, axes_x + w + 1 + x_ticks.max_label_width / 2) + kPad;
   width = std::max(width, title_box.width + 2 * kPad);
   width = std::max(width, axes_x + w / 2 + Measure(f.x_label, kLegendScale).width / 2 + kPad);
@@ -142,8 +142,8 @@ cv::Mat Render(const std::vector<PlotSeries>& series, const Frame& f, PlotLayout
 
   cv::Mat image(full_height, width, CV_8UC3, kWhite);
   // The title centred on the axes, or on the picture when it is wider than the axes.
-  const int title_x = title_box.width <= w ? axes_x + (w - title_box.width) / 2
-                                           : (width - title_box.width) / 2;
+  const int title_x =
+      title_box.width <= w ? axes_x + (w - title_box.width) / 2 : (width - title_box.width) / 2;
   Text(&image, f.title, {title_x, title_y}, kTitleScale, kText, kTitleThickness);
 
   // Grid, frame, ticks and their labels.
@@ -278,9 +278,9 @@ cv::Mat RenderLinePlot(const std::vector<PlotSeries>& series, const std::string&
   f.y_max = std::isnan(range.y_max) ? y_hi : range.y_max;
   if (!(f.x_max > f.x_min) || !(f.y_max > f.y_min) || !std::isfinite(f.x_max - f.x_min) ||
       !std::isfinite(f.y_max - f.y_min)) {
-    throw std::invalid_argument("RenderLinePlot: empty range x [" + std::to_string(f.x_min) +
-                                ", " + std::to_string(f.x_max) + "], y [" +
-                                std::to_string(f.y_min) + ", " + std::to_string(f.y_max) + "]");
+    throw std::invalid_argument("RenderLinePlot: empty range x [" + std::to_string(f.x_min) + ", " +
+                                std::to_string(f.x_max) + "], y [" + std::to_string(f.y_min) +
+                                ", " + std::to_string(f.y_max) + "]");
   }
   f.axes_width = 640;
   f.axes_height = 360;

@@ -27,12 +27,12 @@ constexpr double kFixed = 1 << kShift;  // a pixel in OpenCV's fixed point
 
 const cv::Scalar kOutline(25, 25, 25);
 const cv::Scalar kPlanned(190, 190, 190);  // light grey, visible on the maps and on white
-constexpr int kPathThickness = 4;     // px, the speed-coloured line
-constexpr int kOutlineThickness = 7;  // px, the dark line under it
-constexpr int kMarkHalf = 7;          // px, half the size of a collision X / wheel strike
-constexpr int kKeyRow = 26;           // px between the marks' key entries
-constexpr int kSpeedBarHeight = 180;  // px
-constexpr double kMinStep = 1.5;      // px between the samples drawn
+constexpr int kPathThickness = 4;          // px, the speed-coloured line
+constexpr int kOutlineThickness = 7;       // px, the dark line under it
+constexpr int kMarkHalf = 7;               // px, half the size of a collision X / wheel strike
+constexpr int kKeyRow = 26;                // px between the marks' key entries
+constexpr int kSpeedBarHeight = 180;       // px
+constexpr double kMinStep = 1.5;           // px between the samples drawn
 
 cv::Scalar ToScalar(const cv::Vec3b& c) { return cv::Scalar(c[0], c[1], c[2]); }
 
@@ -69,10 +69,10 @@ void CollisionMark(cv::Mat& image, const cv::Point2d& c) {
   const double h = kMarkHalf;
   for (const auto& [thickness, color] :
        {std::pair{6, kOutline}, std::pair{3, ToScalar(kCollisionColor)}}) {
-    cv::line(image, Fixed(c + cv::Point2d(-h, -h)), Fixed(c + cv::Point2d(h, h)), color,
-             thickness, cv::LINE_AA, kShift);
-    cv::line(image, Fixed(c + cv::Point2d(-h, h)), Fixed(c + cv::Point2d(h, -h)), color,
-             thickness, cv::LINE_AA, kShift);
+    cv::line(image, Fixed(c + cv::Point2d(-h, -h)), Fixed(c + cv::Point2d(h, h)), color, thickness,
+             cv::LINE_AA, kShift);
+    cv::line(image, Fixed(c + cv::Point2d(-h, h)), Fixed(c + cv::Point2d(h, -h)), color, thickness,
+             cv::LINE_AA, kShift);
   }
 }
 
@@ -99,8 +99,9 @@ void StartMark(cv::Mat& image, const cv::Point2d& c) {
 
 void WaypointMark(cv::Mat& image, const cv::Point2d& c) {
   const double h = 6.0;
-  const std::vector<cv::Point> corners = {Fixed(c + cv::Point2d(0, -h)), Fixed(c + cv::Point2d(h, 0)),
-                                          Fixed(c + cv::Point2d(0, h)), Fixed(c + cv::Point2d(-h, 0))};
+  const std::vector<cv::Point> corners = {
+      Fixed(c + cv::Point2d(0, -h)), Fixed(c + cv::Point2d(h, 0)), Fixed(c + cv::Point2d(0, h)),
+      Fixed(c + cv::Point2d(-h, 0))};
   cv::fillConvexPoly(image, corners, draw::kWhite, cv::LINE_AA, kShift);
   cv::polylines(image, corners, /*isClosed=*/true, kOutline, 2, cv::LINE_AA, kShift);
 }
@@ -222,8 +223,8 @@ std::string Caption(const TrajectoryOverlay& overlay) {
   if (overlay.samples.size() >= 2) {
     const double time = overlay.samples.back().t - overlay.samples.front().t;
     caption += "\ndriven " + Number(distance, 1) + " m in " + Number(time, 1) + " s (mean " +
-               Number(time > 0.0 ? distance / time : 0.0, 2) + " m/s, max " +
-               Number(max_speed, 2) + " m/s)";
+               Number(time > 0.0 ? distance / time : 0.0, 2) + " m/s, max " + Number(max_speed, 2) +
+               " m/s)";
   }
   return caption;
 }
@@ -361,8 +362,8 @@ cv::Mat RenderTrajectoryPanel(const Raster& map, const PanelStyle& style,
     if (canvas.Near(p, kReach)) WaypointMark(canvas.image(), p);
   }
   if (!overlay.waypoints.empty()) {
-    const cv::Point2d goal = canvas.Local(overlay.waypoints.back().x(),
-                                          overlay.waypoints.back().y());
+    const cv::Point2d goal =
+        canvas.Local(overlay.waypoints.back().x(), overlay.waypoints.back().y());
     const double radius = overlay.goal_radius * px_per_metre;
     if (canvas.Near(goal, std::max(radius, 6.0) + 4.0) && radius < 1e5) {
       GoalMark(canvas.image(), goal, radius);

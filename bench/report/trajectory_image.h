@@ -46,7 +46,7 @@ struct TrajectoryOverlay {
 cv::Vec3b SpeedColor(float t);
 
 // Colours of the event marks (BGR).
-inline const cv::Vec3b kCollisionColor(0, 0, 230);    // red
+inline const cv::Vec3b kCollisionColor(0, 0, 230);      // red
 inline const cv::Vec3b kWheelStrikeColor(0, 140, 255);  // orange
 
 // A panel (RenderLayerPanel of `map` with `style`) with the trajectory drawn on it: a polyline

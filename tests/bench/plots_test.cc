@@ -49,8 +49,7 @@ bool AnyAround(const cv::Mat& image, double x, double y, int r, F f) {
 }
 
 TEST(PlotsTest, RocCurvePointsLandAtTheirPixels) {
-  const PlotSeries curve{"roughness (AUC 0.82)", {0.0, 0.2, 0.5, 1.0}, {0.0, 0.7, 0.9, 1.0},
-                         kBlue};
+  const PlotSeries curve{"roughness (AUC 0.82)", {0.0, 0.2, 0.5, 1.0}, {0.0, 0.7, 0.9, 1.0}, kBlue};
   PlotLayout layout;
   const cv::Mat image = RenderRocPlot({curve}, "ROC against the ground truth", &layout);
   ASSERT_EQ(image.type(), CV_8UC3);
@@ -69,20 +68,18 @@ TEST(PlotsTest, RocCurvePointsLandAtTheirPixels) {
     const cv::Point2d p = PlotToPixel(layout, curve.x[k], curve.y[k]);
     EXPECT_NEAR(p.x, x, 1e-9);
     EXPECT_NEAR(p.y, y, 1e-9);
-    const cv::Vec3b v = image.at<cv::Vec3b>(static_cast<int>(std::lround(y)),
-                                            static_cast<int>(std::lround(x)));
+    const cv::Vec3b v =
+        image.at<cv::Vec3b>(static_cast<int>(std::lround(y)), static_cast<int>(std::lround(x)));
     EXPECT_TRUE(Near(v, kBlueVec, 40)) << k << " " << Describe(v);
   }
   // Between the vertices the curve is straight: the middle of (0.2, 0.7)-(0.5, 0.9).
   const cv::Point2d m = PlotToPixel(layout, 0.35, 0.8);
-  EXPECT_TRUE(AnyAround(image, m.x, m.y, 0, [](const cv::Vec3b& c) {
-    return Near(c, kBlueVec, 40);
-  }));
+  EXPECT_TRUE(
+      AnyAround(image, m.x, m.y, 0, [](const cv::Vec3b& c) { return Near(c, kBlueVec, 40); }));
   // Away from the curve (above it), the plot is white or grid.
   const cv::Point2d above = PlotToPixel(layout, 0.1, 0.9);
-  EXPECT_FALSE(AnyAround(image, above.x, above.y, 3, [](const cv::Vec3b& c) {
-    return Near(c, kBlueVec, 60);
-  }));
+  EXPECT_FALSE(AnyAround(image, above.x, above.y, 3,
+                         [](const cv::Vec3b& c) { return Near(c, kBlueVec, 60); }));
 }
 
 TEST(PlotsTest, RocDiagonalIsDashedAlongFprEqualsTpr) {
@@ -94,8 +91,8 @@ TEST(PlotsTest, RocDiagonalIsDashedAlongFprEqualsTpr) {
   for (int k = 0; k <= kSteps; ++k) {
     const double t = 0.3 + 0.6 * k / kSteps;  // clear of the curve near the origin
     const cv::Point2d p = PlotToPixel(layout, t, t);
-    const cv::Vec3b v = image.at<cv::Vec3b>(static_cast<int>(std::lround(p.y)),
-                                            static_cast<int>(std::lround(p.x)));
+    const cv::Vec3b v =
+        image.at<cv::Vec3b>(static_cast<int>(std::lround(p.y)), static_cast<int>(std::lround(p.x)));
     if (IsDiagonalGrey(v)) {
       ++on;
     } else if (IsWhite(v) || v[0] > 220) {
@@ -156,8 +153,8 @@ TEST(PlotsTest, LinePlotRangesAndPoints) {
   PlotSeries c{"roughness commanded", x, commanded, cv::Scalar(0, 140, 255)};
   c.dashed = true;
   PlotLayout layout;
-  const cv::Mat image = RenderLinePlot({a, c}, "Speed along the run", "distance [m]",
-                                       "speed [m/s]", {}, &layout);
+  const cv::Mat image =
+      RenderLinePlot({a, c}, "Speed along the run", "distance [m]", "speed [m/s]", {}, &layout);
   EXPECT_LE(layout.x_min, 0.0);
   EXPECT_GE(layout.x_max, 37.0);
   EXPECT_LT(layout.x_max, 37.0 * 1.3);
@@ -166,16 +163,16 @@ TEST(PlotsTest, LinePlotRangesAndPoints) {
   EXPECT_LT(layout.y_max, 2.6 * 1.3);
   // A point of the actual speed (on its ramp, away from the commanded line) is drawn there.
   const cv::Point2d p = PlotToPixel(layout, 5.0, 1.0);
-  EXPECT_TRUE(AnyAround(image, p.x, p.y, 0, [](const cv::Vec3b& v) {
-    return Near(v, kBlueVec, 40);
-  })) << Describe(image.at<cv::Vec3b>(static_cast<int>(std::lround(p.y)),
-                                     static_cast<int>(std::lround(p.x))));
+  EXPECT_TRUE(
+      AnyAround(image, p.x, p.y, 0, [](const cv::Vec3b& v) { return Near(v, kBlueVec, 40); }))
+      << Describe(image.at<cv::Vec3b>(static_cast<int>(std::lround(p.y)),
+                                      static_cast<int>(std::lround(p.x))));
   // The dashed commanded line at 1.2 m/s from 20 m on: both dash and gap along it.
   int dash = 0, gap = 0;
   for (double d = 21.0; d < 36.0; d += 0.1) {
     const cv::Point2d q = PlotToPixel(layout, d, 1.2);
-    const cv::Vec3b v = image.at<cv::Vec3b>(static_cast<int>(std::lround(q.y)),
-                                            static_cast<int>(std::lround(q.x)));
+    const cv::Vec3b v =
+        image.at<cv::Vec3b>(static_cast<int>(std::lround(q.y)), static_cast<int>(std::lround(q.x)));
     if (Near(v, cv::Vec3b(0, 140, 255), 40)) {
       ++dash;
     } else if (v[0] > 200) {
@@ -196,8 +193,8 @@ TEST(PlotsTest, LinePlotRangesAndPoints) {
   range.y_min = 0.0;
   range.y_max = 2.0;
   PlotLayout fixed;
-  const cv::Mat clipped = RenderLinePlot({a, c}, "Speed", "distance [m]", "speed [m/s]", range,
-                                         &fixed);
+  const cv::Mat clipped =
+      RenderLinePlot({a, c}, "Speed", "distance [m]", "speed [m/s]", range, &fixed);
   EXPECT_EQ(fixed.x_min, 0.0);
   EXPECT_EQ(fixed.x_max, 20.0);
   EXPECT_EQ(fixed.y_max, 2.0);
@@ -210,8 +207,8 @@ TEST(PlotsTest, LinePlotRangesAndPoints) {
     }
   }
   // A huge value does not break the plot.
-  EXPECT_NO_THROW(RenderLinePlot({{"huge", {0.0, 1.0, 2.0}, {0.0, 1e300, 1.0}, kBlue}}, "h", "x",
-                                 "y", range));
+  EXPECT_NO_THROW(
+      RenderLinePlot({{"huge", {0.0, 1.0, 2.0}, {0.0, 1e300, 1.0}, kBlue}}, "h", "x", "y", range));
 }
 
 TEST(PlotsTest, MethodsHaveFixedDistinctColours) {

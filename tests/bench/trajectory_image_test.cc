@@ -117,8 +117,8 @@ TEST(TrajectoryImageTest, SamplesAreDrawnInTheirSpeedColourWithADarkOutline) {
   overlay.max_speed = 3.0;
   overlay.start = {1.0, 9.0};
   // West to east along y = 5 m, faster and faster.
-  overlay.samples = {{0.0, 2.0, 5.0, 0.5, 1.0}, {1.0, 5.0, 5.0, 1.5, 2.0},
-                     {2.0, 8.0, 5.0, 3.0, 3.0}};
+  overlay.samples = {
+      {0.0, 2.0, 5.0, 0.5, 1.0}, {1.0, 5.0, 5.0, 1.5, 2.0}, {2.0, 8.0, 5.0, 3.0, 3.0}};
   PanelLayout layout;
   const cv::Mat panel = RenderTrajectoryPanel(map, Style("trajectory"), overlay, &layout);
   ASSERT_EQ(layout.cells_per_pixel, 1);
@@ -224,9 +224,9 @@ TEST(TrajectoryImageTest, PointsOutsideTheMapDrawNothingOutsideIt) {
   outside.start = {-50.0, 5.0};
   outside.waypoints = {{1e300, 1e300}, {-1e12, 3.0}};
   outside.goal_radius = 1e9;
-  outside.samples = {{0, -30.0, 5.0, 1, 1},   {1, 40.0, 5.0, 2, 2}, {2, kNaN, 0.0, 1, 1},
-                     {3, kInf, -kInf, 1, 1},  {4, 1e15, 1e15, 3, 3}, {5, -1e200, 7.0, 1, 1},
-                     {6, 1e200, 7.0, 2, 2},   {7, 5.0, 1e300, 2, 2}, {8, 5.0, -1e300, 2, 2}};
+  outside.samples = {{0, -30.0, 5.0, 1, 1},  {1, 40.0, 5.0, 2, 2},  {2, kNaN, 0.0, 1, 1},
+                     {3, kInf, -kInf, 1, 1}, {4, 1e15, 1e15, 3, 3}, {5, -1e200, 7.0, 1, 1},
+                     {6, 1e200, 7.0, 2, 2},  {7, 5.0, 1e300, 2, 2}, {8, 5.0, -1e300, 2, 2}};
   outside.events = {{-0.05, 7.5, RunEventMark::kCollision},  // 4.4 px west of the map
                     {11.0, -1.0, RunEventMark::kWheelStrike},
                     {kNaN, kInf, RunEventMark::kHazardEntered},
@@ -239,13 +239,14 @@ TEST(TrajectoryImageTest, PointsOutsideTheMapDrawNothingOutsideIt) {
   reference.goal_radius = 1e9;
   reference.planned_paths = {{}};
   reference.samples = {{0, -1e3, -1e3, 1, 1}, {1, -1e3, -1e3, 1, 1}};
-  reference.events = {{-1e3, 0, RunEventMark::kCollision}, {-1e3, 0, RunEventMark::kWheelStrike},
+  reference.events = {{-1e3, 0, RunEventMark::kCollision},
+                      {-1e3, 0, RunEventMark::kWheelStrike},
                       {-1e3, 0, RunEventMark::kHazardEntered},
                       {-1e3, 0, RunEventMark::kCollision}};
   PanelLayout layout, reference_layout;
   const cv::Mat panel = RenderTrajectoryPanel(map, Style("outside"), outside, &layout);
-  const cv::Mat expected = RenderTrajectoryPanel(map, Style("outside"), reference,
-                                                 &reference_layout);
+  const cv::Mat expected =
+      RenderTrajectoryPanel(map, Style("outside"), reference, &reference_layout);
   ASSERT_EQ(panel.size(), expected.size());
   ASSERT_EQ(layout.map, reference_layout.map);
   // Every pixel outside the map's rect is the reference's, except the caption (the driven
@@ -283,8 +284,8 @@ TEST(TrajectoryImageTest, HugeMapsAreReducedAndTheTrajectoryFollows) {
   TrajectoryOverlay overlay;
   overlay.start = {-90.0, -40.0};
   overlay.waypoints = {{90.0, 40.0}};
-  overlay.samples = {{0, -90.0, -40.0, 1.0, 1.0}, {10, 0.0, 0.0, 2.0, 2.0},
-                     {20, 90.0, 40.0, 3.0, 3.0}};
+  overlay.samples = {
+      {0, -90.0, -40.0, 1.0, 1.0}, {10, 0.0, 0.0, 2.0, 2.0}, {20, 90.0, 40.0, 3.0, 3.0}};
   overlay.events = {{-45.0, -20.0, RunEventMark::kCollision}};
   PanelLayout layout;
   const cv::Mat panel = RenderTrajectoryPanel(map, Style("huge"), overlay, &layout);
