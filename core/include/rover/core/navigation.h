@@ -40,7 +40,9 @@
 //    sampling step of the path): the rover reaches w with margin (and a sample) to spare. So it
 //    stops `margin` before its outline would touch a blocked cell, whatever a_brake is; a larger
 //    a_brake brakes later and harder, not closer. The window scanned for known cells is the
-//    stopping distance from v_max (fixed), which makes the command monotonic in the map.
+//    stopping distance from v_max (fixed), which makes the command monotonic in the map. A
+//    path sample's pose heads along the chord between the path points half a wheelbase behind
+//    and ahead of it (a rover straddles a polyline corner; it does not pivot on it).
 //  * Turning. The speed is also limited to sqrt(max_lateral_accel / kappa) where kappa is the
 //    path's mean curvature over the lookahead, with the same braking envelope, and by the
 //    commanded curvature itself.
