@@ -615,6 +615,53 @@ TEST(PlannerTest, FarGoalBeyondTheGrid) {
   EXPECT_LT(DistanceToPolyline({2, 2}, nav.path()), 0.5);  // about straight there
 }
 
+// A rover that stands within the inflation of a rock (0.5 m from it) may leave the inflated
+// zone; it may not cross the rock.
+TEST(PlannerTest, EscapesFromAnInflatedStart) {
+  ControllerParams p;
+  p.block_horizon = 1000;
+  Raster map = Uniform(-5, -10, 25, 10, 3.0);
+  Fill(map, 4.0, -2.0, 6.0, 0.0, 0.0);  // a rock south of the rover's line
+  Navigator nav(p, RoverFootprint(), {{20, 0}}, 1.0);
+  nav.SetSpeedMap(map);
+  ASSERT_EQ(nav.Replan({5.0, 0.5, 0}, 0), PlanStatus::kOk);
+  const std::vector<Eigen::Vector2d> dense = Densify(nav.path());
+  for (const Eigen::Vector2d& q : dense) {
+    const CellIndex c = CellOf(q.x(), q.y(), kCs);
+    ASSERT_GT(map.at(c), 0.0f) << q.transpose();
+  }
+  // Once 1.05 m from the rock's squares (within the escape radius) the path stays out.
+  bool out = false;
+  for (const Eigen::Vector2d& q : dense) {
+    const bool near = NearBlocked(map, q, RoverFootprint().half_width + p.clearance);
+    if (out) {
+      EXPECT_FALSE(near) << q.transpose();
+    }
+    out = out || !near;
+  }
+  EXPECT_TRUE(out);
+}
+
+// Driven cells are known and drivable at v_max unless the map knows them.
+TEST(PlannerTest, DrivenCellsAreKnownUnlessTheMapSaysOtherwise) {
+  ControllerParams p;
+  Raster map = Uniform(0, 0, 2, 2, 1.0);
+  map.at({0, 0}) = 0.0f;
+  Navigator nav(p, RoverFootprint(), {{20, 0}}, 1.0);
+  nav.MarkDriven({0, 0, 0});  // before any map: kept and applied at the map's cell size
+  nav.SetSpeedMap(map);
+  EXPECT_EQ(nav.CellSpeed({0, 0}), 0.0);            // the map knows it
+  EXPECT_EQ(nav.CellSpeed({1, 1}), 1.0);            // the map knows it
+  EXPECT_EQ(nav.CellSpeed({-1, -1}), p.v_max);      // under the outline, unknown to the map
+  EXPECT_EQ(nav.CellSpeed({-5, -4}), p.v_max);      // (-1.0, -0.8): the outline's corner cell
+  EXPECT_TRUE(std::isnan(nav.CellSpeed({-7, 0})));  // x = -1.4: beyond the outline
+  EXPECT_TRUE(std::isnan(nav.CellSpeed({0, -6})));  // y = -1.1: beyond it
+  nav.MarkDrivenDisc({10, 10}, 1.0);
+  EXPECT_EQ(nav.CellSpeed({50, 50}), p.v_max);       // (10.1, 10.1)
+  EXPECT_EQ(nav.CellSpeed({54, 50}), p.v_max);       // (10.9, 10.1): 0.906 m away
+  EXPECT_TRUE(std::isnan(nav.CellSpeed({55, 50})));  // (11.1, 10.1): 1.1 m away
+}
+
 TEST(PlannerTest, Deterministic) {
   ControllerParams p;
   Raster map = Uniform(-5, -10, 25, 10, 0.1);
