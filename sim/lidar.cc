@@ -50,6 +50,9 @@ Lidar::Lidar(const LidarParams& params) : params_(params) {
   params_.Validate();
   firing_period_ = 1.0 / (params_.rate_hz * params_.firings_per_revolution);
   pool_ = std::make_unique<CastPool>(params_.threads);
+  for (int ring = 0; ring < kHdl32eLasers; ++ring) {
+    elevation_[static_cast<size_t>(ring)] = Hdl32eElevation(ring);
+  }
 }
 
 void Lidar::Fire(const SceneCaster& caster, double t0, double t1,
@@ -61,46 +64,40 @@ void Lidar::Fire(const SceneCaster& caster, double t0, double t1,
   if (last <= first) return;
   const Eigen::Quaterniond q0(pose0.rotation()), q1(pose1.rotation());
   const size_t n = static_cast<size_t>(last - first) * kHdl32eLasers;
-  origins_.resize(3 * n);
-  dirs_.resize(3 * n);
-  ranges_.resize(n);
-  times_.resize(n);
-  size_t k = 0;
-  for (int64_t f = first; f < last; ++f) {
-    for (int ring = 0; ring < kHdl32eLasers; ++ring, ++k) {
-      const double t = static_cast<double>(f) * firing_period_ + ring * laser_period();
+  points_.resize(n);
+  hit_.resize(n);
+  // Each ray on its own, from its own time and pose to its point (noise included), so the
+  // whole of it runs on the casting threads; the points are then gathered in firing order.
+  pool_->Run(n, SceneCaster::kPoolChunk, [&](size_t begin, size_t end) {
+    for (size_t k = begin; k < end; ++k) {
+      const int64_t firing = first + static_cast<int64_t>(k / kHdl32eLasers);
+      const int ring = static_cast<int>(k % kHdl32eLasers);
+      const double t = static_cast<double>(firing) * firing_period_ + ring * laser_period();
       const double s = (t - t0) / (t1 - t0);
-      const Eigen::Vector3d origin =
-          (1.0 - s) * pose0.translation() + s * pose1.translation();
+      const Eigen::Vector3d origin = (1.0 - s) * pose0.translation() + s * pose1.translation();
       const Eigen::Quaterniond q = q0.slerp(s, q1);
       const double az = 2.0 * kPi * params_.rate_hz * t;
-      const double el = Hdl32eElevation(ring);
+      const double el = elevation_[static_cast<size_t>(ring)];
       const Eigen::Vector3d dir =
           q * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
                               std::sin(el));
-      for (int a = 0; a < 3; ++a) {
-        origins_[3 * k + a] = origin[a];
-        dirs_[3 * k + a] = dir[a];
-      }
-      times_[k] = t;
+      double r = caster.Cast(origin.data(), dir.data(), params_.max_range, nullptr);
+      hit_[k] = r >= 0;
+      if (r < 0) continue;
+      if (params_.range_noise > 0) r += params_.range_noise * Gaussian(params_.seed, firing, ring);
+      LidarPoint& p = points_[k];
+      p.x = origin[0] + r * dir[0];
+      p.y = origin[1] + r * dir[1];
+      p.z = origin[2] + r * dir[2];
+      p.t = t;
+      p.range = static_cast<float>(r);
+      p.ring = static_cast<uint16_t>(ring);
     }
-  }
-  caster.CastBatch(origins_, dirs_, params_.max_range, ranges_, {}, *pool_);
+  });
   rays_cast_ += static_cast<int64_t>(n);
-  for (k = 0; k < n; ++k) {
-    if (ranges_[k] < 0) continue;
-    const int64_t firing = first + static_cast<int64_t>(k / kHdl32eLasers);
-    const int ring = static_cast<int>(k % kHdl32eLasers);
-    double r = ranges_[k];
-    if (params_.range_noise > 0) r += params_.range_noise * Gaussian(params_.seed, firing, ring);
-    LidarPoint p;
-    p.x = origins_[3 * k] + r * dirs_[3 * k];
-    p.y = origins_[3 * k + 1] + r * dirs_[3 * k + 1];
-    p.z = origins_[3 * k + 2] + r * dirs_[3 * k + 2];
-    p.t = times_[k];
-    p.range = static_cast<float>(r);
-    p.ring = static_cast<uint16_t>(ring);
-    out->push_back(p);
+  for (size_t k = 0; k < n; ++k) {
+    if (!hit_[k]) continue;
+    out->push_back(points_[k]);
     ++hits_;
   }
 }

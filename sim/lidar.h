@@ -6,6 +6,7 @@
 #define ROVER_SIM_LIDAR_H_
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -51,7 +52,8 @@ class Lidar {
   // Fires every laser due in [t0, t1): firing k at k * firing_period, laser r at
   // + r * laser_period, azimuth 2 pi rate t from the sensor's x axis towards its y axis. The
   // sensor pose (T_world_sensor, x forward, z up) is interpolated between `pose0` at t0 and
-  // `pose1` at t1 (position linearly, rotation by slerp). Hits are appended to `out`.
+  // `pose1` at t1 (position linearly, rotation by slerp). Hits are appended to `out`, in
+  // firing order. Rays, casting and noise run on the Lidar's CastPool (params.threads).
   void Fire(const SceneCaster& caster, double t0, double t1, const Eigen::Isometry3d& pose0,
             const Eigen::Isometry3d& pose1, std::vector<LidarPoint>* out);
 
@@ -61,9 +63,9 @@ class Lidar {
  private:
   LidarParams params_;
   double firing_period_ = 0;
-  std::vector<mjtNum> origins_, dirs_;  // scratch of one Fire
-  std::vector<double> ranges_;
-  std::vector<double> times_;
+  std::array<double, kHdl32eLasers> elevation_{};  // rad, Hdl32eElevation(ring)
+  std::vector<LidarPoint> points_;  // scratch of one Fire: every ray's point
+  std::vector<char> hit_;           // and whether it has one
   std::unique_ptr<CastPool> pool_;  // params_.threads persistent casting threads
   int64_t rays_cast_ = 0, hits_ = 0;
 };
