@@ -34,6 +34,7 @@ add_library(rover_bench_lib
   report/regions.cc
   report/trajectory_image.cc
   run/closed_loop.cc
+  run/lidar_stage.cc
   run/pose_error.cc
   score/features.cc
   score/map_quality.cc

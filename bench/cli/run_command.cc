@@ -100,6 +100,7 @@ ScoredRun Score(const World& world, RunRecord rec) {
   perf["stages_s"] = {{"setup", p.setup_s},
                       {"physics", p.physics_s},
                       {"lidar", p.lidar_s},
+                      {"lidar_wait", p.lidar_wait_s},
                       {"map_ingest", p.map_ingest_s},
                       {"map_update", p.map_update_s},
                       {"speed_map", p.speed_map_s},
@@ -276,14 +277,12 @@ std::vector<ScoredRun> RunTasks(const std::vector<World>& worlds, const std::vec
   std::mutex io;
   std::exception_ptr failure;
   const bool tty = Interactive(quiet);
-  const int lidar_threads = std::max(1, 2 / std::max(1, jobs));
   auto worker = [&]() {
     for (size_t k = next++; k < tasks.size(); k = next++) {
       try {
         const Task& task = tasks[k];
         const World& world = worlds[task.world];
         LoopOptions options;
-        options.lidar_threads = lidar_threads;
         const std::string label =
             world.scenario.name + " " + MethodName(task.method) + " seed " +
             std::to_string(world.scenario.seed);

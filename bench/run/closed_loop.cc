@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <deque>
 #include <limits>
@@ -13,6 +14,7 @@
 #include <stdexcept>
 
 #include "bench/common/input_error.h"
+#include "bench/run/lidar_stage.h"
 #include "bench/run/pose_error.h"
 #include "rover/core/navigation.h"
 #include "rover/core/pta.h"
@@ -69,6 +71,13 @@ class StageTimer {
   double* acc_;
   Clock::time_point t0_;
 };
+
+// `v` with `digits` decimals, for messages.
+std::string Fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
 
 std::string GeomName(const mjModel* m, int geom) {
   const char* name = mj_id2name(m, mjOBJ_GEOM, geom);
@@ -284,12 +293,47 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   int64_t vib_n = 0;
   std::deque<std::pair<double, Eigen::Vector2d>> recent;  // (t, true xy) for the stuck test
   NavCommand cmd;
-  std::vector<sim::LidarPoint> lidar_points;
   std::vector<Point> map_points;
   Eigen::Isometry3d lidar_before = rover.LidarPose(d);
   Eigen::Vector2d last_xy(rover.Pose(d).x, rover.Pose(d).y);
   perf.setup_s = std::chrono::duration<double>(Clock::now() - wall0).count();
 
+  // One step's points into the map (with that step's pose error); then, when that step
+  // completed a revolution, the map update and the navigator's new speed map.
+  LidarStage lidar_stage(&lidar, &caster, o.pipeline_lidar);
+  Eigen::Isometry3d pending_error = Eigen::Isometry3d::Identity();
+  double pending_t1 = 0.0;
+  auto ingest_step = [&](const std::vector<sim::LidarPoint>& taken) {
+    {
+      StageTimer timer(&perf.map_ingest_s);
+      map_points.clear();
+      for (const sim::LidarPoint& q : taken) {
+        Eigen::Vector3d v(q.x, q.y, q.z);
+        if (pose_error.active()) v = pending_error * v;
+        map_points.push_back({v.x(), v.y(), v.z(), q.t});
+      }
+      if (roughness) roughness->AddPoints(map_points);
+      if (pta) pta->AddPoints(map_points);
+      perf.map_points += static_cast<int64_t>(map_points.size());
+    }
+    const auto rev = static_cast<int64_t>(std::floor(pending_t1 * s.lidar.rate_hz + 1e-9));
+    if (rev == revolution) return;
+    revolution = rev;
+    {
+      StageTimer timer(&perf.map_update_s);
+      if (roughness) roughness->Update();
+      if (pta) pta->Update();
+      ++perf.map_updates;
+    }
+    StageTimer timer(&perf.speed_map_s);
+    if (roughness) {
+      nav.SetSpeedMap(
+          SpeedMapFromRoughness(RoughnessForSpeed(*roughness, world.box), s.controller));
+    } else {
+      nav.SetSpeedMap(SpeedMapFromPta(pta->Rasterize(PtaLayer::kScore, world.box),
+                                      1.0 - s.pta.alpha, s.controller));
+    }
+  };
   bool done = false;
   for (int64_t step = 0; !done; ++step) {
     const double t0 = d->time - t_start;
@@ -338,7 +382,7 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
     if (events.diverged) {  // MuJoCo has reset the state (and the clock): end here
       rec.status = RunStatus::kDiverged;
       rec.time_s = t0 + dt;
-      rec.end_reason = "the simulation diverged at t = " + std::to_string(rec.time_s) + " s (" +
+      rec.end_reason = "the simulation diverged at t = " + Fixed(rec.time_s, 3) + " s (" +
                        rover.outcome().warnings + ")";
       break;
     }
@@ -348,47 +392,18 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
     pose_error.Update(rover.ChassisFrame(d).translation(),
                       static_cast<int64_t>(std::floor(t1 * s.lidar.rate_hz)));
 
-    // Sensing: the lasers due in [t0, t1), from the sensor pose interpolated over the step.
+    // Sensing. The lasers due in [t0, t1) are cast from the sensor pose interpolated over the
+    // step, on the LiDAR stage's thread while the next step integrates; their points reach the
+    // map one step later, with the pose error of the step they were taken in.
     const Eigen::Isometry3d lidar_after = rover.LidarPose(d);
     if (uses_lidar) {
-      {
-        StageTimer timer(&perf.lidar_s);
-        lidar_points.clear();
-        lidar.Fire(caster, t0, t1, lidar_before, lidar_after, &lidar_points);
-      }
-      StageTimer timer(&perf.map_ingest_s);
-      map_points.clear();
-      const Eigen::Isometry3d& e = pose_error.error();
-      for (const sim::LidarPoint& q : lidar_points) {
-        Eigen::Vector3d v(q.x, q.y, q.z);
-        if (pose_error.active()) v = e * v;
-        map_points.push_back({v.x(), v.y(), v.z(), q.t});
-      }
-      if (roughness) roughness->AddPoints(map_points);
-      if (pta) pta->AddPoints(map_points);
-      perf.map_points += static_cast<int64_t>(map_points.size());
+      const std::vector<sim::LidarPoint>* taken = lidar_stage.Collect();
+      if (taken) ingest_step(*taken);
+      lidar_stage.Submit(t0, t1, lidar_before, lidar_after);
+      pending_error = pose_error.error();
+      pending_t1 = t1;
     }
     lidar_before = lidar_after;
-
-    // Each completed revolution: update the map, hand its speed map to the navigator.
-    const auto rev = static_cast<int64_t>(std::floor(t1 * s.lidar.rate_hz + 1e-9));
-    if (uses_lidar && rev != revolution) {
-      revolution = rev;
-      {
-        StageTimer timer(&perf.map_update_s);
-        if (roughness) roughness->Update();
-        if (pta) pta->Update();
-        ++perf.map_updates;
-      }
-      StageTimer timer(&perf.speed_map_s);
-      if (roughness) {
-        nav.SetSpeedMap(
-            SpeedMapFromRoughness(RoughnessForSpeed(*roughness, world.box), s.controller));
-      } else {
-        nav.SetSpeedMap(SpeedMapFromPta(pta->Rasterize(PtaLayer::kScore, world.box),
-                                        1.0 - s.pta.alpha, s.controller));
-      }
-    }
 
     // Vibration, hazards entered and progress on the true state.
     if (step % vibration_steps == 0) {
@@ -400,13 +415,14 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
       }
       last_vz = vz;
       const Eigen::Isometry3d frame = rover.ChassisFrame(d);
-      for (const Eigen::Vector2d& w : rover.wheel_positions()) {
+      for (int k = 0; k < sim::kNumWheels; ++k) {
+        const Eigen::Vector2d& w = rover.wheel_positions()[k];
         const Eigen::Vector3d p = frame * Eigen::Vector3d(w.x(), w.y(), 0.0);
         const CellIndex c{AxisIndex(p.x(), cs), AxisIndex(p.y(), cs)};
         if (!hazard.box.Contains(c) || !(hazard.at(c) >= 0.5f)) continue;
         if (hazard_cells.insert({c.i, c.j}).second) {
-          rec.events.push_back({EventKind::kHazardEntered, t1, p.x(), p.y(), "wheel_" +
-                                std::string(sim::kWheelSuffixes[&w - &rover.wheel_positions()[0]])});
+          rec.events.push_back({EventKind::kHazardEntered, t1, p.x(), p.y(),
+                                std::string("wheel_") + sim::kWheelSuffixes[k]});
         }
       }
     }
@@ -435,8 +451,8 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
     } else if (t1 >= o.stuck_window_s && recent.front().first <= t1 - o.stuck_window_s + dt &&
                (xy - recent.front().second).norm() < o.stuck_distance) {
       rec.status = RunStatus::kStuck;
-      rec.end_reason = std::string("moved less than ") + std::to_string(o.stuck_distance) +
-                       " m in " + std::to_string(o.stuck_window_s) + " s (" +
+      rec.end_reason = "moved less than " + Fixed(o.stuck_distance, 2) + " m in " +
+                       Fixed(o.stuck_window_s, 1) + " s (" +
                        (nav.goal_reached() ? "the navigator believes it reached the goal"
                                            : std::string("last plan: ") +
                                                  ToString(nav.last_plan_status())) +
@@ -461,6 +477,14 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   rec.mean_speed = rec.time_s > 0 ? rec.distance_m / rec.time_s : 0.0;
   rec.final_yaw_error_deg = pose_error.yaw_error() * kDeg;
   rec.final_position_error_m = pose_error.position_error().norm();
+  // The points of the last step, then the map as it stands at the end.
+  if (uses_lidar) {
+    if (const std::vector<sim::LidarPoint>* taken = lidar_stage.Collect()) ingest_step(*taken);
+    if (roughness) roughness->Update();
+    if (pta) pta->Update();
+  }
+  perf.lidar_s = lidar_stage.busy_s();
+  perf.lidar_wait_s = lidar_stage.wait_s();
   if (roughness) {
     rec.score = roughness->Rasterize(RoughnessLayer::kRoughness, world.box);
     rec.score_threshold = 0.5;

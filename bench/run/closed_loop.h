@@ -43,7 +43,11 @@ struct LoopOptions {
   double vibration_period = 0.01;  // s
   // Planned paths kept for the trajectory picture: one every this many seconds.
   double path_record_period = 2.0;  // s
-  int lidar_threads = 2;
+  // Threads casting the LiDAR's rays. With pipeline_lidar they run beside the main thread,
+  // which integrates the next physics step meanwhile (bench/run/lidar_stage.h); the run is the
+  // same bit for bit either way and for any number of threads.
+  int lidar_threads = 1;
+  bool pipeline_lidar = true;
   // Fault injection for tests of the divergence path: at this simulated time (s, >= 0) the
   // chassis velocity is set to NaN before the physics step, as a blown-up integration would
   // leave it. Negative: never.
@@ -70,6 +74,7 @@ struct RunEvent {
 // Where the wall time went, by stage (s), and the counts behind the rates.
 struct LoopPerf {
   double sim_time_s = 0, wall_time_s = 0;
+  double lidar_wait_s = 0;  // main-thread time spent waiting for the LiDAR stage
   double physics_s = 0, lidar_s = 0, map_ingest_s = 0, map_update_s = 0, speed_map_s = 0,
          planner_s = 0, control_s = 0, setup_s = 0;
   int64_t physics_steps = 0, lidar_rays = 0, lidar_hits = 0, map_points = 0, map_updates = 0,

@@ -119,10 +119,11 @@ void ExpectSameRun(const RunRecord& a, const RunRecord& b) {
 
 TEST(ClosedLoopTest, SameSeedSameRunBitForBitWhateverTheThreads) {
   const World world(Load("ci/ci_flat_straight.yaml", {{"mission.timeout", "6"}}));
-  LoopOptions two, one;
-  one.lidar_threads = 1;
-  const RunRecord a = RunClosedLoop(world, Method::kRoughness, two);
-  const RunRecord b = RunClosedLoop(world, Method::kRoughness, one);
+  LoopOptions pipelined, serial_two_threads;
+  serial_two_threads.pipeline_lidar = false;
+  serial_two_threads.lidar_threads = 2;
+  const RunRecord a = RunClosedLoop(world, Method::kRoughness, pipelined);
+  const RunRecord b = RunClosedLoop(world, Method::kRoughness, serial_two_threads);
   EXPECT_EQ(a.status, RunStatus::kTimeout);
   EXPECT_GT(a.distance_m, 1.0) << "the rover drove";
   EXPECT_GT(a.perf.lidar_rays, 6 * 694000 * 9 / 10);

@@ -236,6 +236,7 @@ TEST(SpeedControlTest, StopsBeforeABlockedWall) {
   };
   auto run = [](double a_brake) {
     ControllerParams p;
+    p.block_horizon = 2.0;  // the far-blocked rule this test is about (not the default)
     p.a_brake = a_brake;
     Raster map = Uniform(-5, -6, 45, 6, 3.0);
     Fill(map, 30.0, -6, 30.6, 6, 0.0);  // the wall's face at x = 30
@@ -401,6 +402,7 @@ TEST(SpeedControlTest, StartsFromTheBlindDisc) {
 // cells ignores one. A real rock under a wheel does.
 TEST(SpeedControlTest, RobustFootprint) {
   ControllerParams p;
+  p.block_horizon = 2.0;  // the far-blocked rule this test is about (not the default)
   const Raster smooth = Uniform(-5, -6, 45, 6, 0.01);
   Raster noisy = smooth;
   int noisy_cells = 0;
@@ -545,6 +547,7 @@ TEST(PlannerTest, NoPathThroughANarrowGapOrAClosedWall) {
 // goes round the part of it that is that close.
 TEST(PlannerTest, FarBlockedCellsCountAsUnknown) {
   ControllerParams p;
+  p.block_horizon = 2.0;  // the far-blocked rule this test is about (not the default)
   auto crossing = [](const std::vector<Eigen::Vector2d>& path) {
     const std::vector<Eigen::Vector2d> dense = Densify(path);
     for (size_t k = 1; k < dense.size(); ++k) {

@@ -90,8 +90,14 @@ struct ControllerParams {
   double lookahead_gain = 0.4;     // s, lookahead grows by this times the speed, [0, 100]
   double clearance = 0.2;          // m, lateral clearance beyond the rover's half width, [0, 10]
   double unknown_speed = 0.2;      // m/s, the planner's speed on unknown cells, (0, 10]
-  double block_horizon = 2.0;      // m, blocked cells are impassable to the planner within the
-                                   //   stopping distance plus this of the rover, [0, 1e4]
+  // m, blocked cells are impassable to the planner within the stopping distance plus this of
+  // the rover, [0, 1e4]; the default 1e4 makes every known obstacle impassable. A short horizon
+  // (a few metres) suits maps whose far cells read blocked for want of points; the bench's
+  // loop instead hands cells with a single scan line to the speed map as unknown
+  // (bench/run/closed_loop.cc), so its obstacles are real at any range, and treating far ones
+  // as merely unknown let the rover plan along a rock or a bump field until it was too close
+  // to turn away (ci_rock_in_path and ci_bumps ended stuck at 2 m).
+  double block_horizon = 1e4;
   double max_lateral_accel = 1.5;  // m/s^2, speed limit in turns: v^2 kappa <= it, (0, 100]
   // A blocked cell counts for the planner and the chassis rule only when at least this many of
   // its 8 neighbours are blocked too, [0, 8]. 1 (the default) leaves isolated single cells
