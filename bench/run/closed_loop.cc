@@ -303,20 +303,22 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   LidarStage lidar_stage(&lidar, &caster, o.pipeline_lidar);
   Eigen::Isometry3d pending_error = Eigen::Isometry3d::Identity();
   double pending_t1 = 0.0;
-  auto ingest_step = [&](const std::vector<sim::LidarPoint>& taken) {
+  std::vector<sim::LidarPoint> taken;
+  auto ingest_step = [&](const std::vector<sim::LidarPoint>& points,
+                         const Eigen::Isometry3d& error, double step_t1) {
     {
       StageTimer timer(&perf.map_ingest_s);
       map_points.clear();
-      for (const sim::LidarPoint& q : taken) {
+      for (const sim::LidarPoint& q : points) {
         Eigen::Vector3d v(q.x, q.y, q.z);
-        if (pose_error.active()) v = pending_error * v;
+        if (pose_error.active()) v = error * v;
         map_points.push_back({v.x(), v.y(), v.z(), q.t});
       }
       if (roughness) roughness->AddPoints(map_points);
       if (pta) pta->AddPoints(map_points);
       perf.map_points += static_cast<int64_t>(map_points.size());
     }
-    const auto rev = static_cast<int64_t>(std::floor(pending_t1 * s.lidar.rate_hz + 1e-9));
+    const auto rev = static_cast<int64_t>(std::floor(step_t1 * s.lidar.rate_hz + 1e-9));
     if (rev == revolution) return;
     revolution = rev;
     {
@@ -397,11 +399,14 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
     // map one step later, with the pose error of the step they were taken in.
     const Eigen::Isometry3d lidar_after = rover.LidarPose(d);
     if (uses_lidar) {
-      const std::vector<sim::LidarPoint>* taken = lidar_stage.Collect();
-      if (taken) ingest_step(*taken);
+      // Step k - 1's points, then step k's cast starts before they go into the map.
+      const bool have = lidar_stage.Collect(&taken);
+      const Eigen::Isometry3d taken_error = pending_error;
+      const double taken_t1 = pending_t1;
       lidar_stage.Submit(t0, t1, lidar_before, lidar_after);
       pending_error = pose_error.error();
       pending_t1 = t1;
+      if (have) ingest_step(taken, taken_error, taken_t1);
     }
     lidar_before = lidar_after;
 
@@ -479,7 +484,7 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   rec.final_position_error_m = pose_error.position_error().norm();
   // The points of the last step, then the map as it stands at the end.
   if (uses_lidar) {
-    if (const std::vector<sim::LidarPoint>* taken = lidar_stage.Collect()) ingest_step(*taken);
+    if (lidar_stage.Collect(&taken)) ingest_step(taken, pending_error, pending_t1);
     if (roughness) roughness->Update();
     if (pta) pta->Update();
   }

@@ -46,7 +46,7 @@ struct LoopOptions {
   // Threads casting the LiDAR's rays. With pipeline_lidar they run beside the main thread,
   // which integrates the next physics step meanwhile (bench/run/lidar_stage.h); the run is the
   // same bit for bit either way and for any number of threads.
-  int lidar_threads = 1;
+  int lidar_threads = 2;
   bool pipeline_lidar = true;
   // Fault injection for tests of the divergence path: at this simulated time (s, >= 0) the
   // chassis velocity is set to NaN before the physics step, as a blown-up integration would

@@ -63,19 +63,21 @@ void LidarStage::Submit(double t0, double t1, const Eigen::Isometry3d& pose0,
   cv_.notify_all();
 }
 
-const std::vector<sim::LidarPoint>* LidarStage::Collect() {
-  if (!submitted_) return nullptr;
+bool LidarStage::Collect(std::vector<sim::LidarPoint>* points) {
+  if (!submitted_) return false;
   submitted_ = false;
   if (!threaded_) {
     Cast(job_);
-    return &points_;
+    points->swap(points_);
+    return true;
   }
   const auto t0 = Clock::now();
   std::unique_lock<std::mutex> lock(mu_);
   cv_.wait(lock, [this] { return !has_job_; });
   wait_s_ += std::chrono::duration<double>(Clock::now() - t0).count();
   if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
-  return &points_;
+  points->swap(points_);
+  return true;
 }
 
 }  // namespace rover::bench

@@ -29,9 +29,10 @@ class LidarStage {
   // been collected.
   void Submit(double t0, double t1, const Eigen::Isometry3d& pose0,
               const Eigen::Isometry3d& pose1);
-  // Waits for the submitted job and returns its points (valid until the next Submit); nullptr
-  // when nothing was submitted. Rethrows what the cast threw.
-  const std::vector<sim::LidarPoint>* Collect();
+  // Waits for the submitted job and swaps its points into `*points` (whose old contents the
+  // stage reuses); false, and `*points` untouched, when nothing was submitted. Rethrows what
+  // the cast threw.
+  bool Collect(std::vector<sim::LidarPoint>* points);
 
   double busy_s() const { return busy_s_; }  // wall time spent casting
   double wait_s() const { return wait_s_; }  // wall time Collect waited for the caster
