@@ -53,3 +53,11 @@ add_test(NAME CorePackage.FindPackageFromAnotherProject
          COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/package
                  -DBUILD=${CMAKE_BINARY_DIR} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package_check
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_package.cmake)
+
+# The CI suite of short scenarios against its committed baseline (results/ci/summary.json).
+if(ROVER_BUILD_BENCH)
+  add_test(NAME CiSuite.NoRegressionAgainstBaseline
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ci_suite.sh $<TARGET_FILE:rover-bench>
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/ci_suite)
+  set_tests_properties(CiSuite.NoRegressionAgainstBaseline PROPERTIES TIMEOUT 1500 PROCESSORS 2)
+endif()
