@@ -301,15 +301,18 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   // One step's points into the map (with that step's pose error); then, when that step
   // completed a revolution, the map update and the navigator's new speed map.
   LidarStage lidar_stage(&lidar, &caster, o.pipeline_lidar);
-  Eigen::Isometry3d pending_error = Eigen::Isometry3d::Identity();
-  double pending_t1 = 0.0;
+  const int lidar_batch_steps =
+      std::max(1, static_cast<int>(std::lround(o.lidar_batch_period / dt)));
+  std::vector<LidarStep> batch, taken_steps;
   std::vector<sim::LidarPoint> taken;
-  auto ingest_step = [&](const std::vector<sim::LidarPoint>& points,
-                         const Eigen::Isometry3d& error, double step_t1) {
+  auto ingest_step = [&](const LidarStep& step) {
+    const Eigen::Isometry3d& error = step.pose_error;
+    const double step_t1 = step.t1;
     {
       StageTimer timer(&perf.map_ingest_s);
       map_points.clear();
-      for (const sim::LidarPoint& q : points) {
+      for (size_t k = step.begin; k < step.end; ++k) {
+        const sim::LidarPoint& q = taken[k];
         Eigen::Vector3d v(q.x, q.y, q.z);
         if (pose_error.active()) v = error * v;
         map_points.push_back({v.x(), v.y(), v.z(), q.t});
@@ -336,6 +339,10 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
                                       1.0 - s.pta.alpha, s.controller));
     }
   };
+  auto ingest_batch = [&]() {
+    for (const LidarStep& step : taken_steps) ingest_step(step);
+  };
+
   bool done = false;
   for (int64_t step = 0; !done; ++step) {
     const double t0 = d->time - t_start;
@@ -399,14 +406,15 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
     // map one step later, with the pose error of the step they were taken in.
     const Eigen::Isometry3d lidar_after = rover.LidarPose(d);
     if (uses_lidar) {
-      // Step k - 1's points, then step k's cast starts before they go into the map.
-      const bool have = lidar_stage.Collect(&taken);
-      const Eigen::Isometry3d taken_error = pending_error;
-      const double taken_t1 = pending_t1;
-      lidar_stage.Submit(t0, t1, lidar_before, lidar_after);
-      pending_error = pose_error.error();
-      pending_t1 = t1;
-      if (have) ingest_step(taken, taken_error, taken_t1);
+      batch.push_back({t0, t1, lidar_before, lidar_after, pose_error.error(), 0, 0});
+      if (static_cast<int>(batch.size()) >= lidar_batch_steps) {
+        // The previous batch's points, then this batch's cast starts before they go into
+        // the map.
+        const bool have = lidar_stage.Collect(&taken_steps, &taken);
+        lidar_stage.Submit(std::move(batch));
+        batch.clear();
+        if (have) ingest_batch();
+      }
     }
     lidar_before = lidar_after;
 
@@ -484,7 +492,7 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   rec.final_position_error_m = pose_error.position_error().norm();
   // The points of the last step, then the map as it stands at the end.
   if (uses_lidar) {
-    if (lidar_stage.Collect(&taken)) ingest_step(taken, pending_error, pending_t1);
+    if (lidar_stage.Collect(&taken_steps, &taken)) ingest_batch();
     if (roughness) roughness->Update();
     if (pta) pta->Update();
   }

@@ -48,6 +48,10 @@ struct LoopOptions {
   // same bit for bit either way and for any number of threads.
   int lidar_threads = 2;
   bool pipeline_lidar = true;
+  // The stage takes the steps of this period as one batch (s; 20 ms = 10 steps): a batch's
+  // points reach the map one batch later, as a driver that publishes packets at 50 Hz would
+  // deliver them. The points themselves do not depend on it.
+  double lidar_batch_period = 0.02;
   // Fault injection for tests of the divergence path: at this simulated time (s, >= 0) the
   // chassis velocity is set to NaN before the physics step, as a blown-up integration would
   // leave it. Negative: never.

@@ -23,10 +23,14 @@ LidarStage::~LidarStage() {
   thread_.join();
 }
 
-void LidarStage::Cast(const Job& job) {
+void LidarStage::Cast() {
   const auto t0 = Clock::now();
   points_.clear();
-  lidar_->Fire(*caster_, job.t0, job.t1, job.pose0, job.pose1, &points_);
+  for (LidarStep& s : steps_) {
+    s.begin = points_.size();
+    lidar_->Fire(*caster_, s.t0, s.t1, s.pose0, s.pose1, &points_);
+    s.end = points_.size();
+  }
   busy_s_ += std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
@@ -37,9 +41,11 @@ void LidarStage::Loop() {
     if (stop_) return;
     lock.unlock();
     try {
-      Cast(job_);
+      Cast();
     } catch (...) {
+      lock.lock();
       error_ = std::current_exception();
+      lock.unlock();
     }
     lock.lock();
     has_job_ = false;
@@ -47,35 +53,34 @@ void LidarStage::Loop() {
   }
 }
 
-void LidarStage::Submit(double t0, double t1, const Eigen::Isometry3d& pose0,
-                        const Eigen::Isometry3d& pose1) {
-  if (submitted_) throw std::logic_error("LidarStage::Submit: the previous job was not collected");
+void LidarStage::Submit(std::vector<LidarStep> steps) {
+  if (submitted_) throw std::logic_error("LidarStage::Submit: the previous batch was not collected");
   submitted_ = true;
   if (!threaded_) {
-    job_ = {t0, t1, pose0, pose1};
+    steps_ = std::move(steps);
     return;
   }
   {
     std::lock_guard<std::mutex> lock(mu_);
-    job_ = {t0, t1, pose0, pose1};
+    steps_ = std::move(steps);
     has_job_ = true;
   }
   cv_.notify_all();
 }
 
-bool LidarStage::Collect(std::vector<sim::LidarPoint>* points) {
+bool LidarStage::Collect(std::vector<LidarStep>* steps, std::vector<sim::LidarPoint>* points) {
   if (!submitted_) return false;
   submitted_ = false;
-  if (!threaded_) {
-    Cast(job_);
-    points->swap(points_);
-    return true;
+  if (threaded_) {
+    const auto t0 = Clock::now();
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait(lock, [this] { return !has_job_; });
+    wait_s_ += std::chrono::duration<double>(Clock::now() - t0).count();
+    if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
+  } else {
+    Cast();
   }
-  const auto t0 = Clock::now();
-  std::unique_lock<std::mutex> lock(mu_);
-  cv_.wait(lock, [this] { return !has_job_; });
-  wait_s_ += std::chrono::duration<double>(Clock::now() - t0).count();
-  if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
+  steps->swap(steps_);
   points->swap(points_);
   return true;
 }

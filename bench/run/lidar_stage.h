@@ -1,12 +1,15 @@
-// The LiDAR as a stage of the loop that can run beside the physics: step k's lasers are cast
-// on a thread of their own while the main thread integrates step k + 1, so the LiDAR and the
-// physics use both cores. The loop collects step k's points before it touches the map at
-// step k + 1 whether the stage is threaded or not, so the run is the same bit for bit.
+// The LiDAR as a stage of the loop that runs beside the physics: the lasers of a batch of
+// physics steps are cast on threads of their own while the main thread integrates the next
+// steps, so the LiDAR and the physics use both cores. Each step of a batch is fired exactly as
+// sim::Lidar::Fire fires one step (its own interval and pose interpolation), so the points do
+// not depend on the batching; the loop collects a batch before it touches the map with it,
+// in the same order whether the stage is threaded or not, so runs are the same bit for bit.
 #ifndef ROVER_BENCH_RUN_LIDAR_STAGE_H_
 #define ROVER_BENCH_RUN_LIDAR_STAGE_H_
 
 #include <Eigen/Geometry>
 #include <condition_variable>
+#include <cstddef>
 #include <exception>
 #include <mutex>
 #include <thread>
@@ -17,6 +20,15 @@
 
 namespace rover::bench {
 
+// One physics step's share of the LiDAR: the lasers due in [t0, t1) from the sensor pose
+// interpolated between pose0 and pose1, and where its points are in the batch's output.
+struct LidarStep {
+  double t0 = 0, t1 = 0;
+  Eigen::Isometry3d pose0 = Eigen::Isometry3d::Identity(), pose1 = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d pose_error = Eigen::Isometry3d::Identity();  // carried for the caller
+  size_t begin = 0, end = 0;  // filled by the stage: the step's points in the batch's output
+};
+
 class LidarStage {
  public:
   // `lidar` and `caster` must outlive the stage; with `threaded` false, Collect casts.
@@ -25,31 +37,25 @@ class LidarStage {
   LidarStage(const LidarStage&) = delete;
   LidarStage& operator=(const LidarStage&) = delete;
 
-  // Starts casting the lasers due in [t0, t1) (sim::Lidar::Fire). The previous job must have
-  // been collected.
-  void Submit(double t0, double t1, const Eigen::Isometry3d& pose0,
-              const Eigen::Isometry3d& pose1);
-  // Waits for the submitted job and swaps its points into `*points` (whose old contents the
-  // stage reuses); false, and `*points` untouched, when nothing was submitted. Rethrows what
-  // the cast threw.
-  bool Collect(std::vector<sim::LidarPoint>* points);
+  // Starts casting `steps` in order. The previous batch must have been collected.
+  void Submit(std::vector<LidarStep> steps);
+  // Waits for the submitted batch; swaps its steps (with their point ranges) into `*steps` and
+  // its points into `*points`, whose old contents the stage reuses. False, with both
+  // untouched, when nothing was submitted. Rethrows what the cast threw.
+  bool Collect(std::vector<LidarStep>* steps, std::vector<sim::LidarPoint>* points);
 
   double busy_s() const { return busy_s_; }  // wall time spent casting
   double wait_s() const { return wait_s_; }  // wall time Collect waited for the caster
 
  private:
-  struct Job {
-    double t0 = 0, t1 = 0;
-    Eigen::Isometry3d pose0, pose1;
-  };
-  void Cast(const Job& job);
+  void Cast();
   void Loop();
 
   sim::Lidar* lidar_;
   const sim::SceneCaster* caster_;
   bool threaded_;
-  bool submitted_ = false;  // a job is out and not yet collected
-  Job job_;
+  bool submitted_ = false;  // a batch is out and not yet collected
+  std::vector<LidarStep> steps_;
   std::vector<sim::LidarPoint> points_;
   double busy_s_ = 0, wait_s_ = 0;
 
