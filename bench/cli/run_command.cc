@@ -389,89 +389,100 @@ int RunSuite(const SuiteOptions& o) {
     throw InputError(file + ":" + std::to_string(mark.line + 1) + ":" +
                      std::to_string(mark.column + 1) + ": " + key + ": expected " + expected);
   };
-  if (!doc.IsMap()) fail(doc, "suite", "a mapping with `runs`");
-  for (const auto& kv : doc) {
-    const std::string key = kv.first.as<std::string>();
-    if (key != "version" && key != "name" && key != "description" && key != "runs") {
-      fail(kv.first, key, "one of version, name, description, runs");
-    }
-  }
-  if (doc["version"] && doc["version"].as<std::string>() != "1") {
-    fail(doc["version"], "version", "1");
-  }
-  const YAML::Node runs_node = doc["runs"];
-  if (!runs_node || !runs_node.IsSequence() || runs_node.size() == 0) {
-    fail(runs_node ? runs_node : doc, "runs", "a non-empty list of {scenario, methods, seeds}");
-  }
   std::vector<World> worlds;
   std::vector<fs::path> world_dirs;
   std::vector<Task> tasks;
-  const fs::path base = o.suite.parent_path();
-  for (size_t k = 0; k < runs_node.size(); ++k) {
-    const YAML::Node e = runs_node[k];
-    const std::string where = "runs." + std::to_string(k);
-    if (!e.IsMap()) fail(e, where, "a mapping {scenario, methods, seeds, set}");
-    for (const auto& kv : e) {
+  // A node of the wrong kind where a scalar is read (a list as a version, a mapping as a
+  // method) surfaces as a YAML exception: bad input, named by its place.
+  try {
+    if (!doc.IsMap()) fail(doc, "suite", "a mapping with `runs`");
+    for (const auto& kv : doc) {
       const std::string key = kv.first.as<std::string>();
-      if (key != "scenario" && key != "methods" && key != "seeds" && key != "set") {
-        fail(kv.first, where + "." + key, "one of scenario, methods, seeds, set");
+      if (key != "version" && key != "name" && key != "description" && key != "runs") {
+        fail(kv.first, key, "one of version, name, description, runs");
       }
     }
-    if (!e["scenario"] || !e["scenario"].IsScalar()) {
-      fail(e, where + ".scenario", "a scenario file, relative to the suite file");
+    if (doc["version"] && doc["version"].as<std::string>() != "1") {
+      fail(doc["version"], "version", "1");
     }
-    const fs::path scenario_file = base / e["scenario"].as<std::string>();
-    std::string methods = "roughness,pta";
-    if (const YAML::Node m = e["methods"]) {
-      if (m.IsScalar()) {
-        methods = m.as<std::string>();
-      } else if (m.IsSequence()) {
-        methods.clear();
-        for (const YAML::Node& x : m) methods += (methods.empty() ? "" : ",") + x.as<std::string>();
+    const YAML::Node runs_node = doc["runs"];
+    if (!runs_node || !runs_node.IsSequence() || runs_node.size() == 0) {
+      fail(runs_node ? runs_node : doc, "runs", "a non-empty list of {scenario, methods, seeds}");
+    }
+    const fs::path base = o.suite.parent_path();
+    for (size_t k = 0; k < runs_node.size(); ++k) {
+      const YAML::Node e = runs_node[k];
+      const std::string where = "runs." + std::to_string(k);
+      if (!e.IsMap()) fail(e, where, "a mapping {scenario, methods, seeds, set}");
+      for (const auto& kv : e) {
+        const std::string key = kv.first.as<std::string>();
+        if (key != "scenario" && key != "methods" && key != "seeds" && key != "set") {
+          fail(kv.first, where + "." + key, "one of scenario, methods, seeds, set");
+        }
+      }
+      if (!e["scenario"] || !e["scenario"].IsScalar()) {
+        fail(e, where + ".scenario", "a scenario file, relative to the suite file");
+      }
+      const fs::path scenario_file = base / e["scenario"].as<std::string>();
+      std::string methods = "roughness,pta";
+      if (const YAML::Node m = e["methods"]) {
+        if (m.IsScalar()) {
+          methods = m.as<std::string>();
+        } else if (m.IsSequence()) {
+          methods.clear();
+          for (const YAML::Node& x : m) {
+            methods += (methods.empty() ? "" : ",") + x.as<std::string>();
+          }
+        } else {
+          fail(m, where + ".methods", "a method, a list of methods or all");
+        }
+      }
+      std::vector<Method> method_list;
+      try {
+        method_list = ParseMethods(methods);
+      } catch (const InputError& err) {
+        throw InputError(file + ": " + where + ".methods: " + err.what());
+      }
+      std::vector<std::pair<std::string, std::string>> sets;
+      if (const YAML::Node set = e["set"]) {
+        if (!set.IsMap()) fail(set, where + ".set", "a mapping of dotted keys to values");
+        for (const auto& kv : set) {
+          YAML::Emitter em;
+          em << YAML::Flow << kv.second;
+          sets.emplace_back(kv.first.as<std::string>(), em.c_str());
+        }
+      }
+      std::vector<std::optional<uint64_t>> seeds;
+      if (const YAML::Node sn = e["seeds"]) {
+        if (!sn.IsSequence() || sn.size() == 0) fail(sn, where + ".seeds", "a list of integers");
+        for (const YAML::Node& x : sn) {
+          try {
+            seeds.emplace_back(x.as<uint64_t>());
+          } catch (const YAML::Exception&) {
+            fail(x, where + ".seeds", "an integer >= 0");
+          }
+        }
       } else {
-        fail(m, where + ".methods", "a method, a list of methods or all");
+        seeds.emplace_back(std::nullopt);
       }
-    }
-    std::vector<Method> method_list;
-    try {
-      method_list = ParseMethods(methods);
-    } catch (const InputError& err) {
-      throw InputError(file + ": " + where + ".methods: " + err.what());
-    }
-    std::vector<std::pair<std::string, std::string>> sets;
-    if (const YAML::Node set = e["set"]) {
-      if (!set.IsMap()) fail(set, where + ".set", "a mapping of dotted keys to values");
-      for (const auto& kv : set) {
-        YAML::Emitter em;
-        em << YAML::Flow << kv.second;
-        sets.emplace_back(kv.first.as<std::string>(), em.c_str());
-      }
-    }
-    std::vector<std::optional<uint64_t>> seeds;
-    if (const YAML::Node sn = e["seeds"]) {
-      if (!sn.IsSequence() || sn.size() == 0) fail(sn, where + ".seeds", "a list of integers");
-      for (const YAML::Node& x : sn) {
-        try {
-          seeds.emplace_back(x.as<uint64_t>());
-        } catch (const YAML::Exception&) {
-          fail(x, where + ".seeds", "an integer >= 0");
+      for (const std::optional<uint64_t>& seed : seeds) {
+        worlds.emplace_back(scenarios::LoadScenario(scenario_file, sets, seed));
+        const scenarios::Scenario& sc = worlds.back().scenario;
+        fs::path dir = sc.name + "-seed" + std::to_string(sc.seed);
+        for (const fs::path& other : world_dirs) {
+          if (other == dir) {
+            fail(e, where,
+                 "runs of distinct (scenario, seed): " + dir.string() + " is listed twice");
+          }
         }
+        world_dirs.push_back(dir);
+        for (Method m : method_list) tasks.push_back({worlds.size() - 1, m});
       }
-    } else {
-      seeds.emplace_back(std::nullopt);
     }
-    for (const std::optional<uint64_t>& seed : seeds) {
-      worlds.emplace_back(scenarios::LoadScenario(scenario_file, sets, seed));
-      const scenarios::Scenario& sc = worlds.back().scenario;
-      fs::path dir = sc.name + "-seed" + std::to_string(sc.seed);
-      for (const fs::path& other : world_dirs) {
-        if (other == dir) {
-          fail(e, where, "runs of distinct (scenario, seed): " + dir.string() + " is listed twice");
-        }
-      }
-      world_dirs.push_back(dir);
-      for (Method m : method_list) tasks.push_back({worlds.size() - 1, m});
-    }
+  } catch (const YAML::Exception& e) {
+    throw InputError(file + ":" + std::to_string(e.mark.line + 1) + ":" +
+                     std::to_string(e.mark.column + 1) + ": expected a suite of version 1 " +
+                     "(runs of {scenario, methods, seeds, set}): " + e.msg);
   }
   StagedOutput out(o.out);
   const std::vector<ScoredRun> runs = RunTasks(worlds, tasks, o.jobs, o.quiet);

@@ -254,7 +254,7 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   lidar_params.max_range = s.lidar.max_range;
   lidar_params.range_noise = s.lidar.range_noise;
   lidar_params.seed = s.seed;
-  lidar_params.threads = o.lidar_threads;
+  lidar_params.threads = uses_lidar ? o.lidar_threads : 1;
   sim::Lidar lidar(lidar_params);
   std::optional<RoughnessMap> roughness;
   std::optional<PtaMap> pta;
@@ -288,7 +288,13 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   const int vibration_steps = std::max(1, static_cast<int>(std::lround(o.vibration_period / dt)));
   const double replan_period = s.controller.replan_period;
   double next_replan = 0.0, next_path_record = 0.0, next_progress = 1.0;
-  int64_t revolution = -1;
+  // The revolution a time (s since the start) falls in; a step [t0, t1) is fired in
+  // revolution_of(t0), and a step whose t1 reaches a new revolution completes one.
+  const double rate_hz = s.lidar.rate_hz;
+  auto revolution_of = [rate_hz](double t) {
+    return static_cast<int64_t>(std::floor(t * rate_hz + 1e-9));
+  };
+  int64_t revolution = 0;  // the revolution being filled
   double last_vz = 0.0, vib_sum = 0.0;
   int64_t vib_n = 0;
   std::deque<std::pair<double, Eigen::Vector2d>> recent;  // (t, true xy) for the stuck test
@@ -300,7 +306,7 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
 
   // One step's points into the map (with that step's pose error); then, when that step
   // completed a revolution, the map update and the navigator's new speed map.
-  LidarStage lidar_stage(&lidar, &caster, o.pipeline_lidar);
+  LidarStage lidar_stage(&lidar, &caster, uses_lidar && o.pipeline_lidar);
   const int lidar_batch_steps =
       std::max(1, static_cast<int>(std::lround(o.lidar_batch_period / dt)));
   std::vector<LidarStep> batch, taken_steps;
@@ -321,7 +327,7 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
       if (pta) pta->AddPoints(map_points);
       perf.map_points += static_cast<int64_t>(map_points.size());
     }
-    const auto rev = static_cast<int64_t>(std::floor(step_t1 * s.lidar.rate_hz + 1e-9));
+    const int64_t rev = revolution_of(step_t1);
     if (rev == revolution) return;
     revolution = rev;
     {
@@ -380,6 +386,13 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
       events = rover.Step(d);
       ++perf.physics_steps;
     }
+    if (events.diverged) {  // MuJoCo has reset the state (and the clock): end here
+      rec.status = RunStatus::kDiverged;
+      rec.time_s = t0 + dt;
+      rec.end_reason = "the simulation diverged at t = " + Fixed(rec.time_s, 3) + " s (" +
+                       rover.outcome().warnings + ")";
+      break;
+    }
     const double t1 = d->time - t_start;
     const sim::ChassisPose pose = rover.Pose(d);
     for (const sim::ContactOnset& c : rover.last_onsets()) {
@@ -388,18 +401,10 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
                             pose.x, pose.y,
                             GeomName(m, c.rover_geom) + " / " + GeomName(m, c.world_geom)});
     }
-    if (events.diverged) {  // MuJoCo has reset the state (and the clock): end here
-      rec.status = RunStatus::kDiverged;
-      rec.time_s = t0 + dt;
-      rec.end_reason = "the simulation diverged at t = " + Fixed(rec.time_s, 3) + " s (" +
-                       rover.outcome().warnings + ")";
-      break;
-    }
     const Eigen::Vector2d xy(pose.x, pose.y);
     rec.distance_m += (xy - last_xy).norm();
     last_xy = xy;
-    pose_error.Update(rover.ChassisFrame(d).translation(),
-                      static_cast<int64_t>(std::floor(t1 * s.lidar.rate_hz)));
+    pose_error.Update(rover.ChassisFrame(d).translation(), revolution_of(t0));
 
     // Sensing. The lasers due in [t0, t1) are cast from the sensor pose interpolated over the
     // step, on the LiDAR stage's thread while the next step integrates; their points reach the
@@ -490,9 +495,13 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   rec.mean_speed = rec.time_s > 0 ? rec.distance_m / rec.time_s : 0.0;
   rec.final_yaw_error_deg = pose_error.yaw_error() * kDeg;
   rec.final_position_error_m = pose_error.position_error().norm();
-  // The points of the last step, then the map as it stands at the end.
+  // The points of the last steps, then the map as it stands at the end.
   if (uses_lidar) {
     if (lidar_stage.Collect(&taken_steps, &taken)) ingest_batch();
+    if (!batch.empty()) {  // the steps since the last full batch
+      lidar_stage.Submit(std::move(batch));
+      if (lidar_stage.Collect(&taken_steps, &taken)) ingest_batch();
+    }
     if (roughness) roughness->Update();
     if (pta) pta->Update();
   }

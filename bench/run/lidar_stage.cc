@@ -54,7 +54,9 @@ void LidarStage::Loop() {
 }
 
 void LidarStage::Submit(std::vector<LidarStep> steps) {
-  if (submitted_) throw std::logic_error("LidarStage::Submit: the previous batch was not collected");
+  if (submitted_) {
+    throw std::logic_error("LidarStage::Submit: the previous batch was not collected");
+  }
   submitted_ = true;
   if (!threaded_) {
     steps_ = std::move(steps);

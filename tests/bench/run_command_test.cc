@@ -75,7 +75,7 @@ TEST(RunCommandTest, SameSeedSameRunJsonExceptPerfAndVersion) {
   const fs::path dir = FreshTempDir("rover_run_cmd_det");
   auto run = [&](const std::string& name, const std::string& extra) {
     const auto r = RunCommand(kExe + " run " + kFlat +
-                                  " --method pta --set mission.timeout=3 --quiet " + extra +
+                                  " --method pta,oracle --set mission.timeout=3 --quiet " + extra +
                                   " --out " + (dir / name).string(),
                               dir);
     EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -84,7 +84,7 @@ TEST(RunCommandTest, SameSeedSameRunJsonExceptPerfAndVersion) {
     j.erase("version");
     return j;
   };
-  const nlohmann::json a = run("a", ""), b = run("b", "--jobs 2");
+  const nlohmann::json a = run("a", ""), b = run("b", "--jobs 2");  // two runs at once
   EXPECT_EQ(a, b);
   EXPECT_EQ(ReadFileText(dir / "a" / "pta" / "trajectory.csv"),
             ReadFileText(dir / "b" / "pta" / "trajectory.csv"));
@@ -133,6 +133,23 @@ TEST(SuiteCommandTest, RunsEveryEntryInParallelAndSummarises) {
                                 (dir / "o" / "summary.json").string(),
                             dir);
   EXPECT_EQ(c.exit_code, 0) << c.out << c.err;
+}
+
+TEST(SuiteCommandTest, AMalformedSuiteIsBadInputNotACrash) {
+  const fs::path dir = FreshTempDir("rover_suite_cmd_malformed");
+  const std::string cases[] = {"version: [1]\nruns: []\n",
+                               "version: 1\nruns:\n  - {scenario: x.yaml, methods: [[pta]]}\n",
+                               "version: 1\nruns:\n  - {scenario: x.yaml, set: {[a]: 1}}\n"};
+  for (const std::string& text : cases) {
+    {
+      std::ofstream f(dir / "s.yaml");
+      f << text;
+    }
+    const auto r = RunCommand(
+        kExe + " suite " + (dir / "s.yaml").string() + " --out " + (dir / "o").string(), dir);
+    EXPECT_EQ(r.exit_code, 2) << text << r.err;
+    EXPECT_THAT(r.err, HasSubstr("s.yaml:")) << text;
+  }
 }
 
 TEST(SuiteCommandTest, BadSuiteNamesTheLineAndKey) {
