@@ -26,6 +26,7 @@ add_library(rover_bench_lib
   cli/scene_command.cc
   cli/terrain_command.cc
   common/output_dir.cc
+  common/scenario_setup.cc
   io/point_cloud.cc
   io/raster_io.cc
   report/draw_internal.cc

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench/common/output_dir.h"
+#include "bench/common/scenario_setup.h"
 #include "bench/io/point_cloud.h"
 #include "rover/bench/version.h"
 #include "scenarios/scenario.h"
@@ -27,13 +28,7 @@ int RunScan(const ScanOptions& o) {
   }
   const scenarios::Scenario s = scenarios::LoadScenario(o.scenario, o.sets, o.seed);
   const sim::Terrain terrain(s.terrain);
-  sim::SceneParams params;
-  params.name = s.name;
-  params.start_x = s.rover.start_x;
-  params.start_y = s.rover.start_y;
-  params.start_yaw = s.rover.start_yaw;
-  params.physics_resolution = s.physics_resolution;
-  sim::Scene scene = sim::LoadScene(terrain, params);
+  sim::Scene scene = sim::LoadScene(terrain, SceneParamsFor(s));
   const mjModel* m = scene.model.get();
   sim::DataPtr d = sim::MakeData(m);
   sim::Rover& rover = *scene.rover;
@@ -45,16 +40,8 @@ int RunScan(const ScanOptions& o) {
     if (rover.Step(d.get()).diverged) throw std::runtime_error("the simulation diverged");
   }
 
-  // The rover's own geoms (groups 2 and 3) are invisible to its LiDAR, and so is the contact
-  // heightfield (group 4; transparent, which is what hides a heightfield from rays).
-  sim::SceneCasterParams caster_params;
-  caster_params.geomgroup = {1, 1, 0, 0, 0, 1};
-  const sim::SceneCaster caster(m, d.get(), caster_params);
-  sim::LidarParams lidar_params;
-  lidar_params.rate_hz = s.lidar.rate_hz;
-  lidar_params.max_range = s.lidar.max_range;
-  lidar_params.range_noise = s.lidar.range_noise;
-  lidar_params.seed = s.seed;
+  const sim::SceneCaster caster(m, d.get(), LidarCasterParams());
+  const sim::LidarParams lidar_params = LidarParamsFor(s);
   sim::Lidar lidar(lidar_params);
 
   const Eigen::Isometry3d start_pose = rover.LidarPose(d.get());

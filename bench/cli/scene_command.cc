@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bench/common/scenario_setup.h"
 #include "bench/common/input_error.h"
 #include "bench/common/output_dir.h"
 #include "rover/bench/version.h"
@@ -41,13 +42,8 @@ int RunScene(const SceneOptions& o) {
     throw InputError(o.scenario.string() + ": terrain: " + e.what());
   }
   const sim::Terrain& terrain = *made;
-  sim::SceneParams params;
-  params.name = s.name;
-  params.start_x = s.rover.start_x;
-  params.start_y = s.rover.start_y;
-  params.start_yaw = s.rover.start_yaw;
+  sim::SceneParams params = SceneParamsFor(s);
   params.hfield_resolution = o.hfield_resolution;
-  params.physics_resolution = s.physics_resolution;
   params.hfield_file = "terrain.bin";
   sim::SceneFiles files;
   try {

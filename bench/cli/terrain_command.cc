@@ -5,6 +5,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "bench/common/scenario_setup.h"
 #include "bench/common/output_dir.h"
 #include "bench/io/raster_io.h"
 #include "bench/report/map_image.h"
@@ -34,12 +35,8 @@ int RunTerrain(const TerrainOptions& o) {
 
   // Ground truth on the map's cells.
   const double cs = s.map.cell_size;
-  const CellBox cells{std::llround(-0.5 * spec.size_x / cs), std::llround(-0.5 * spec.size_y / cs),
-                      std::llround(0.5 * spec.size_x / cs), std::llround(0.5 * spec.size_y / cs)};
-  sim::GroundTruthParams truth_params;
-  truth_params.obstacle_height = s.rover.obstacle_height;
-  truth_params.roll_limit = s.rover.roll_limit;
-  truth_params.pitch_limit = s.rover.pitch_limit;
+  const CellBox cells = FieldCells(spec, cs);
+  const sim::GroundTruthParams truth_params = TruthParamsFor(s);
   const sim::GroundTruth truth = sim::ComputeGroundTruth(terrain, cells, cs, truth_params);
 
   std::vector<Region> regions;

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "bench/common/input_error.h"
+#include "bench/common/scenario_setup.h"
 #include "bench/run/lidar_stage.h"
 #include "bench/run/pose_error.h"
 #include "rover/core/navigation.h"
@@ -30,7 +31,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-constexpr double kDeg = 180.0 / std::numbers::pi;
+constexpr double kDegreesPerRadian = 180.0 / std::numbers::pi;
 
 // The start area taken as known and drivable: the lowest laser (-30.67 deg from the 2 m mast)
 // first meets flat ground 3.4 m from the mast, so a rover that has just been put down knows
@@ -94,21 +95,6 @@ Pose2 ToPose2(const Eigen::Isometry3d& chassis) {
   const Eigen::Vector3d x_axis = chassis.linear().col(0);
   return {chassis.translation().x(), chassis.translation().y(),
           std::atan2(x_axis.y(), x_axis.x())};
-}
-
-// The cells covering the whole field at the map's cell size (centred on the origin).
-CellBox FieldBox(const sim::TerrainSpec& spec, double cs) {
-  return {std::llround(-0.5 * spec.size_x / cs), std::llround(-0.5 * spec.size_y / cs),
-          std::llround(0.5 * spec.size_x / cs), std::llround(0.5 * spec.size_y / cs)};
-}
-
-sim::GroundTruth TruthOf(const scenarios::Scenario& s, const sim::Terrain& terrain,
-                         const CellBox& box) {
-  sim::GroundTruthParams p;
-  p.obstacle_height = s.rover.obstacle_height;
-  p.roll_limit = s.rover.roll_limit;
-  p.pitch_limit = s.rover.pitch_limit;
-  return sim::ComputeGroundTruth(terrain, box, s.map.cell_size, p);
 }
 
 // The oracle's map: the ground truth as a roughness, hazard = 1, otherwise the severity
@@ -204,9 +190,9 @@ const char* EventName(EventKind k) {
 }
 
 World::World(const scenarios::Scenario& s)
-    : scenario(s), terrain(s.terrain), box(FieldBox(s.terrain, s.map.cell_size)) {
+    : scenario(s), terrain(s.terrain), box(FieldCells(s.terrain, s.map.cell_size)) {
   const auto t0 = Clock::now();
-  truth = TruthOf(s, terrain, box);
+  truth = sim::ComputeGroundTruth(terrain, box, s.map.cell_size, TruthParamsFor(s));
   truth_wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
@@ -221,13 +207,7 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   LoopPerf& perf = rec.perf;
 
   // ---- the world in MuJoCo, the rover settled at its start ----
-  sim::SceneParams scene_params;
-  scene_params.name = s.name;
-  scene_params.start_x = s.rover.start_x;
-  scene_params.start_y = s.rover.start_y;
-  scene_params.start_yaw = s.rover.start_yaw;
-  scene_params.physics_resolution = s.physics_resolution;
-  sim::Scene scene = sim::LoadScene(world.terrain, scene_params);
+  sim::Scene scene = sim::LoadScene(world.terrain, SceneParamsFor(s));
   const mjModel* m = scene.model.get();
   sim::DataPtr data = sim::MakeData(m);
   mjData* d = data.get();
@@ -246,16 +226,8 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
 
   // ---- sensing and mapping ----
   const bool uses_lidar = method == Method::kRoughness || method == Method::kPta;
-  sim::SceneCasterParams caster_params;
-  caster_params.geomgroup = {1, 1, 0, 0, 0, 1};  // the rover's own geoms (2, 3) are invisible
-  const sim::SceneCaster caster(m, d, caster_params);
-  sim::LidarParams lidar_params;
-  lidar_params.rate_hz = s.lidar.rate_hz;
-  lidar_params.max_range = s.lidar.max_range;
-  lidar_params.range_noise = s.lidar.range_noise;
-  lidar_params.seed = s.seed;
-  lidar_params.threads = uses_lidar ? o.lidar_threads : 1;
-  sim::Lidar lidar(lidar_params);
+  const sim::SceneCaster caster(m, d, LidarCasterParams());
+  sim::Lidar lidar(LidarParamsFor(s, uses_lidar ? o.lidar_threads : 1));
   std::optional<RoughnessMap> roughness;
   std::optional<PtaMap> pta;
   if (method == Method::kRoughness) roughness.emplace(s.map);
@@ -372,7 +344,7 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
       cmd = nav.Control(estimate, rover.Speed(d), control_steps * dt);
       rover.SetCommand(d, cmd.speed, cmd.curvature);
       const sim::ChassisPose p = rover.Pose(d);
-      rec.trajectory.push_back({t0, p.x, p.y, p.z, p.roll * kDeg, p.pitch * kDeg, p.yaw * kDeg,
+      rec.trajectory.push_back({t0, p.x, p.y, p.z, p.roll * kDegreesPerRadian, p.pitch * kDegreesPerRadian, p.yaw * kDegreesPerRadian,
                                 rover.Speed(d), cmd.speed, cmd.speed_limit});
     }
 
@@ -460,7 +432,7 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
     } else if (std::acos(std::clamp(rot(2, 2), -1.0, 1.0)) > o.tipover_tilt) {
       rec.status = RunStatus::kTipover;
       rec.end_reason = "tipped over: the chassis tilted more than " +
-                       std::to_string(std::lround(o.tipover_tilt * kDeg)) + " deg";
+                       std::to_string(std::lround(o.tipover_tilt * kDegreesPerRadian)) + " deg";
       done = true;
     } else if (t1 >= s.mission.timeout - 1e-9) {
       rec.status = RunStatus::kTimeout;
@@ -489,11 +461,11 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   rec.collisions = out.collisions;
   rec.wheel_strikes = out.wheel_strikes;
   rec.hazard_cells_entered = static_cast<int>(hazard_cells.size());
-  rec.max_roll_deg = out.max_abs_roll * kDeg;
-  rec.max_pitch_deg = out.max_abs_pitch * kDeg;
+  rec.max_roll_deg = out.max_abs_roll * kDegreesPerRadian;
+  rec.max_pitch_deg = out.max_abs_pitch * kDegreesPerRadian;
   rec.vibration_rms = vib_n > 0 ? std::sqrt(vib_sum / static_cast<double>(vib_n)) : 0.0;
   rec.mean_speed = rec.time_s > 0 ? rec.distance_m / rec.time_s : 0.0;
-  rec.final_yaw_error_deg = pose_error.yaw_error() * kDeg;
+  rec.final_yaw_error_deg = pose_error.yaw_error() * kDegreesPerRadian;
   rec.final_position_error_m = pose_error.position_error().norm();
   // The points of the last steps, then the map as it stands at the end.
   if (uses_lidar) {
