@@ -62,9 +62,13 @@ void CompareRun(const std::string& name, const json& base, const json& cur, doub
     }
   }
   const double bt = b.at("time_s").get<double>(), ct = c.at("time_s").get<double>();
+  // Times compare only between two runs that reached the goal: the time of a run that was
+  // stuck or timed out is when it gave up, so a run that now reaches the goal later than the
+  // old one gave up is better, not slower (and a worse status is flagged above).
+  const bool both_reached = b.at("reached_goal").get<bool>() && c.at("reached_goal").get<bool>();
   // A relative slack of 1e-12 keeps a change of exactly the tolerance (10 -> 11 s at 10 %) a
   // pass despite the rounding of bt * (1 + tol).
-  if (ct > bt * (1.0 + time_tol) + 1e-12 * std::abs(bt)) {
+  if (both_reached && ct > bt * (1.0 + time_tol) + 1e-12 * std::abs(bt)) {
     const double pct = bt != 0.0 ? 100.0 * (ct - bt) / bt : INFINITY;
     out->push_back(name + ": time_s " + Number(bt) + " -> " + Number(ct) + " (+" + Number(pct) +
                    " %, tolerance " + Number(100.0 * time_tol) + " %)");

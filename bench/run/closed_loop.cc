@@ -344,7 +344,8 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
       cmd = nav.Control(estimate, rover.Speed(d), control_steps * dt);
       rover.SetCommand(d, cmd.speed, cmd.curvature);
       const sim::ChassisPose p = rover.Pose(d);
-      rec.trajectory.push_back({t0, p.x, p.y, p.z, p.roll * kDegreesPerRadian, p.pitch * kDegreesPerRadian, p.yaw * kDegreesPerRadian,
+      rec.trajectory.push_back({t0, p.x, p.y, p.z, p.roll * kDegreesPerRadian,
+                                p.pitch * kDegreesPerRadian, p.yaw * kDegreesPerRadian,
                                 rover.Speed(d), cmd.speed, cmd.speed_limit});
     }
 

@@ -223,6 +223,21 @@ TEST_F(CheckCommandTest, TimeToleranceIsRelativeAndItsBoundaryPasses) {
                    {"--time-tolerance", "0"}));
 }
 
+TEST_F(CheckCommandTest, TimeOnlyComparesRunsThatBothReachedTheGoal) {
+  // A baseline run stuck after 20 s that now reaches the goal in 40 s got better, not slower.
+  json stuck = Baseline();
+  stuck["runs"][0]["outcome"]["status"] = "stuck";
+  stuck["runs"][0]["outcome"]["reached_goal"] = false;
+  stuck["runs"][0]["outcome"]["time_s"] = 20.0;
+  ExpectPass(Bench({"check", Write("stuck.json", stuck.dump(2)).string(),
+                    Write("goal.json", Baseline().dump(2)).string()}));
+  // The other way round it is the status that regressed, and time is not compared.
+  ExpectRegressions(Bench({"check", Write("goal.json", Baseline().dump(2)).string(),
+                           Write("stuck.json", stuck.dump(2)).string()}),
+                    {"marscape/roughness/7: status goal -> stuck",
+                     "marscape/roughness/7: reached_goal true -> false"});
+}
+
 TEST_F(CheckCommandTest, AucToleranceIsAbsoluteAndItsBoundaryPasses) {
   // marscape/pta/7 has AUC 0.85; default tolerance 0.02: 0.83 passes, 0.829 does not.
   ExpectPass(Check([](json& s) { s["runs"][1]["map_quality"]["auc"] = 0.83; }));
