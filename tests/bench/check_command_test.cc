@@ -1,8 +1,6 @@
 // End-to-end tests of `rover-bench check BASELINE.json CURRENT.json` (INTERFACE.md): the real
 // binary compares summaries written here, each changed in one field, and its exit code and
 // report lines are checked against the regression rules of bench/cli/check_command.h.
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -17,27 +15,18 @@
 #include <nlohmann/json.hpp>
 
 #include "bench/cli/check_command.h"
+#include "tests/support/command.h"
 
 namespace rover::bench {
 namespace {
+
+using RunResult = ::rover::testing::CommandResult;
+using ::rover::testing::ReadFileText;
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 using ::testing::HasSubstr;
 using ::testing::Not;
-
-std::string Quoted(const std::string& s) {
-  std::string q = "'";
-  for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
-  return q + "'";
-}
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 std::vector<std::string> Lines(const std::string& text) {
   std::vector<std::string> lines;
@@ -45,12 +34,6 @@ std::vector<std::string> Lines(const std::string& text) {
   for (std::string line; std::getline(in, line);) lines.push_back(line);
   return lines;
 }
-
-struct RunResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
 
 // One run of a summary as `run` writes it.
 json RunEntry(const std::string& scenario, const std::string& method, int seed) {
@@ -77,20 +60,8 @@ json Baseline() {
   return {{"version", "test"}, {"runs", runs}};
 }
 
-class CheckCommandTest : public ::testing::Test {
+class CheckCommandTest : public rover::testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("rover_check_command_test-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    ASSERT_TRUE(fs::create_directories(dir_));
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-
   fs::path Write(const std::string& name, const std::string& text) {
     const fs::path path = dir_ / name;
     std::ofstream(path, std::ios::binary) << text;
@@ -98,16 +69,7 @@ class CheckCommandTest : public ::testing::Test {
   }
 
   RunResult Bench(const std::vector<std::string>& args) {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    std::string command = Quoted(ROVER_BENCH_EXE);
-    for (const std::string& a : args) command += " " + Quoted(a);
-    command += " >" + Quoted(out.string()) + " 2>" + Quoted(err.string());
-    const int status = std::system(command.c_str());
-    RunResult r;
-    r.exit_code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = ReadText(out);
-    r.err = ReadText(err);
-    return r;
+    return rover::testing::RunTool(ROVER_BENCH_EXE, args, dir_);
   }
 
   // `check` of Baseline() against a copy changed by `edit`, with extra flags.
@@ -138,7 +100,6 @@ class CheckCommandTest : public ::testing::Test {
     EXPECT_EQ(r.err, "");
   }
 
-  fs::path dir_;
 };
 
 TEST_F(CheckCommandTest, IdenticalSummariesPassWithOneOkLine) {

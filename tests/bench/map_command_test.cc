@@ -38,9 +38,14 @@
 #include "rover/core/raster.h"
 #include "rover/core/roughness.h"
 #include "tests/support/analytic_terrain.h"
+#include "tests/support/command.h"
 
 namespace rover::bench {
 namespace {
+
+using RunResult = ::rover::testing::CommandResult;
+using ::rover::testing::ReadFileText;
+using ::rover::testing::ShellQuoted;
 
 namespace fs = std::filesystem;
 using ::rover::testing::RastersNear;
@@ -125,11 +130,6 @@ void WriteText(const fs::path& path, const std::string& text) {
   ASSERT_TRUE(f.good()) << path;
 }
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream f(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
 nlohmann::json ReadJson(const fs::path& path) {
   std::ifstream f(path);
   EXPECT_TRUE(f.good()) << path;
@@ -147,18 +147,6 @@ std::set<std::string> Listing(const fs::path& dir) {
 
 const std::set<std::string> kDocumentedFiles = {"roughness.tif", "pta.tif",  "map.json",
                                                 "roughness.png", "pta.png", "comparison.png"};
-
-std::string Quoted(const std::string& s) {
-  std::string q = "'";
-  for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
-  return q + "'";
-}
-
-struct RunResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
 
 // Lines of `text` that start with `prefix`.
 int LinesStartingWith(const std::string& text, const std::string& prefix) {
@@ -178,34 +166,11 @@ int64_t Chebyshev(CellIndex a, CellIndex b) {
   return std::max(std::abs(a.i - b.i), std::abs(a.j - b.j));
 }
 
-class MapCommandTest : public ::testing::Test {
+class MapCommandTest : public rover::testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("rover_map_command_test-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    ASSERT_TRUE(fs::create_directories(dir_));
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-
   // Runs `rover-bench args...`, standard output and error captured to files.
   RunResult Run(const std::vector<std::string>& args) {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    std::string command = Quoted(ROVER_BENCH_EXE);
-    for (const std::string& a : args) command += " " + Quoted(a);
-    command += " >" + Quoted(out.string()) + " 2>" + Quoted(err.string());
-    const int status = std::system(command.c_str());
-    RunResult r;
-    r.exit_code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = ReadText(out);
-    r.err = ReadText(err);
-    fs::remove(out);
-    fs::remove(err);
-    return r;
+    return rover::testing::RunTool(ROVER_BENCH_EXE, args, dir_);
   }
 
   // Writes the rock DEM as a 16-bit PNG; returns its counts.
@@ -244,10 +209,9 @@ class MapCommandTest : public ::testing::Test {
     EXPECT_THAT(r.err, Not(HasSubstr("internal error")));
     EXPECT_EQ(r.out, "");
     EXPECT_EQ(Listing(out), std::set<std::string>{"keep.txt"});
-    EXPECT_EQ(ReadText(out / "keep.txt"), keep);
+    EXPECT_EQ(ReadFileText(out / "keep.txt"), keep);
   }
 
-  fs::path dir_;
 };
 
 // Rasterizes the roughness map of `points` over `box` as the command's inputs would be mapped.
@@ -361,7 +325,8 @@ TEST_F(MapCommandTest, FloatTiffDemGivesTheRoughnessOfThePngOfTheSameHeights) {
 
 TEST_F(MapCommandTest, GdalOpensTheRoughnessGeoTiffNorthUpAtTheOrigin) {
   const fs::path out = MapRockPng("out");
-  const std::string command = "gdalinfo " + Quoted((out / "roughness.tif").string()) + " 2>&1";
+  const std::string command =
+      "gdalinfo " + ShellQuoted((out / "roughness.tif").string()) + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   ASSERT_NE(pipe, nullptr);
   std::string info;
@@ -608,7 +573,7 @@ TEST_F(MapCommandTest, MissingDemIsRejected) {
 TEST_F(MapCommandTest, TruncatedPngIsRejected) {
   const fs::path png = dir_ / "truncated.png";
   WriteRockPng(png);
-  const std::string bytes = ReadText(png);
+  const std::string bytes = ReadFileText(png);
   WriteText(png, bytes.substr(0, bytes.size() / 2));
   ExpectRejected({"map", "--dem", png.string(), "--resolution", "0.05"}, {png.string()});
 }

@@ -2,8 +2,6 @@
 // world, which then loads from disk in MuJoCo and in the stock tools mujoco-compile and
 // mujoco-testspeed (installed by the setup script).
 #include <mujoco/mujoco.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstdint>
 #include <cstdlib>
@@ -21,25 +19,16 @@
 #include "scenarios/scenario.h"
 #include "sim/mujoco_model.h"
 #include "sim/terrain.h"
+#include "tests/support/command.h"
 
 namespace rover::bench {
 namespace {
 
+using RunResult = ::rover::testing::CommandResult;
+using ::rover::testing::ReadFileText;
+
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream f(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
-std::string Quoted(const std::string& s) {
-  std::string q = "'";
-  for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
-  return q + "'";
-}
-
-int ExitCode(int status) { return status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1; }
 
 fs::path Scenario(const std::string& name) {
   return fs::path(ROVER_SOURCE_DIR) / "scenarios" / "ci" / name;
@@ -48,37 +37,10 @@ fs::path Scenario(const std::string& name) {
 // ci_rock_in_path at 10 cm: 301 x 121 vertices, fast to build and compile.
 const std::vector<std::string> kSmall = {"--set", "terrain.resolution=0.1"};
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-class SceneCommandTest : public ::testing::Test {
+class SceneCommandTest : public rover::testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("rover_scene_command_test-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    ASSERT_TRUE(fs::create_directories(dir_));
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-
   RunResult Run(const std::vector<std::string>& args) {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    std::string command = Quoted(ROVER_BENCH_EXE);
-    for (const std::string& a : args) command += " " + Quoted(a);
-    command += " >" + Quoted(out.string()) + " 2>" + Quoted(err.string());
-    RunResult r;
-    r.exit_code = ExitCode(std::system(command.c_str()));
-    r.out = ReadText(out);
-    r.err = ReadText(err);
-    fs::remove(out);
-    fs::remove(err);
-    return r;
+    return rover::testing::RunTool(ROVER_BENCH_EXE, args, dir_);
   }
 
   // `scene SCENARIO --out dir_/name extra...`, expecting success.
@@ -94,7 +56,6 @@ class SceneCommandTest : public ::testing::Test {
     return out;
   }
 
-  fs::path dir_;
 };
 
 TEST_F(SceneCommandTest, WritesTheSceneItsHeightfieldAndSceneJson) {
@@ -102,9 +63,9 @@ TEST_F(SceneCommandTest, WritesTheSceneItsHeightfieldAndSceneJson) {
   std::vector<std::string> names;
   for (const auto& e : fs::directory_iterator(out)) names.push_back(e.path().filename().string());
   EXPECT_THAT(names, ::testing::UnorderedElementsAre("scene.xml", "terrain.bin", "scene.json"));
-  EXPECT_THAT(ReadText(out / "scene.xml"), HasSubstr("file=\"terrain.bin\""));
+  EXPECT_THAT(ReadFileText(out / "scene.xml"), HasSubstr("file=\"terrain.bin\""));
 
-  const std::string bin = ReadText(out / "terrain.bin");
+  const std::string bin = ReadFileText(out / "terrain.bin");
   ASSERT_GE(bin.size(), 8u);
   int32_t header[2];
   std::memcpy(header, bin.data(), sizeof(header));
@@ -112,7 +73,7 @@ TEST_F(SceneCommandTest, WritesTheSceneItsHeightfieldAndSceneJson) {
   EXPECT_EQ(header[1], 301);  // columns: x, 30 m
   EXPECT_EQ(bin.size(), 8u + 4u * 121 * 301);
 
-  const nlohmann::json j = nlohmann::json::parse(ReadText(out / "scene.json"));
+  const nlohmann::json j = nlohmann::json::parse(ReadFileText(out / "scene.json"));
   EXPECT_EQ(j["scenario"], "ci_rock_in_path");
   EXPECT_EQ(j["seed"], 7);
   EXPECT_EQ(j["terrain"]["size"], nlohmann::json::array({30.0, 12.0}));
@@ -160,17 +121,16 @@ TEST_F(SceneCommandTest, StockMujocoToolsLoadIt) {
                               "terrain.base={type: hills, amplitude: 0.3, wavelength: 8}",
                               "--set", "rover.start=[-10,1,35]"});
   const fs::path mjb = dir_ / "scene.mjb";
-  const std::string compile = "mujoco-compile " + Quoted((out / "scene.xml").string()) + " " +
-                              Quoted(mjb.string()) + " >" + Quoted((dir_ / "c.txt").string()) +
-                              " 2>&1";
-  EXPECT_EQ(ExitCode(std::system(compile.c_str())), 0) << ReadText(dir_ / "c.txt");
+  const RunResult compile =
+      rover::testing::RunTool("mujoco-compile", {(out / "scene.xml").string(), mjb.string()}, dir_);
+  EXPECT_EQ(compile.exit_code, 0) << compile.out << compile.err;
   EXPECT_TRUE(fs::exists(mjb));
   EXPECT_GT(fs::file_size(mjb), 0u);
-  const std::string speed = "mujoco-testspeed " + Quoted((out / "scene.xml").string()) +
-                            " 200 >" + Quoted((dir_ / "t.txt").string()) + " 2>&1";
-  EXPECT_EQ(ExitCode(std::system(speed.c_str())), 0) << ReadText(dir_ / "t.txt");
-  EXPECT_THAT(ReadText(dir_ / "t.txt"), HasSubstr("Steps per second"));
-  EXPECT_THAT(ReadText(dir_ / "t.txt"), ::testing::Not(HasSubstr("WARNING")));
+  const RunResult speed =
+      rover::testing::RunTool("mujoco-testspeed", {(out / "scene.xml").string(), "200"}, dir_);
+  EXPECT_EQ(speed.exit_code, 0) << speed.out << speed.err;
+  EXPECT_THAT(speed.out + speed.err, HasSubstr("Steps per second"));
+  EXPECT_THAT(speed.out + speed.err, ::testing::Not(HasSubstr("WARNING")));
 }
 
 TEST_F(SceneCommandTest, SameSeedGivesByteIdenticalFiles) {
@@ -183,10 +143,10 @@ TEST_F(SceneCommandTest, SameSeedGivesByteIdenticalFiles) {
   const fs::path a = Scene("a", Scenario("ci_rock_in_path.yaml"), seed5);
   const fs::path b = Scene("b", Scenario("ci_rock_in_path.yaml"), seed5);
   const fs::path c = Scene("c", Scenario("ci_rock_in_path.yaml"), seed6);
-  EXPECT_EQ(ReadText(a / "scene.xml"), ReadText(b / "scene.xml"));
-  EXPECT_EQ(ReadText(a / "terrain.bin"), ReadText(b / "terrain.bin"));
-  EXPECT_NE(ReadText(a / "scene.xml"), ReadText(c / "scene.xml"));  // other rocks
-  const nlohmann::json j = nlohmann::json::parse(ReadText(a / "scene.json"));
+  EXPECT_EQ(ReadFileText(a / "scene.xml"), ReadFileText(b / "scene.xml"));
+  EXPECT_EQ(ReadFileText(a / "terrain.bin"), ReadFileText(b / "terrain.bin"));
+  EXPECT_NE(ReadFileText(a / "scene.xml"), ReadFileText(c / "scene.xml"));  // other rocks
+  const nlohmann::json j = nlohmann::json::parse(ReadFileText(a / "scene.json"));
   EXPECT_EQ(j["seed"], 5);
   EXPECT_GT(j["terrain"]["rocks"].get<int>(), 5);
 }
@@ -221,7 +181,7 @@ TEST_F(SceneCommandTest, BadScenarioIsExit2AndWritesNothing) {
 TEST_F(SceneCommandTest, CoarserPhysicsHeightfield) {
   const fs::path out = Scene("coarse", Scenario("ci_rock_in_path.yaml"),
                              {"--hfield-resolution", "0.25"});
-  const nlohmann::json j = nlohmann::json::parse(ReadText(out / "scene.json"));
+  const nlohmann::json j = nlohmann::json::parse(ReadFileText(out / "scene.json"));
   EXPECT_EQ(j["terrain"]["hfield_cols"], 121);
   EXPECT_EQ(j["terrain"]["hfield_rows"], 49);
   EXPECT_EQ(j["terrain"]["resolution"], 0.05);
@@ -237,12 +197,12 @@ TEST_F(SceneCommandTest, SeparateContactHeightfieldLoadsEverywhere) {
   for (const auto& e : fs::directory_iterator(out)) names.push_back(e.path().filename().string());
   EXPECT_THAT(names, ::testing::UnorderedElementsAre("scene.xml", "terrain.bin",
                                                      "terrain_physics.bin", "scene.json"));
-  const nlohmann::json j = nlohmann::json::parse(ReadText(out / "scene.json"));
+  const nlohmann::json j = nlohmann::json::parse(ReadFileText(out / "scene.json"));
   EXPECT_EQ(j["terrain"]["hfield_cols"], 601);  // 30 m at 0.05 m
   EXPECT_EQ(j["terrain"]["physics_cols"], 301);  // at 0.1 m
   EXPECT_EQ(j["terrain"]["physics_rows"], 121);
   EXPECT_EQ(j["scenario_expanded"]["terrain"]["physics_resolution"], 0.1);
-  const std::string bin = ReadText(out / "terrain_physics.bin");
+  const std::string bin = ReadFileText(out / "terrain_physics.bin");
   EXPECT_EQ(bin.size(), 8u + 4u * 121 * 301);
 
   const sim::ModelPtr m = sim::LoadModelFromFile(out / "scene.xml");
@@ -258,21 +218,20 @@ TEST_F(SceneCommandTest, SeparateContactHeightfieldLoadsEverywhere) {
               terrain.GroundHeight(5.03, -2.01), 1e-5);
   EXPECT_EQ(geom, mj_name2id(m.get(), mjOBJ_GEOM, "ground"));
 
-  const std::string compile = "mujoco-compile " + Quoted((out / "scene.xml").string()) + " " +
-                              Quoted((dir_ / "scene.mjb").string()) + " >" +
-                              Quoted((dir_ / "c.txt").string()) + " 2>&1";
-  EXPECT_EQ(ExitCode(std::system(compile.c_str())), 0) << ReadText(dir_ / "c.txt");
-  const std::string speed = "mujoco-testspeed " + Quoted((out / "scene.xml").string()) +
-                            " 200 >" + Quoted((dir_ / "t.txt").string()) + " 2>&1";
-  EXPECT_EQ(ExitCode(std::system(speed.c_str())), 0) << ReadText(dir_ / "t.txt");
-  EXPECT_THAT(ReadText(dir_ / "t.txt"), HasSubstr("Steps per second"));
-  EXPECT_THAT(ReadText(dir_ / "t.txt"), ::testing::Not(HasSubstr("WARNING")));
+  const RunResult compile = rover::testing::RunTool(
+      "mujoco-compile", {(out / "scene.xml").string(), (dir_ / "scene.mjb").string()}, dir_);
+  EXPECT_EQ(compile.exit_code, 0) << compile.out << compile.err;
+  const RunResult speed =
+      rover::testing::RunTool("mujoco-testspeed", {(out / "scene.xml").string(), "200"}, dir_);
+  EXPECT_EQ(speed.exit_code, 0) << speed.out << speed.err;
+  EXPECT_THAT(speed.out + speed.err, HasSubstr("Steps per second"));
+  EXPECT_THAT(speed.out + speed.err, ::testing::Not(HasSubstr("WARNING")));
 
   // 0: one field for both, as before.
   const fs::path one = Scene("one", Scenario("ci_rock_in_path.yaml"),
                              {"--set", "terrain.physics_resolution=0"});
   EXPECT_FALSE(fs::exists(one / "terrain_physics.bin"));
-  EXPECT_EQ(ReadText(one / "terrain.bin"), ReadText(out / "terrain.bin"));
+  EXPECT_EQ(ReadFileText(one / "terrain.bin"), ReadFileText(out / "terrain.bin"));
   // Out of range: exit 2 naming the key.
   const RunResult r = Run({"scene", Scenario("ci_rock_in_path.yaml").string(), "--out",
                            (dir_ / "bad").string(), "--set", "terrain.physics_resolution=-0.1"});

@@ -13,9 +13,12 @@
 #include <gtest/gtest.h>
 
 #include "bench/common/input_error.h"
+#include "tests/support/command.h"
 
 namespace rover::bench {
 namespace {
+
+using ::rover::testing::ReadFileText;
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -41,26 +44,8 @@ json RunJson(const std::string& scenario, const std::string& method, int seed) {
           {"scenario_expanded", {{"name", scenario}, {"terrain", {{"size", {80, 80}}}}}}};
 }
 
-std::string ReadText(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-class SummaryTest : public ::testing::Test {
+class SummaryTest : public rover::testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("rover_summary_test-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    ASSERT_TRUE(fs::create_directories(dir_));
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
   fs::path WriteRun(const std::string& sub, const std::string& text) {
     fs::create_directories(dir_ / sub);
     const fs::path p = dir_ / sub / "run.json";
@@ -77,7 +62,6 @@ class SummaryTest : public ::testing::Test {
     }
     return "";
   }
-  fs::path dir_;
 };
 
 TEST_F(SummaryTest, FromRunFilesDropsTheExpandedScenarioAndAddsTheDirectory) {
@@ -173,7 +157,7 @@ TEST_F(SummaryTest, MarkdownPutsTheMethodsOfAScenarioSideBySide) {
   EXPECT_LT(md.find("## marscape"), flat);
 
   WriteSummaryMarkdown(dir_ / "summary.md", s);
-  EXPECT_EQ(ReadText(dir_ / "summary.md"), md);
+  EXPECT_EQ(ReadFileText(dir_ / "summary.md"), md);
 }
 
 TEST_F(SummaryTest, MarkdownNamesTheSeedWhenAScenarioHasSeveral) {
