@@ -42,24 +42,6 @@ constexpr double kDegreesPerRadian = 180.0 / std::numbers::pi;
 // known). Cells the map knows keep the map's verdict (Navigator::CellSpeed).
 constexpr double kStartKnownMargin = 1.0;  // m
 
-// The speed map of the roughness method. A cell whose own points lie on one scan line
-// (coverage 0, Eq. 9) has r = 1 by Eq. 17: the paper's "no confidence", not an observed rough
-// surface. From a standing start most cells beyond 5 m are such cells (ALGORITHMS.md §10), and
-// the planner, inflating every blocked cell by the rover's half width, would find the rover
-// walled in by them. So the speed map takes them as unknown (v_min, blocked within the stopping
-// distance) until more points arrive; every other cell keeps its r. The map itself (its
-// pictures and its scores against the truth) is the paper's, untouched.
-Raster RoughnessForSpeed(const RoughnessMap& map, const CellBox& box) {
-  Raster r = map.Rasterize(RoughnessLayer::kRoughness, box);
-  const Raster coverage = map.Rasterize(RoughnessLayer::kCoverage, box);
-  for (int64_t k = 0; k < r.values.size(); ++k) {
-    if (!(coverage.values.data()[k] > 0.5f)) {
-      r.values.data()[k] = std::numeric_limits<float>::quiet_NaN();
-    }
-  }
-  return r;
-}
-
 // Seconds of wall time since `t0`, added to `acc`.
 class StageTimer {
  public:
@@ -310,8 +292,8 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
     }
     StageTimer timer(&perf.speed_map_s);
     if (roughness) {
-      nav.SetSpeedMap(
-          SpeedMapFromRoughness(RoughnessForSpeed(*roughness, world.box), s.controller));
+      // Cells with one scan line are unknown to it (see SpeedMapFromRoughnessMap).
+      nav.SetSpeedMap(SpeedMapFromRoughnessMap(*roughness, world.box, s.controller));
     } else {
       nav.SetSpeedMap(SpeedMapFromPta(pta->Rasterize(PtaLayer::kScore, world.box),
                                       1.0 - s.pta.alpha, s.controller));

@@ -120,6 +120,18 @@ Raster SpeedMapFromRoughness(const Raster& roughness, const ControllerParams& p)
   return out;
 }
 
+Raster SpeedMapFromRoughnessMap(const RoughnessMap& map, const CellBox& box,
+                                const ControllerParams& p) {
+  Raster r = map.Rasterize(RoughnessLayer::kRoughness, box);
+  const Raster coverage = map.Rasterize(RoughnessLayer::kCoverage, box);
+  for (Eigen::Index k = 0; k < r.values.size(); ++k) {
+    if (!(coverage.values.data()[k] > 0.5f)) {
+      r.values.data()[k] = std::numeric_limits<float>::quiet_NaN();
+    }
+  }
+  return SpeedMapFromRoughness(r, p);
+}
+
 Raster SpeedMapFromPta(const Raster& pta_score, double obstacle_threshold,
                        const ControllerParams& p) {
   Raster out = pta_score;

@@ -161,6 +161,34 @@ TEST(SpeedMapTest, RastersKeepTheBoxAndUnknowns) {
   EXPECT_EQ(q.values(0, 0), 3.0f);
 }
 
+// A live roughness map: cells whose own points lie on one scan line (coverage 0) are unknown
+// to the speed map; every other cell is SpeedMapFromRoughness of its r.
+TEST(SpeedMapTest, OneScanLineCellsAreUnknownToTheSpeedMap) {
+  RoughnessMap map(RoughnessParams{});
+  std::vector<Point> points;
+  // Flat ground over x, y in [0, 2) m, 2 cm apart: every cell well covered.
+  for (int i = 0; i < 100; ++i) {
+    for (int j = 0; j < 100; ++j) points.push_back({0.01 + 0.02 * i, 0.01 + 0.02 * j, 0.0, 0.0});
+  }
+  // The cell just east of it, [2, 2.2) x [1.0, 1.2), gets one scan line along x: a plane is
+  // fitted (the line wobbles 5 mm) but its points cover too little (coverage 0, Eq. 9).
+  for (int i = 0; i < 10; ++i) points.push_back({2.01 + 0.02 * i, 1.1 + 0.005 * (i % 2), 0, 0});
+  map.AddPoints(points);
+  map.Update();
+  const CellBox box{0, 0, 11, 10};
+  const CellIndex line{10, 5}, flat{5, 5};
+  ASSERT_EQ(map.Value(RoughnessLayer::kCoverage, line), 0.0);
+  ASSERT_EQ(map.Value(RoughnessLayer::kCoverage, flat), 1.0);
+  const ControllerParams p;
+  const Raster raw = SpeedMapFromRoughness(map.Rasterize(RoughnessLayer::kRoughness, box), p);
+  const Raster gated = SpeedMapFromRoughnessMap(map, box, p);
+  ASSERT_EQ(gated.box, box);
+  EXPECT_FALSE(std::isnan(raw.at(line))) << "the paper's r gives the line cell a verdict";
+  EXPECT_TRUE(std::isnan(gated.at(line)));
+  EXPECT_EQ(gated.at(flat), raw.at(flat));
+  EXPECT_GT(gated.at(flat), 2.5f) << "flat ground is fast";
+}
+
 TEST(SpeedMapTest, FootprintQuantileIsTheKthSmallest) {
   std::vector<double> v = {5, 1, 4, 2, 3, 6, 7, 8};
   EXPECT_EQ(FootprintQuantile(v, 0.0), 1);

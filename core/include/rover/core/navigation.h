@@ -66,6 +66,7 @@
 
 #include "rover/core/grid_index.h"
 #include "rover/core/raster.h"
+#include "rover/core/roughness.h"
 
 namespace rover {
 
@@ -136,6 +137,15 @@ double SpeedFromRoughness(double r, const ControllerParams& p);
 Raster SpeedMapFromRoughness(const Raster& roughness, const ControllerParams& p);
 Raster SpeedMapFromPta(const Raster& pta_score, double obstacle_threshold,  // score > it: blocked
                        const ControllerParams& p);                          // drivable: v_max
+// The speed map of a live roughness map over `box`. A cell whose own points lie on one scan
+// line (coverage 0, Eq. 9) has r = 1 by Eq. 17: the paper's "no confidence", not an observed
+// rough surface. From a standing start most cells beyond 5 m are such cells (ALGORITHMS.md
+// §10), and the planner, inflating every blocked cell by the rover's half width, would find
+// the rover walled in by them. So such a cell is unknown here (NaN: v_min, blocked within the
+// stopping distance) until more points arrive; every other cell is SpeedMapFromRoughness of
+// its r. The map itself is untouched.
+Raster SpeedMapFromRoughnessMap(const RoughnessMap& map, const CellBox& box,
+                                const ControllerParams& p);
 
 // The k-th smallest of `values` with k = floor(q n) (0-based, clamped to n - 1): the robust
 // wheel statistic. `values` is reordered. Empty input gives NaN.
