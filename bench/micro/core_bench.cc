@@ -17,7 +17,7 @@
 namespace rover {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kRadiansPerDegree = std::numbers::pi / 180.0;
 constexpr int kLasers = 32;
 constexpr int kFirings = 2170;  // per revolution: 69,440 points
 
@@ -38,7 +38,7 @@ std::vector<Point> Revolution(double sx, double sy, double t0, bool hills = true
     const double az = 2.0 * std::numbers::pi * f / kFirings;
     const double t = t0 + 0.1 * f / kFirings;
     for (int l = 0; l < kLasers; ++l) {
-      const double el = (-30.67 + l * 4.0 / 3.0) * kDeg;
+      const double el = (-30.67 + l * 4.0 / 3.0) * kRadiansPerDegree;
       double range_xy = el < 0 ? 2.0 / std::tan(-el) : 1e9;
       double z = 0.0;
       if (range_xy > 70.0) {

@@ -37,7 +37,6 @@
 namespace rover::sim {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr int kLasers = 32;
 constexpr int kFirings = 2170;  // per revolution: 69,440 rays
 constexpr double kRange = 70.0;
@@ -116,7 +115,7 @@ const Bench& World(int which = 0) {
     for (int f = 0; f < kFirings; ++f) {
       const double az = 2.0 * std::numbers::pi * f / kFirings;
       for (int l = 0; l < kLasers; ++l) {
-        const double el = (-30.67 + l * 4.0 / 3.0) * kDeg;
+        const double el = sim::Hdl32eElevation(l);
         b->dirs.insert(b->dirs.end(),
                        {std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)});
       }
