@@ -103,6 +103,14 @@ Rover::Rover(const mjModel* m, RoverParams params) : m_(m), params_(params) {
     max_curvature_ =
         std::min(max_curvature_, tan_max / (std::abs(p.x()) + std::abs(p.y()) * tan_max));
   }
+  // Turning in place: a wheel at (x, y) moves along (-y, x); its steering angle is that
+  // direction's, folded into (-90, 90] deg, so |angle| = atan(|x| / |y|).
+  can_turn_in_place_ = true;
+  for (const Eigen::Vector2d& p : wheel_xy_) {
+    if (p.norm() == 0 || std::atan2(std::abs(p.x()), std::abs(p.y())) > max_steer_ + 1e-12) {
+      can_turn_in_place_ = false;
+    }
+  }
 
   is_rover_geom_.assign(m->ngeom, 0);
   is_wheel_geom_.assign(m->ngeom, 0);
@@ -186,6 +194,39 @@ void Rover::SetCommand(mjData* d, double speed_mps, double curvature_per_m) cons
 void Rover::SetHeadingRateCommand(mjData* d, double speed_mps, double yaw_rate_radps) const {
   const double curvature = std::abs(speed_mps) < 0.05 ? 0.0 : yaw_rate_radps / speed_mps;
   SetCommand(d, speed_mps, curvature);
+}
+
+WheelCommands Rover::TurnInPlace(double yaw_rate_radps) const {
+  if (!can_turn_in_place_) {
+    throw std::logic_error("the rover's steering limit does not allow turning in place");
+  }
+  WheelCommands c;
+  double fastest = 0;
+  for (int w = 0; w < kNumWheels; ++w) {
+    const Eigen::Vector2d& p = wheel_xy_[w];
+    // Velocity of the wheel centre: yaw_rate * (-y, x). Steer along (-y, x) or its opposite,
+    // whichever is within +-90 deg of the chassis x axis, and roll that way.
+    double angle = std::atan2(p.x(), -p.y());
+    double sign = 1.0;
+    if (angle > kPi / 2) {
+      angle -= kPi;
+      sign = -1.0;
+    } else if (angle <= -kPi / 2) {
+      angle += kPi;
+      sign = -1.0;
+    }
+    c.steer_rad[w] = angle;
+    c.speed_mps[w] = sign * yaw_rate_radps * p.norm();
+    fastest = std::max(fastest, std::abs(c.speed_mps[w]));
+  }
+  if (fastest > max_speed_) {
+    for (double& s : c.speed_mps) s *= max_speed_ / fastest;
+  }
+  return c;
+}
+
+void Rover::SetTurnInPlaceCommand(mjData* d, double yaw_rate_radps) const {
+  SetWheelCommands(d, TurnInPlace(yaw_rate_radps));
 }
 
 void Rover::SetWheelCommands(mjData* d, const WheelCommands& c) const {

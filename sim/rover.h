@@ -110,6 +110,14 @@ class Rover {
   // The same with a heading rate instead: curvature = yaw_rate / speed (0 below 0.05 m/s,
   // since the rover cannot turn on the spot).
   void SetHeadingRateCommand(mjData* d, double speed_mps, double yaw_rate_radps) const;
+  // Turning in place about the chassis origin at `yaw_rate_radps` (> 0 turns left): every wheel
+  // steered tangent to its circle about the origin, at wheel (x, y) to atan(x / -y) (for the
+  // model's wheelbase 1.2 m and track 1.4 m, +-atan(1.2 / 1.4) = +-40.6 deg), its rim at
+  // yaw_rate * |(x, y)|, all rims scaled down together if one would exceed the top speed.
+  // Throws std::logic_error when can_turn_in_place() is false.
+  WheelCommands TurnInPlace(double yaw_rate_radps) const;
+  // TurnInPlace(yaw_rate) applied to d->ctrl.
+  void SetTurnInPlaceCommand(mjData* d, double yaw_rate_radps) const;
   // Per-wheel speeds and steering angles (clamped by the actuators' ctrl ranges).
   void SetWheelCommands(mjData* d, const WheelCommands& c) const;
 
@@ -138,6 +146,9 @@ class Rover {
   double max_speed() const { return max_speed_; }          // m/s, of any rim
   double max_steer() const { return max_steer_; }          // rad
   double max_curvature() const { return max_curvature_; }  // 1/m
+  // Whether the steering limit lets every wheel stand tangent to its circle about the chassis
+  // origin (|atan(x / y)| <= max_steer for each wheel at (x, y)).
+  bool can_turn_in_place() const { return can_turn_in_place_; }
   double total_mass() const { return mass_; }              // kg
   int root_body() const { return root_body_; }
 
@@ -169,6 +180,7 @@ class Rover {
   std::array<int, kNumWheels> wheel_geom_{}, drive_act_{}, steer_act_{};
   std::array<Eigen::Vector2d, kNumWheels> wheel_xy_;
   double wheel_radius_ = 0, max_speed_ = 0, max_steer_ = 0, max_curvature_ = 0, mass_ = 0;
+  bool can_turn_in_place_ = false;
   std::vector<int> geom_ids_;
   std::vector<char> is_rover_geom_, is_wheel_geom_;
   double strike_max_normal_z_ = 0;

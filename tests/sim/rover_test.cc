@@ -209,6 +209,34 @@ TEST(RoverModelTest, AckermannSteersEveryWheelAboutOneCentre) {
   EXPECT_NEAR(rover.max_curvature(), 1 / 1.3, 1e-8);
 }
 
+TEST(RoverModelTest, TurnInPlaceSteersEveryWheelTangentToItsCircleAboutTheCentre) {
+  const ModelPtr m = LoadModelFromFile(ModelsDir() / "rover.xml");
+  const Rover rover(m.get());
+  // Wheelbase 1.2 m, track 1.4 m: every wheel at +-atan(1.2 / 1.4) = +-40.6 deg, inside the
+  // 45 deg steering limit.
+  ASSERT_TRUE(rover.can_turn_in_place());
+  const double omega = 0.5;  // rad/s, turning left
+  const WheelCommands c = rover.TurnInPlace(omega);
+  const double expected_angle = std::atan(1.2 / 1.4);
+  for (int w = 0; w < kNumWheels; ++w) {
+    const Eigen::Vector2d p = rover.wheel_positions()[w];
+    EXPECT_NEAR(std::abs(c.steer_rad[w]), expected_angle, 1e-12) << "wheel " << w;
+    const Eigen::Vector2d heading(std::cos(c.steer_rad[w]), std::sin(c.steer_rad[w]));
+    EXPECT_NEAR(heading.dot(p), 0.0, 1e-12) << "tangent, wheel " << w;
+    // The rim's velocity heading * speed equals omega x p = omega (-y, x).
+    const Eigen::Vector2d v = heading * c.speed_mps[w];
+    EXPECT_NEAR(v.x(), -omega * p.y(), 1e-12);
+    EXPECT_NEAR(v.y(), omega * p.x(), 1e-12);
+  }
+  // Front left and rear right steer one way, the other two the other way.
+  EXPECT_NEAR(c.steer_rad[0], -expected_angle, 1e-12);
+  EXPECT_NEAR(c.steer_rad[3], -expected_angle, 1e-12);
+  EXPECT_NEAR(c.steer_rad[1], expected_angle, 1e-12);
+  // Clamped to the top rim speed.
+  const WheelCommands fast = rover.TurnInPlace(-100.0);
+  for (double s : fast.speed_mps) EXPECT_NEAR(std::abs(s), 3.0, 1e-12);
+}
+
 TEST_F(RoverSimTest, RestsLevelWithTheLidarTwoMetresUp) {
   Load(kFloor);
   PlaceAndSettle(1, 2, 30 * kDeg, 0);
@@ -257,6 +285,30 @@ TEST_F(RoverSimTest, TurnsAtTheCommandedHeadingRateAndHoldsAHeading) {
     rover_->SetHeadingRateCommand(d_.get(), 1.5, std::clamp(1.5 * error, -0.5, 0.5));
   });
   EXPECT_NEAR(rover_->Pose(d_.get()).yaw, target, 1 * kDeg);
+}
+
+TEST_F(RoverSimTest, TurnsInPlaceAboutItsCentre) {
+  Load(kFloor);
+  PlaceAndSettle(1, -2, 0, 0);
+  const ChassisPose start = rover_->Pose(d_.get());
+  // The steering servos first turn the wheels (no rim speed), then the rover turns at
+  // 0.4 rad/s until it faces +90 deg.
+  Run(1.0, [&](double) {
+    WheelCommands c = rover_->TurnInPlace(0.4);
+    c.speed_mps = {};
+    rover_->SetWheelCommands(d_.get(), c);
+  });
+  double worst_offset = 0;
+  Run(6.0, [&](double) {
+    const double error = std::remainder(90 * kDeg - rover_->Pose(d_.get()).yaw, 2 * kPi);
+    rover_->SetTurnInPlaceCommand(d_.get(), std::clamp(2.0 * error, -0.4, 0.4));
+    const ChassisPose p = rover_->Pose(d_.get());
+    worst_offset = std::max(worst_offset, std::hypot(p.x - start.x, p.y - start.y));
+  });
+  const ChassisPose end = rover_->Pose(d_.get());
+  EXPECT_NEAR(end.yaw, 90 * kDeg, 2 * kDeg);
+  EXPECT_LT(worst_offset, 0.05) << "the centre stays put";
+  EXPECT_EQ(rover_->outcome().collisions, 0);
 }
 
 TEST_F(RoverSimTest, DrivesTwentyMetresStraight) {
