@@ -124,6 +124,19 @@ const std::vector<Field<ControllerParams>>& ControllerFields() {
       Integer(&P::min_blocked_neighbours,
               {"min_blocked_neighbours", true, "cells", 0, 8, false, false,
                "blocked 8-neighbours a blocked cell needs to count as an obstacle"}),
+      Real(&P::recovery_wait, {"recovery_wait", false, "s", 0, 60, true, false,
+                               "held at rest or without a path this long: recover"}),
+      Integer(&P::recovery_attempts,
+              {"recovery_attempts", true, "attempts", 0, 100, false, false,
+               "recoveries in a row without progress before it gives up (0: none)"}),
+      Real(&P::recovery_distance, {"recovery_distance", false, "m", 0, 20, true, false,
+                                   "backed up along the driven track per recovery, at most"}),
+      Real(&P::recovery_speed,
+           {"recovery_speed", false, "m/s", 0, 3, true, false, "backing-up speed"}),
+      Real(&P::recovery_turn_rate, {"recovery_turn_rate", false, "rad/s", 0, 2, true, false,
+                                    "turning-in-place rate"}),
+      Real(&P::recovery_progress, {"recovery_progress", false, "m", 0, 100, true, false,
+                                   "closer to the waypoint than at the last recovery: progress"}),
   };
   return fields;
 }

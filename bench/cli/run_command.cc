@@ -61,6 +61,7 @@ ScoredRun Score(const World& world, RunRecord rec) {
   o["collisions"] = rec.collisions;
   o["wheel_strikes"] = rec.wheel_strikes;
   o["hazard_cells_entered"] = rec.hazard_cells_entered;
+  o["recoveries"] = rec.recoveries;
   o["max_roll"] = rec.max_roll_deg;
   o["max_pitch"] = rec.max_pitch_deg;
   o["vibration_rms"] = rec.vibration_rms;
@@ -173,10 +174,21 @@ TrajectoryOverlay OverlayOf(const World& world, const RunRecord& rec) {
     o.samples.push_back({r.t, r.x, r.y, r.speed, r.commanded_speed});
   }
   for (const RunEvent& e : rec.events) {
-    const RunEventMark::Kind kind = e.kind == EventKind::kCollision ? RunEventMark::kCollision
-                                    : e.kind == EventKind::kWheelStrike
-                                        ? RunEventMark::kWheelStrike
-                                        : RunEventMark::kHazardEntered;
+    RunEventMark::Kind kind = RunEventMark::kCollision;
+    switch (e.kind) {
+      case EventKind::kCollision:
+        kind = RunEventMark::kCollision;
+        break;
+      case EventKind::kWheelStrike:
+        kind = RunEventMark::kWheelStrike;
+        break;
+      case EventKind::kHazardEntered:
+        kind = RunEventMark::kHazardEntered;
+        break;
+      case EventKind::kRecovery:
+        kind = RunEventMark::kRecovery;
+        break;
+    }
     o.events.push_back({e.x, e.y, kind});
   }
   for (const scenarios::Waypoint& w : s.mission.waypoints) o.waypoints.emplace_back(w.x, w.y);

@@ -91,6 +91,14 @@ void HazardMark(cv::Mat& image, const cv::Point2d& c) {
              cv::LINE_AA, kShift);
 }
 
+// A recovery of the navigator: a blue ring where it started.
+void RecoveryMark(cv::Mat& image, const cv::Point2d& c) {
+  cv::circle(image, Fixed(c), static_cast<int>(kMarkHalf * kFixed), kOutline, 4, cv::LINE_AA,
+             kShift);
+  cv::circle(image, Fixed(c), static_cast<int>(kMarkHalf * kFixed), cv::Scalar(230, 120, 20), 2,
+             cv::LINE_AA, kShift);
+}
+
 void StartMark(cv::Mat& image, const cv::Point2d& c) {
   cv::circle(image, Fixed(c), static_cast<int>(7 * kFixed), draw::kWhite, cv::FILLED, cv::LINE_AA,
              kShift);
@@ -158,6 +166,7 @@ SpeedLegend MakeSpeedLegend(const TrajectoryOverlay& overlay) {
   legend.keys.push_back({CollisionMark, "collision"});
   legend.keys.push_back({WheelStrikeMark, "wheel strike"});
   legend.keys.push_back({HazardMark, "hazard cell entered"});
+  legend.keys.push_back({RecoveryMark, "recovery"});
 
   int width = Measure(legend.heading, kLegendScale).width;
   for (const std::string& label : legend.bar_labels) {
@@ -200,11 +209,12 @@ std::string Number(double v, int decimals) {
 
 // Two lines: the events' counts; the distance, time and speeds driven.
 std::string Caption(const TrajectoryOverlay& overlay) {
-  int collisions = 0, strikes = 0, hazards = 0;
+  int collisions = 0, strikes = 0, hazards = 0, recoveries = 0;
   for (const RunEventMark& e : overlay.events) {
     collisions += e.kind == RunEventMark::kCollision;
     strikes += e.kind == RunEventMark::kWheelStrike;
     hazards += e.kind == RunEventMark::kHazardEntered;
+    recoveries += e.kind == RunEventMark::kRecovery;
   }
   double distance = 0.0, max_speed = 0.0;
   for (size_t k = 1; k < overlay.samples.size(); ++k) {
@@ -217,8 +227,9 @@ std::string Caption(const TrajectoryOverlay& overlay) {
     if (std::isfinite(s.speed)) max_speed = std::max(max_speed, s.speed);
   }
   char text[256];
-  std::snprintf(text, sizeof(text), "collisions: %d   wheel strikes: %d   hazard cells entered: %d",
-                collisions, strikes, hazards);
+  std::snprintf(text, sizeof(text),
+                "collisions: %d   wheel strikes: %d   hazard cells entered: %d   recoveries: %d",
+                collisions, strikes, hazards, recoveries);
   std::string caption = text;
   if (overlay.samples.size() >= 2) {
     const double time = overlay.samples.back().t - overlay.samples.front().t;
@@ -336,8 +347,8 @@ cv::Mat RenderTrajectoryPanel(const Raster& map, const PanelStyle& style,
   // Marks: hazard entries, wheel strikes, collisions (most important on top), then the start,
   // the waypoints and the goal.
   constexpr double kReach = 2.0 * kMarkHalf;
-  for (RunEventMark::Kind kind :
-       {RunEventMark::kHazardEntered, RunEventMark::kWheelStrike, RunEventMark::kCollision}) {
+  for (RunEventMark::Kind kind : {RunEventMark::kRecovery, RunEventMark::kHazardEntered,
+                                  RunEventMark::kWheelStrike, RunEventMark::kCollision}) {
     for (const RunEventMark& e : overlay.events) {
       if (e.kind != kind) continue;
       const cv::Point2d p = canvas.Local(e.x, e.y);
@@ -351,6 +362,9 @@ cv::Mat RenderTrajectoryPanel(const Raster& map, const PanelStyle& style,
           break;
         case RunEventMark::kCollision:
           CollisionMark(canvas.image(), p);
+          break;
+        case RunEventMark::kRecovery:
+          RecoveryMark(canvas.image(), p);
           break;
       }
     }

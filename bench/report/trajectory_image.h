@@ -27,7 +27,7 @@ struct TrajectorySample {
 struct RunEventMark {
   double x = 0.0;
   double y = 0.0;
-  enum Kind { kCollision, kWheelStrike, kHazardEntered } kind = kCollision;
+  enum Kind { kCollision, kWheelStrike, kHazardEntered, kRecovery } kind = kCollision;
 };
 
 struct TrajectoryOverlay {

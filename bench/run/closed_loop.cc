@@ -114,6 +114,7 @@ RoverFootprint FootprintOf(const sim::Rover& rover) {
   f.half_length = std::max(max_x + rover.wheel_radius(), 1.0);
   f.half_width = max_y + f.wheel_half_width;
   f.max_curvature = rover.max_curvature();
+  f.can_turn_in_place = rover.can_turn_in_place();
   return f;
 }
 
@@ -167,6 +168,8 @@ const char* EventName(EventKind k) {
       return "wheel_strike";
     case EventKind::kHazardEntered:
       return "hazard_entered";
+    case EventKind::kRecovery:
+      return "recovery";
   }
   return "?";
 }
@@ -303,6 +306,27 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
     for (const LidarStep& step : taken_steps) ingest_step(step);
   };
 
+  // Each recovery of the navigator as an event at its start, written once it has ended (or
+  // when the run ends with it under way).
+  size_t recoveries_recorded = 0;
+  std::vector<double> recovery_start_t;
+  auto record_recoveries = [&](double t, bool run_ended) {
+    const std::vector<RecoveryRecord>& log = nav.recovery_log();
+    while (recovery_start_t.size() < log.size()) recovery_start_t.push_back(t);
+    while (recoveries_recorded < log.size()) {
+      const RecoveryRecord& r = log[recoveries_recorded];
+      if (r.end_step < 0 && !run_ended) break;
+      std::string what = "attempt " + std::to_string(r.attempt) + " (" + ToString(r.reason) +
+                         "): backed up " + Fixed(r.reversed_m, 2) + " m, turned " +
+                         Fixed(r.turned_rad * kDegreesPerRadian, 0) + " deg, ";
+      what += r.end_step < 0 ? std::string("under way when the run ended")
+                             : std::string("then plan ") + ToString(r.plan_after);
+      rec.events.push_back({EventKind::kRecovery, recovery_start_t[recoveries_recorded],
+                            r.start.x, r.start.y, what});
+      ++recoveries_recorded;
+    }
+  };
+
   bool done = false;
   for (int64_t step = 0; !done; ++step) {
     const double t0 = d->time - t_start;
@@ -324,7 +348,12 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
         }
       }
       cmd = nav.Control(estimate, rover.Speed(d), control_steps * dt);
-      rover.SetCommand(d, cmd.speed, cmd.curvature);
+      if (cmd.turn_in_place) {
+        rover.SetTurnInPlaceCommand(d, cmd.yaw_rate);
+      } else {
+        rover.SetCommand(d, cmd.speed, cmd.curvature);
+      }
+      record_recoveries(t0, false);
       const sim::ChassisPose p = rover.Pose(d);
       rec.trajectory.push_back({t0, p.x, p.y, p.z, p.roll * kDegreesPerRadian,
                                 p.pitch * kDegreesPerRadian, p.yaw * kDegreesPerRadian,
@@ -422,14 +451,17 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
       rec.end_reason = "the timeout passed";
       done = true;
     } else if (t1 >= o.stuck_window_s && recent.front().first <= t1 - o.stuck_window_s + dt &&
-               (xy - recent.front().second).norm() < o.stuck_distance) {
+               (xy - recent.front().second).norm() < o.stuck_distance &&
+               std::all_of(recent.begin(), recent.end(), [&](const auto& r) {
+                 return (r.second - recent.front().second).norm() < o.stuck_distance;
+               })) {
       rec.status = RunStatus::kStuck;
-      rec.end_reason = "moved less than " + Fixed(o.stuck_distance, 2) + " m in " +
+      rec.end_reason = "stayed within " + Fixed(o.stuck_distance, 2) + " m for " +
                        Fixed(o.stuck_window_s, 1) + " s (" +
                        (nav.goal_reached() ? "the navigator believes it reached the goal"
                                            : std::string("last plan: ") +
                                                  ToString(nav.last_plan_status())) +
-                       ")";
+                       ", " + std::to_string(nav.recoveries()) + " recoveries)";
       done = true;
     }
     if (done) rec.time_s = t1;
@@ -440,6 +472,8 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   }
 
   // ---- the outcome ----
+  record_recoveries(rec.time_s, true);
+  rec.recoveries = nav.recoveries();
   const sim::RoverOutcome& out = rover.outcome();
   rec.collisions = out.collisions;
   rec.wheel_strikes = out.wheel_strikes;

@@ -34,7 +34,9 @@ std::vector<Method> ParseMethods(const std::string& list);
 struct LoopOptions {
   double control_period = 0.05;  // s: navigator control and trajectory.csv rows (20 Hz)
   double settle_s = 1.0;         // s standing still before the run starts (suspension at rest)
-  // Stuck: the true position moved less than stuck_distance in the last stuck_window seconds.
+  // Stuck: in the last stuck_window seconds the true position never got stuck_distance away
+  // from where it was at the window's start (a rover that backed up in a recovery and came back
+  // to the same place has moved).
   double stuck_window_s = 15.0;
   double stuck_distance = 0.5;  // m
   // Tip-over: the chassis's up axis more than this from vertical (rad; 60 degrees).
@@ -67,7 +69,9 @@ struct TrajectoryRow {
   double speed = 0, commanded_speed = 0, speed_limit = 0;  // m/s
 };
 
-enum class EventKind { kCollision, kWheelStrike, kHazardEntered };
+// kRecovery: the navigator's recovery (core/navigation.h): t and x, y where it started (the
+// estimated pose), `what` says what it did.
+enum class EventKind { kCollision, kWheelStrike, kHazardEntered, kRecovery };
 const char* EventName(EventKind k);
 struct RunEvent {
   EventKind kind = EventKind::kCollision;
@@ -95,6 +99,7 @@ struct RunRecord {
   bool reached_goal = false;
   double time_s = 0, distance_m = 0, mean_speed = 0;
   int collisions = 0, wheel_strikes = 0, hazard_cells_entered = 0;
+  int recoveries = 0;  // the navigator's recoveries (events of kind kRecovery)
   double max_roll_deg = 0, max_pitch_deg = 0;
   double vibration_rms = 0;  // m/s^2, RMS vertical acceleration of the chassis
   double t_opt = 0;          // s, straight-line waypoint length / max_speed

@@ -155,6 +155,63 @@ TEST(ClosedLoopTest, AnUnreachableGoalEndsAsStuckOrTimeout) {
   EXPECT_FALSE(r.reached_goal);
   EXPECT_EQ(r.collisions, 0) << "it stopped before the plateau";
   EXPECT_EQ(r.hazard_cells_entered, 0);
+  EXPECT_LT(std::max(r.max_roll_deg, r.max_pitch_deg), 10.0) << "no tip-over, not even close";
+  // It tried (no path: recoveries, bounded) and never drove toward the plateau.
+  EXPECT_EQ(r.recoveries, ControllerParams().recovery_attempts);
+  for (const TrajectoryRow& row : r.trajectory) {
+    EXPECT_LT(row.x, 8.0 - 3.0 - 1.1) << "t = " << row.t << ": its nose stays off the plateau";
+  }
+}
+
+// The roughness rover comes to the wall's gap with the ground before its nose unknown (seen
+// from afar on one scan line, then inside the LiDAR's blind circle): held there, it backs up
+// along its track until that ground is in view again, and drives through.
+TEST(ClosedLoopTest, RecoveryTakesRoughnessThroughTheGapInTheRockWall) {
+  const World world(Load("ci/ci_gap_in_rock_wall.yaml"));
+  const RunRecord r = RunClosedLoop(world, Method::kRoughness);
+  EXPECT_EQ(r.status, RunStatus::kGoal) << r.end_reason;
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_EQ(r.wheel_strikes, 0);
+  EXPECT_GE(r.recoveries, 1);
+  int events = 0;
+  for (const RunEvent& e : r.events) {
+    if (e.kind != EventKind::kRecovery) continue;
+    ++events;
+    EXPECT_THAT(e.what, HasSubstr("backed up"));
+    EXPECT_LT(e.x, 0.0) << "before the wall";
+  }
+  EXPECT_EQ(events, r.recoveries);
+}
+
+// A dead-end pocket: the rover starts inside a U of 0.5 m rocks facing its closed end, the
+// goal beyond it. The way out is behind; the arms leave no room to turn forward. It backs up,
+// turns in place toward the way out, drives round the U and reaches the goal.
+TEST(ClosedLoopTest, RecoveryGetsOutOfADeadEndPocket) {
+  std::string rocks = "[";
+  for (int k = 0; k < 6; ++k) {  // the arms at y = +-2.5, x from -3 to 3
+    for (int side : {-1, 1}) {
+      rocks += "{type: rock, name: arm_" + std::to_string(k) + (side > 0 ? "l" : "r") +
+               ", center: [" + std::to_string(-2.5 + k) + ", " + std::to_string(2.8 * side) +
+               "], size: [1.0, 0.6, 0.5]},";
+    }
+  }
+  for (int k = 0; k < 6; ++k) {  // the closed end at x = 3.5
+    rocks += "{type: rock, name: end_" + std::to_string(k) + ", center: [3.8, " +
+             std::to_string(-2.5 + k) + "], size: [1.0, 0.6, 0.5], yaw: 90},";
+  }
+  rocks.back() = ']';
+  const World world(Load("ci/ci_flat_straight.yaml",
+                         {{"terrain.features", rocks},
+                          {"terrain.size", "[30, 20]"},
+                          {"rover.start", "[-1, 0, 0]"},
+                          {"mission.waypoints", "[[10, 0]]"},
+                          {"mission.timeout", "90"}}));
+  for (Method method : {Method::kOracle, Method::kRoughness}) {
+    const RunRecord r = RunClosedLoop(world, method);
+    EXPECT_EQ(r.status, RunStatus::kGoal) << MethodName(method) << ": " << r.end_reason;
+    EXPECT_EQ(r.collisions, 0) << MethodName(method);
+    EXPECT_GE(r.recoveries, 1) << MethodName(method);
+  }
 }
 
 TEST(ClosedLoopTest, BlindHitsTheRockAndRoughnessGoesAround) {

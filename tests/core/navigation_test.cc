@@ -7,6 +7,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <numbers>
 #include <random>
 #include <vector>
 
@@ -58,7 +59,7 @@ Trace Drive(Navigator& nav, Pose2 pose, double speed, double seconds, double dt 
     speed = c.speed;
     pose.x += speed * std::cos(pose.yaw) * dt;
     pose.y += speed * std::sin(pose.yaw) * dt;
-    pose.yaw += speed * c.curvature * dt;
+    pose.yaw += (c.turn_in_place ? c.yaw_rate : speed * c.curvature) * dt;
     if (stop && stop(pose)) break;
     if (nav.goal_reached() && speed == 0) break;
   }
@@ -266,6 +267,7 @@ TEST(SpeedControlTest, StopsBeforeABlockedWall) {
     ControllerParams p;
     p.block_horizon = 2.0;  // the far-blocked rule this test is about (not the default)
     p.a_brake = a_brake;
+    p.recovery_attempts = 0;  // it stays where it stopped (recovery has its own tests)
     Raster map = Uniform(-5, -6, 45, 6, 3.0);
     Fill(map, 30.0, -6, 30.6, 6, 0.0);  // the wall's face at x = 30
     Navigator nav(p, RoverFootprint(), {{44, 0}}, 1.0);
@@ -431,6 +433,7 @@ TEST(SpeedControlTest, StartsFromTheBlindDisc) {
 TEST(SpeedControlTest, RobustFootprint) {
   ControllerParams p;
   p.block_horizon = 2.0;  // the far-blocked rule this test is about (not the default)
+  p.recovery_attempts = 0;  // it stays where it stopped (recovery has its own tests)
   const Raster smooth = Uniform(-5, -6, 45, 6, 0.01);
   Raster noisy = smooth;
   int noisy_cells = 0;
@@ -785,6 +788,173 @@ TEST(PathFollowerTest, MapDrivenRunReachesEveryWaypoint) {
   for (const Pose2& q : t.poses) {
     EXPECT_FALSE(NearBlocked(map, {q.x, q.y}, RoverFootprint().half_width)) << q.x << " " << q.y;
   }
+}
+
+// ---- Recovery --------------------------------------------------------------------------------
+
+// Oracle: does the rover's outline (RoverFootprint's half extents) at q overlap a blocked cell
+// of `speed`? Samples the rectangle every 2 cm.
+bool OutlineOnBlocked(const Raster& speed, const Pose2& q) {
+  const RoverFootprint f;
+  const double c = std::cos(q.yaw), s = std::sin(q.yaw);
+  for (double u = -f.half_length; u <= f.half_length + 1e-9; u += 0.02) {
+    for (double v = -f.half_width; v <= f.half_width + 1e-9; v += 0.02) {
+      const CellIndex cell = CellOf(q.x + c * u - s * v, q.y + s * u + c * v, kCs);
+      if (speed.box.Contains(cell) && speed.at(cell) <= 0) return true;
+    }
+  }
+  return false;
+}
+
+// Drives the unicycle of Drive; `hook` runs before every step (to change the map mid-run).
+Trace DriveWithHook(Navigator& nav, Pose2 pose, double seconds,
+                    const std::function<void(const Pose2&)>& hook) {
+  Trace t;
+  const double dt = 0.01;
+  double speed = 0;
+  for (int k = 0; k < static_cast<int>(std::lround(seconds / dt)); ++k) {
+    hook(pose);
+    if (k % 50 == 0) nav.Replan(pose, speed);
+    nav.MarkDriven(pose);
+    const NavCommand c = nav.Control(pose, speed, dt);
+    t.poses.push_back(pose);
+    t.cmds.push_back(c);
+    speed = c.speed;
+    pose.x += speed * std::cos(pose.yaw) * dt;
+    pose.y += speed * std::sin(pose.yaw) * dt;
+    pose.yaw += (c.turn_in_place ? c.yaw_rate : speed * c.curvature) * dt;
+    if (nav.goal_reached() && speed == 0) break;
+  }
+  return t;
+}
+
+// A U of rocks open toward the rover, whose bottom the map shows only once the rover is inside
+// (a map that saw the far rocks late). Stopped facing the bottom, with the arms on both sides,
+// the rover has no forward way out; it backs up along its track, turns in place toward the new
+// path out of the U and goes round.
+TEST(RecoveryTest, GetsOutOfADeadEndPocket) {
+  Raster before = Uniform(-5, -12, 30, 12, 1.0);
+  Fill(before, 8.0, 2.2, 14.0, 2.8, 0.0);    // left arm
+  Fill(before, 8.0, -2.8, 14.0, -2.2, 0.0);  // right arm
+  Raster after = before;
+  Fill(after, 14.0, -2.8, 14.6, 2.8, 0.0);  // the bottom
+  auto run = [&](int attempts, Trace* trace) {
+    ControllerParams p;
+    p.v_max = 1.0;  // slow enough to stop for the bottom once it shows
+    p.recovery_attempts = attempts;
+    RoverFootprint f;
+    f.can_turn_in_place = true;
+    Navigator nav(p, f, {{20, 0}}, 1.0);
+    nav.SetSpeedMap(before);
+    nav.MarkDrivenDisc({0, 0}, 3.5);
+    bool revealed = false;
+    *trace = DriveWithHook(nav, {0, 0, 0}, 120.0, [&](const Pose2& q) {
+      if (!revealed && q.x > 9.5) {
+        nav.SetSpeedMap(after);
+        revealed = true;
+      }
+    });
+    EXPECT_TRUE(revealed) << "it drove into the U";
+    return nav;
+  };
+  Trace without;
+  const Navigator stuck = run(0, &without);
+  EXPECT_FALSE(stuck.goal_reached()) << "without recovery it stays in the U";
+  EXPECT_EQ(stuck.recoveries(), 0);
+  EXPECT_GT(without.poses.back().x, 9.5);
+
+  Trace t;
+  const Navigator nav = run(3, &t);
+  EXPECT_TRUE(nav.goal_reached());
+  ASSERT_GE(nav.recoveries(), 1);
+  const RecoveryRecord& first = nav.recovery_log().front();
+  EXPECT_EQ(first.reason, RecoveryReason::kHeld);
+  EXPECT_GT(first.start.x, 9.0) << "it recovered from inside the U (x from 8 to 14)";
+  EXPECT_NEAR(first.reversed_m, ControllerParams().recovery_distance, 0.1);
+  // Backed out of the U's mouth (x = 8), it turned in place toward the path round the arm.
+  EXPECT_LT(first.start.x - first.reversed_m, 8.0);
+  EXPECT_GT(std::abs(first.turned_rad), 15 * std::numbers::pi / 180);
+  EXPECT_EQ(first.plan_after, PlanStatus::kOk);
+  bool reversed = false, turned = false;
+  for (size_t k = 0; k < t.poses.size(); ++k) {
+    EXPECT_FALSE(OutlineOnBlocked(after, t.poses[k])) << "step " << k;
+    reversed |= t.cmds[k].speed < 0;
+    turned |= t.cmds[k].turn_in_place && t.cmds[k].yaw_rate != 0;
+    if (t.cmds[k].turn_in_place) {
+      ASSERT_EQ(t.cmds[k].speed, 0.0);
+    }
+  }
+  EXPECT_TRUE(reversed);
+  EXPECT_TRUE(turned);
+}
+
+// With no path (the goal on a walled-in plateau) the rover recovers recovery_attempts times
+// and no more; backing up, its outline never leaves the ground it knows (the map starts at
+// x = -2, the rover's rear at -1.1).
+TEST(RecoveryTest, NeverBacksIntoUnseenGroundAndGivesUpAfterTheAttempts) {
+  Raster map = Uniform(-2, -8, 20, 8, 2.0);
+  Fill(map, 7.0, -3.0, 13.0, 3.0, 0.0);  // the plateau around the goal
+  ControllerParams p;
+  RoverFootprint f;
+  f.can_turn_in_place = true;
+  Navigator nav(p, f, {{10, 0}}, 1.0);
+  nav.SetSpeedMap(map);
+  const Trace t = DriveWithHook(nav, {0, 0, 0}, 60.0, [](const Pose2&) {});
+  EXPECT_EQ(nav.last_plan_status(), PlanStatus::kNoPath);
+  EXPECT_EQ(nav.recoveries(), p.recovery_attempts);
+  EXPECT_FALSE(nav.recovering());
+  for (const RecoveryRecord& r : nav.recovery_log()) EXPECT_EQ(r.reason, RecoveryReason::kNoPath);
+  double min_x = 0;
+  for (const Pose2& q : t.poses) min_x = std::min(min_x, q.x);
+  EXPECT_LT(min_x, -0.2) << "it backed up";
+  EXPECT_GE(min_x - f.half_length, -2.0 - 0.05) << "but not into the unknown";
+  for (const NavCommand& c : t.cmds) EXPECT_LE(c.speed, 0.0) << "never forward: no path";
+}
+
+// A rover commanded forward that does not move (pushing against something the map does not
+// show) is stalled: it recovers, unless it is blind (no map to recover by).
+TEST(RecoveryTest, AStalledRoverRecoversButNotABlindOne) {
+  const Raster map = Uniform(-5, -8, 20, 8, 2.0);
+  for (bool blind : {false, true}) {
+    Navigator nav(ControllerParams(), RoverFootprint(), {{10, 0}}, 1.0);
+    nav.SetSpeedMap(map);
+    nav.SetBlind(blind);
+    const Pose2 pose{0, 0, 0};
+    bool backed_up = false;
+    for (int k = 0; k < 500; ++k) {  // 5 s at rest, whatever it commands
+      if (k % 50 == 0) nav.Replan(pose, 0.0);
+      nav.MarkDriven(pose);
+      backed_up |= nav.Control(pose, 0.0, 0.01).speed < 0;
+    }
+    if (blind) {
+      EXPECT_EQ(nav.recoveries(), 0);
+      EXPECT_FALSE(backed_up);
+    } else {
+      ASSERT_EQ(nav.recoveries(), 1);
+      EXPECT_EQ(nav.recovery_log()[0].reason, RecoveryReason::kStalled);
+      // recovery_wait (3 s) after the command reached 0.1 m/s (0.2 s at a_accel = 0.5 m/s^2).
+      EXPECT_NEAR(nav.recovery_log()[0].start_step, 320, 2);
+      EXPECT_TRUE(backed_up);
+    }
+  }
+}
+
+TEST(RecoveryTest, OffByParameter) {
+  ControllerParams p;
+  p.recovery_attempts = 0;
+  Raster map = Uniform(-5, -8, 20, 8, 2.0);
+  Fill(map, 7.0, -3.0, 13.0, 3.0, 0.0);
+  Navigator off(p, RoverFootprint(), {{10, 0}}, 1.0);
+  off.SetSpeedMap(map);
+  DriveWithHook(off, {0, 0, 0}, 20.0, [](const Pose2&) {});
+  EXPECT_EQ(off.recoveries(), 0);
+  EXPECT_THROW(
+      {
+        ControllerParams bad;
+        bad.recovery_wait = 0;
+        bad.Validate();
+      },
+      std::invalid_argument);
 }
 
 }  // namespace

@@ -206,7 +206,9 @@ TEST(ScenarioErrorTest, WrongTypes) {
             "t.yaml:3:13: controller: expected a mapping with keys kappa, v_min, v_max, "
             "r_stop, a_brake, a_accel, margin, footprint_quantile, replan_period, "
             "lookahead_min, lookahead_gain, clearance, unknown_speed, block_horizon, "
-            "max_lateral_accel, min_blocked_neighbours (the parameters of controller), found "
+            "max_lateral_accel, min_blocked_neighbours, recovery_wait, recovery_attempts, "
+            "recovery_distance, recovery_speed, recovery_turn_rate, recovery_progress (the "
+            "parameters of controller), found "
             "3");
   EXPECT_EQ(ErrorOf(std::string(kMinimal) + "mission:\n"),
             "t.yaml:3:1: mission: expected each key once, found a second 'mission' (the first "

@@ -65,7 +65,9 @@ inline CommandResult RunTool(const std::string& exe, const std::vector<std::stri
 
 // An empty directory of that name under the system's temporary directory.
 inline std::filesystem::path FreshTempDir(const std::string& name) {
-  const std::filesystem::path d = std::filesystem::temp_directory_path() / name;
+  // The pid keeps two test processes that run the same test (two checkouts) apart.
+  const std::filesystem::path d =
+      std::filesystem::temp_directory_path() / (name + "-" + std::to_string(::getpid()));
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;

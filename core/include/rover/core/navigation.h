@@ -55,6 +55,27 @@
 //  * The stopping distance in the unknown rule uses v = max(measured, last command + a_accel
 //    dt), capped at v_max; the rate limit starts from the previous command (the first call, from
 //    measured_speed).
+//  * Recovery (the bench's own; §9 has none). A rover held at rest by its braking envelope (or
+//    pushing against something it cannot see: commanded but not moving), or with no path, for
+//    recovery_wait seconds, recovers:
+//      1. it backs up along its own driven track (a stack of the poses it drove; backing up
+//         pops them), recovery_distance at most, at recovery_speed, by pure pursuit on the
+//         track behind it. Every pose of its outline within the stopping distance behind it
+//         must lie on known cells (driven, or known to the map) with no obstacle under it; it
+//         never backs into cells it has not seen. Where the track is shorter, it backs
+//         straight on under the same rule;
+//      2. it stops and replans with what it now knows;
+//      3. where the steering allows (RoverFootprint::can_turn_in_place: wheels at
+//         +-atan(wheelbase / track) turn the rover about its centre) and the new path leaves
+//         at more than 15 deg from its heading, it turns in place toward the path, as far as
+//         its outline stays on known obstacle-free cells (checked every 5 deg of the turn);
+//      4. it replans again and drives on. The controller's held state (the previous command,
+//         which the rate limit starts from, and the previous curvature, which the arc rule
+//         compares with) restarts from rest and straight wheels: a reverse leaves no negative
+//         command for the rate limit and no reverse-phase curvature for the arc rule to hold.
+//    Attempts are counted; recovery_attempts in a row without progress (coming recovery_progress
+//    closer to the current waypoint than before the last attempt, or reaching a waypoint) and
+//    it recovers no more: the run ends stuck, as without recovery.
 #ifndef ROVER_CORE_NAVIGATION_H_
 #define ROVER_CORE_NAVIGATION_H_
 
@@ -105,6 +126,18 @@ struct ControllerParams {
   // (range noise; §10: 10% of flat cells above r = 0.5) to the wheels' quantile; the planner
   // then costs them as v_min. 0: every blocked cell.
   int min_blocked_neighbours = 1;
+  // Recovery (file comment). recovery_attempts = 0 turns it off.
+  double recovery_wait = 3.0;       // s, held at rest or without a path this long, (0, 60]
+  int recovery_attempts = 3;        // attempts in a row without progress, [0, 100]
+  // m, backed up at most per attempt, (0, 20]. The default is more than the LiDAR's blind
+  // radius on flat ground (3.4 m from the mast): a rover held before ground it approached
+  // inside its blind circle (cells it saw from afar on one scan line, so unknown to the speed
+  // map, and never seen since) sees that ground again only from farther back. Backing up 2 m,
+  // the roughness rover of ci_gap_in_rock_wall came back to the same unknown cells 3 times.
+  double recovery_distance = 4.0;
+  double recovery_speed = 0.5;      // m/s, backing-up speed, (0, 3]
+  double recovery_turn_rate = 0.4;  // rad/s, turning-in-place rate, (0, 2]
+  double recovery_progress = 1.0;   // m, closer to the waypoint that counts as progress, (0, 100]
 
   // Throws std::invalid_argument naming the parameter, its value and the valid range.
   void Validate() const;
@@ -124,6 +157,9 @@ struct RoverFootprint {
   double wheel_half_width = 0.15;               // ... and along y
   double half_length = 1.1, half_width = 0.85;  // outline of chassis + wheels
   double max_curvature = 1.0;                   // 1/m
+  // The steering lets every wheel stand tangent to its circle about the chassis centre, so the
+  // rover can turn in place (sim::Rover::can_turn_in_place).
+  bool can_turn_in_place = false;
   // Throws std::invalid_argument naming the field (sizes > 0, wheels inside the outline).
   void Validate() const;
 };
@@ -155,9 +191,27 @@ enum class PlanStatus { kOk, kNoPath, kGoalReached };
 const char* ToString(PlanStatus s);
 
 struct NavCommand {
-  double speed = 0;        // m/s, commanded (rate-limited)
-  double curvature = 0;    // 1/m, signed, > 0 turns left
+  double speed = 0;        // m/s, commanded (rate-limited); < 0 only while backing up
+  double curvature = 0;    // 1/m, signed, > 0 turns left (the circle, whichever way it drives)
   double speed_limit = 0;  // m/s, what the map allows here before rate limiting (diagnostic)
+  // Turning in place (recovery): the wheels stand tangent to their circles about the centre
+  // and the rover turns at yaw_rate (rad/s, > 0 left; 0 while the wheels are being steered);
+  // speed and curvature are then 0.
+  bool turn_in_place = false;
+  double yaw_rate = 0;
+};
+
+// Why a recovery started, and what it did (Navigator::recovery_log).
+enum class RecoveryReason { kHeld, kNoPath, kStalled };
+const char* ToString(RecoveryReason r);  // "held", "no_path", "stalled"
+struct RecoveryRecord {
+  int attempt = 0;  // 1, 2, ... in a row without progress
+  RecoveryReason reason = RecoveryReason::kHeld;
+  int64_t start_step = 0, end_step = -1;  // Control calls (1-based); end -1: still running
+  Pose2 start, end;
+  double reversed_m = 0;   // backed up, along the way driven
+  double turned_rad = 0;   // turned in place, signed
+  PlanStatus plan_after = PlanStatus::kNoPath;
 };
 
 // Counters for the perf block.
@@ -212,6 +266,10 @@ class Navigator {
   PlanStatus last_plan_status() const { return status_; }
   const NavStats& stats() const { return stats_; }
   const ControllerParams& params() const { return params_; }
+  // Recoveries started so far, and what each did (file comment).
+  int recoveries() const { return static_cast<int>(recovery_log_.size()); }
+  const std::vector<RecoveryRecord>& recovery_log() const { return recovery_log_; }
+  bool recovering() const { return phase_ != Phase::kDrive; }
 
   // The speed (m/s) the map gives cell c for the controller: the map's value if known, v_max
   // if driven, else NaN (unknown).
@@ -234,6 +292,20 @@ class Navigator {
   void AdvanceWaypoints(const Pose2& pose);
   PlanStatus Search(const Pose2& pose, double speed);
   void BuildBlindPath(const Pose2& pose);
+  // The command of normal driving (pure pursuit and the braking envelope).
+  NavCommand DriveControl(const Pose2& pose, double measured_speed, double dt);
+  // Recovery: the trigger (after a DriveControl command), and the command while recovering.
+  void WatchForRecovery(const Pose2& pose, double measured_speed, const NavCommand& cmd,
+                        double dt);
+  void StartRecovery(const Pose2& pose, RecoveryReason reason);
+  NavCommand RecoveryControl(const Pose2& pose, double measured_speed, double dt);
+  void BeginTurnOrFinish(const Pose2& pose);
+  void FinishRecovery(const Pose2& pose);
+  // Every cell under the outline at `pose` is known (driven or known to the map) and none is
+  // an obstacle, and every wheel has a speed > 0: where recovery may put the rover.
+  bool KnownAndFree(const Pose2& pose) const;
+
+  enum class Phase { kDrive, kReverse, kSettle, kTurn };
 
   ControllerParams params_;
   RoverFootprint footprint_;
@@ -257,6 +329,24 @@ class Navigator {
   double last_command_ = 0;
   double last_curvature_ = 0;
   NavStats stats_;
+
+  // Recovery state.
+  std::vector<Pose2> track_;          // the driven track, a stack (backing up pops it)
+  std::vector<size_t> reverse_track_;  // per reverse_path_ vertex: track_ size to keep there
+  Phase phase_ = Phase::kDrive;
+  double held_s_ = 0, no_path_s_ = 0, stalled_s_ = 0;  // time in each trigger condition
+  double phase_s_ = 0;                                 // time in the current phase
+  int attempts_in_row_ = 0;
+  double best_distance_ = 0;   // closest to the current waypoint while driving, m
+  double progress_ref_ = 0;    // best_distance_ when the last attempt started, m
+  int progress_waypoint_ = -1;  // current_ when best_distance_ was last reset
+  std::vector<Eigen::Vector2d> reverse_path_;  // from the rover back along its track
+  std::vector<double> reverse_s_;               // arclength at each vertex
+  size_t reverse_seg_ = 0;
+  double reverse_target_s_ = 0;  // how far back to go along reverse_path_
+  double turn_target_yaw_ = 0;   // rad
+  double turn_start_yaw_ = 0;
+  std::vector<RecoveryRecord> recovery_log_;
   mutable std::vector<double> scratch_;  // FootprintSpeed's cell speeds (not thread-safe)
 };
 
