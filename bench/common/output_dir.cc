@@ -9,14 +9,14 @@
 namespace rover::bench {
 namespace fs = std::filesystem;
 
-StagedOutput::StagedOutput(fs::path dir) : dir_(std::move(dir)) {
+StagedOutput::StagedOutput(fs::path dir, const std::string& tag) : dir_(std::move(dir)) {
   std::error_code ec;
   fs::create_directories(dir_, ec);
   if (ec || !fs::is_directory(dir_)) {
     throw InputError("--out " + dir_.string() + ": cannot create the output directory (" +
                      (ec ? ec.message() : std::string("exists and is not a directory")) + ")");
   }
-  staging_ = dir_ / (".staging-" + std::to_string(::getpid()));
+  staging_ = dir_ / (".staging-" + std::to_string(::getpid()) + (tag.empty() ? "" : "-" + tag));
   fs::remove_all(staging_, ec);
   if (!fs::create_directory(staging_, ec) || ec) {
     throw InputError("--out " + dir_.string() + ": the directory is not writable (" +

@@ -12,9 +12,10 @@ namespace rover::bench {
 
 class StagedOutput {
  public:
-  // Creates `dir` if needed and a staging folder inside it. Throws InputError if `dir` cannot
-  // be created or written.
-  explicit StagedOutput(std::filesystem::path dir);
+  // Creates `dir` if needed and a staging folder inside it (.staging-<pid>, or
+  // .staging-<pid>-<tag> so that one process can stage several outputs into the same `dir` at
+  // once). Throws InputError if `dir` cannot be created or written.
+  explicit StagedOutput(std::filesystem::path dir, const std::string& tag = "");
   // Removes the staging folder and whatever is still in it (everything, without Commit()).
   ~StagedOutput();
   StagedOutput(const StagedOutput&) = delete;
@@ -26,7 +27,8 @@ class StagedOutput {
   std::filesystem::path StagedPath(const std::filesystem::path& relative) const {
     return staging_ / relative;
   }
-  // Moves every staged file into dir, replacing files of the same name.
+  // Moves every staged file into dir, replacing files of the same name, in the order they were
+  // staged (so a file staged last, e.g. run.json, appears only after the others are in place).
   void Commit();
 
   const std::filesystem::path& dir() const { return dir_; }
