@@ -130,9 +130,23 @@ int main(int argc, char** argv) {
       "suite", "Every (scenario, method, seed) a suite file lists: one run directory each, "
                "summary.json and summary.md");
   suite_cmd->add_option("suite", suite.suite, "suite file (YAML)")->required();
-  suite_cmd->add_option("--out", suite.out, "output directory")->required();
+  suite_cmd->add_option("--out", suite.out, "output directory (required unless --list)");
   suite_cmd->add_option("--jobs", suite.jobs, "runs at once (default 1)");
   suite_cmd->add_flag("--quiet", suite.quiet, "no progress and no table");
+  std::string shard;
+  CLI::Option* shard_opt = suite_cmd->add_option(
+      "--shard", shard,
+      "I/N: run shard I of N (1 <= I <= N) only. The suite's worlds (one per (scenario, seed) "
+      "entry, with all its methods) are numbered k = 0, 1, ... in suite order; world k belongs "
+      "to shard (k mod N) + 1, the same on every machine. Join the shards' --out directories "
+      "with `rover-bench merge`");
+  suite_cmd->add_flag("--resume", suite.resume,
+                      "keep every world of --out whose run.json files are all complete (same "
+                      "scenario, method, seed, suite_index and binary) with its pictures; "
+                      "rerun the rest");
+  suite_cmd->add_flag("--list", suite.list,
+                      "print the world directories this command would run, one a line, and "
+                      "run nothing");
 
   rover::bench::ScanOptions scan;
   ScenarioArgs scan_args;
@@ -186,6 +200,7 @@ int main(int argc, char** argv) {
       return rover::bench::RunRun(run);
     }
     if (suite_cmd->parsed()) {
+      if (shard_opt->count() > 0) suite.shard = shard;
       suite.command_line = command_line;
       return rover::bench::RunSuite(suite);
     }

@@ -8,12 +8,15 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <system_error>
 #include <thread>
 
 #include "bench/common/input_error.h"
@@ -187,12 +190,12 @@ TrajectoryOverlay OverlayOf(const World& world, const RunRecord& rec) {
   return o;
 }
 
-// DIR/<method>/...: run.json, trajectory.csv, events.csv, the map and the trajectory pictures.
+// DIR/<method>/...: trajectory.csv, events.csv, the map and the trajectory pictures (run.json
+// is written by WriteWorld, last).
 void WriteRunFiles(StagedOutput& out, const fs::path& dir, const World& world,
                    const ScoredRun& run) {
   const RunRecord& rec = run.record;
   const fs::path m = dir / MethodName(rec.method);
-  WriteText(out.Path(m / "run.json"), run.json.dump(2) + "\n");
   WriteText(out.Path(m / "trajectory.csv"), TrajectoryCsv(rec));
   WriteText(out.Path(m / "events.csv"), EventsCsv(rec));
   const std::vector<Region> regions = FeatureRegions(world.terrain);
@@ -260,18 +263,61 @@ void WriteComparisonFiles(StagedOutput& out, const fs::path& dir, const World& w
   }
 }
 
+// A world's files: every run's files and the comparison pictures, then the run.json files, so
+// that once committed in staging order a run.json implies the rest of the world is in place.
+void WriteWorld(StagedOutput& out, const fs::path& dir, const World& world,
+                const std::vector<ScoredRun>& runs) {
+  std::vector<const ScoredRun*> of_world;
+  for (const ScoredRun& run : runs) {
+    WriteRunFiles(out, dir, world, run);
+    of_world.push_back(&run);
+  }
+  WriteComparisonFiles(out, dir, world, of_world);
+  for (const ScoredRun& run : runs) {
+    WriteText(out.Path(dir / MethodName(run.record.method) / "run.json"),
+              run.json.dump(2) + "\n");
+  }
+}
+
 bool Interactive(bool quiet) { return !quiet && isatty(STDERR_FILENO); }
 
-// The runs to make: one World per (scenario file, seed, overrides), methods on it.
-struct Task {
-  size_t world = 0;
-  Method method = Method::kRoughness;
+// One world to run: its scenario, its directory (relative to --out) and its methods, and the
+// suite_index of its first run (the task index in the whole, unsharded suite; the world's runs
+// follow in method order).
+struct WorldPlan {
+  scenarios::Scenario scenario;
+  fs::path dir;
+  std::vector<Method> methods;
+  size_t first_run = 0;
 };
 
-// Runs the tasks `jobs` at a time; results in task order.
-std::vector<ScoredRun> RunTasks(const std::vector<World>& worlds, const std::vector<Task>& tasks,
-                                int jobs, bool quiet) {
-  std::vector<std::optional<ScoredRun>> results(tasks.size());
+// Called with a world's runs (in method order) once the last of them is done, on the thread
+// that finished it: calls for distinct worlds may overlap.
+using WorldDone =
+    std::function<void(const WorldPlan& plan, const World& world, std::vector<ScoredRun>& runs)>;
+
+// Runs the methods of every world, `jobs` runs at a time, in order. A world is built when its
+// first run starts and dropped once `done` has had its runs, so memory follows the worlds in
+// flight, not the suite. The first failure stops the taking of new runs and is rethrown after
+// the runs in flight have ended (their worlds, if complete, still reach `done`).
+void RunWorlds(const std::vector<WorldPlan>& plans, int jobs, bool quiet, const WorldDone& done) {
+  struct Task {
+    size_t world = 0;
+    size_t method = 0;
+  };
+  struct WorldState {
+    std::once_flag built;
+    std::unique_ptr<World> world;
+    std::vector<std::optional<ScoredRun>> runs;
+    std::atomic<size_t> left{0};
+  };
+  std::vector<Task> tasks;
+  std::vector<WorldState> states(plans.size());
+  for (size_t w = 0; w < plans.size(); ++w) {
+    for (size_t m = 0; m < plans[w].methods.size(); ++m) tasks.push_back({w, m});
+    states[w].runs.resize(plans[w].methods.size());
+    states[w].left = plans[w].methods.size();
+  }
   std::atomic<size_t> next{0};
   std::atomic<size_t> finished{0};
   std::mutex io;
@@ -281,10 +327,15 @@ std::vector<ScoredRun> RunTasks(const std::vector<World>& worlds, const std::vec
     for (size_t k = next++; k < tasks.size(); k = next++) {
       try {
         const Task& task = tasks[k];
-        const World& world = worlds[task.world];
+        const WorldPlan& plan = plans[task.world];
+        WorldState& state = states[task.world];
+        const Method method = plan.methods[task.method];
+        std::call_once(state.built,
+                       [&]() { state.world = std::make_unique<World>(plan.scenario); });
+        const World& world = *state.world;
         LoopOptions options;
         const std::string label =
-            world.scenario.name + " " + MethodName(task.method) + " seed " +
+            world.scenario.name + " " + MethodName(method) + " seed " +
             std::to_string(world.scenario.seed);
         if (tty && jobs == 1) {
           options.progress = [&io, label, &world](double t, double x, double y, double v) {
@@ -293,7 +344,7 @@ std::vector<ScoredRun> RunTasks(const std::vector<World>& worlds, const std::vec
                          label.c_str(), t, world.scenario.mission.timeout, x, y, v);
           };
         }
-        ScoredRun run = Score(world, RunClosedLoop(world, task.method, options));
+        ScoredRun run = Score(world, RunClosedLoop(world, method, options));
         const size_t n = ++finished;
         if (!quiet) {
           std::lock_guard<std::mutex> lock(io);
@@ -305,7 +356,14 @@ std::vector<ScoredRun> RunTasks(const std::vector<World>& worlds, const std::vec
                        r.collisions, r.wheel_strikes, r.perf.wall_time_s,
                        r.perf.wall_time_s > 0 ? r.perf.sim_time_s / r.perf.wall_time_s : 0.0);
         }
-        results[k] = std::move(run);
+        state.runs[task.method] = std::move(run);
+        if (--state.left == 0) {  // the world's last run: every other one is stored
+          std::vector<ScoredRun> runs;
+          for (std::optional<ScoredRun>& r : state.runs) runs.push_back(std::move(*r));
+          state.runs.clear();
+          done(plan, world, runs);
+          state.world.reset();
+        }
       } catch (...) {
         std::lock_guard<std::mutex> lock(io);
         if (!failure) failure = std::current_exception();
@@ -319,9 +377,6 @@ std::vector<ScoredRun> RunTasks(const std::vector<World>& worlds, const std::vec
   worker();
   for (std::thread& t : threads) t.join();
   if (failure) std::rethrow_exception(failure);
-  std::vector<ScoredRun> out;
-  for (auto& r : results) out.push_back(std::move(*r));
-  return out;
 }
 
 void CheckJobs(int jobs) {
@@ -330,49 +385,102 @@ void CheckJobs(int jobs) {
   }
 }
 
-// Writes every run and the comparison files of each world, then summary.json / summary.md.
-nlohmann::json WriteAll(StagedOutput& out, const std::vector<World>& worlds,
-                        const std::vector<fs::path>& world_dirs, const std::vector<Task>& tasks,
-                        const std::vector<ScoredRun>& runs) {
-  std::vector<fs::path> run_files;
-  for (size_t w = 0; w < worlds.size(); ++w) {
-    std::vector<const ScoredRun*> of_world;
-    for (size_t k = 0; k < tasks.size(); ++k) {
-      if (tasks[k].world != w) continue;
-      WriteRunFiles(out, world_dirs[w], worlds[w], runs[k]);
-      run_files.push_back(out.StagedPath(world_dirs[w] / MethodName(runs[k].record.method) /
-                                         "run.json"));
-      of_world.push_back(&runs[k]);
-    }
-    WriteComparisonFiles(out, world_dirs[w], worlds[w], of_world);
+// run.json with "suite_index" after "seed": the run's place in the whole, unsharded suite, by
+// which `merge` puts the runs of several shards back in suite order.
+ordered_json WithSuiteIndex(const ordered_json& run, size_t suite_index) {
+  ordered_json j;
+  for (const auto& [key, value] : run.items()) {
+    j[key] = value;
+    if (key == "seed") j["suite_index"] = suite_index;
   }
-  nlohmann::json summary = SummaryFromRunFiles(run_files, out.StagedPath(""));
-  WriteSummary(out.Path("summary.json"), summary);
-  WriteSummaryMarkdown(out.Path("summary.md"), summary);
-  return summary;
+  return j;
+}
+
+// Whether --resume keeps the world: every method's run.json parses, is a valid run of this
+// scenario, method and seed at this suite_index, made by this binary from the same expanded
+// scenario, and the comparison pictures its runs call for are there. (run.json is committed
+// last, so a complete one implies its run directory is complete.)
+bool WorldComplete(const fs::path& out, const WorldPlan& plan) {
+  const fs::path dir = out / plan.dir;
+  if (!fs::is_regular_file(dir / "truth.png")) return false;
+  const nlohmann::json expanded = scenarios::ExpandedJson(plan.scenario);
+  bool roc = false, speed = false;
+  for (size_t m = 0; m < plan.methods.size(); ++m) {
+    const std::string method = MethodName(plan.methods[m]);
+    nlohmann::json run;
+    try {
+      std::ifstream in(dir / method / "run.json", std::ios::binary);
+      if (!in) return false;
+      run = nlohmann::json::parse(in);
+      ValidateSummary({{"runs", nlohmann::json::array({run})}}, "run.json");
+    } catch (const std::exception&) {
+      return false;
+    }
+    if (run["scenario"] != plan.scenario.name || run["method"] != method ||
+        run["seed"] != plan.scenario.seed || run["version"] != ROVER_BENCH_VERSION ||
+        run["suite_index"] != plan.first_run + m || run["scenario_expanded"] != expanded) {
+      return false;
+    }
+    const nlohmann::json& quality = run["map_quality"];
+    if (quality.is_object() && quality.contains("auc") && quality["auc"].is_number()) roc = true;
+    if (run["outcome"]["status"] != "diverged") speed = true;
+  }
+  return (!roc || fs::is_regular_file(dir / "roc.png")) &&
+         (!speed || fs::is_regular_file(dir / "speed.png"));
 }
 
 }  // namespace
 
+Shard ParseShard(const std::string& text) {
+  const auto bad = [&]() {
+    return InputError("--shard " + text + ": expected I/N, whole numbers with 1 <= I <= N " +
+                      "(run shard I of N), e.g. --shard 2/4");
+  };
+  const size_t slash = text.find('/');
+  if (slash == std::string::npos) throw bad();
+  const std::string parts[] = {text.substr(0, slash), text.substr(slash + 1)};
+  int values[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    const std::string& p = parts[k];
+    if (p.empty() || p.size() > 6 ||
+        !std::all_of(p.begin(), p.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+      throw bad();
+    }
+    values[k] = std::stoi(p);
+  }
+  if (values[0] < 1 || values[0] > values[1]) throw bad();
+  return {values[0], values[1]};
+}
+
 int RunRun(const RunOptions& o) {
   if (o.out.empty()) throw InputError("run: --out DIR is required");
   CheckJobs(o.jobs);
-  const std::vector<Method> methods = ParseMethods(o.methods);
-  const scenarios::Scenario s = scenarios::LoadScenario(o.scenario, o.sets, o.seed);
+  const std::vector<WorldPlan> plans = {
+      {scenarios::LoadScenario(o.scenario, o.sets, o.seed), ".", ParseMethods(o.methods), 0}};
+  // All or nothing: the world is staged with the summary and committed with it.
   StagedOutput out(o.out);
-  std::vector<World> worlds;
-  worlds.emplace_back(s);
-  std::vector<Task> tasks;
-  for (Method m : methods) tasks.push_back({0, m});
-  const std::vector<ScoredRun> runs = RunTasks(worlds, tasks, o.jobs, o.quiet);
-  const nlohmann::json summary = WriteAll(out, worlds, {fs::path(".")}, tasks, runs);
+  std::vector<fs::path> run_files;
+  RunWorlds(plans, o.jobs, o.quiet,
+            [&](const WorldPlan& plan, const World& world, std::vector<ScoredRun>& runs) {
+              WriteWorld(out, plan.dir, world, runs);
+              for (const ScoredRun& run : runs) {
+                run_files.push_back(
+                    out.StagedPath(plan.dir / MethodName(run.record.method) / "run.json"));
+              }
+            });
+  const nlohmann::json summary = SummaryFromRunFiles(run_files, out.StagedPath(""));
+  WriteSummary(out.Path("summary.json"), summary);
+  WriteSummaryMarkdown(out.Path("summary.md"), summary);
   out.Commit();
   if (!o.quiet) std::cout << SummaryMarkdown(summary);
   return 0;
 }
 
 int RunSuite(const SuiteOptions& o) {
-  if (o.out.empty()) throw InputError("suite: --out DIR is required");
+  const Shard shard = o.shard ? ParseShard(*o.shard) : Shard{};
+  if (o.out.empty() && (!o.list || o.resume)) {
+    throw InputError("suite: --out DIR is required");
+  }
   CheckJobs(o.jobs);
   const std::string file = o.suite.string();
   YAML::Node doc;
@@ -389,9 +497,8 @@ int RunSuite(const SuiteOptions& o) {
     throw InputError(file + ":" + std::to_string(mark.line + 1) + ":" +
                      std::to_string(mark.column + 1) + ": " + key + ": expected " + expected);
   };
-  std::vector<World> worlds;
-  std::vector<fs::path> world_dirs;
-  std::vector<Task> tasks;
+  std::vector<WorldPlan> plans;
+  size_t suite_runs = 0;
   // A node of the wrong kind where a scalar is read (a list as a version, a mapping as a
   // method) surfaces as a YAML exception: bad input, named by its place.
   try {
@@ -466,17 +573,17 @@ int RunSuite(const SuiteOptions& o) {
         seeds.emplace_back(std::nullopt);
       }
       for (const std::optional<uint64_t>& seed : seeds) {
-        worlds.emplace_back(scenarios::LoadScenario(scenario_file, sets, seed));
-        const scenarios::Scenario& sc = worlds.back().scenario;
-        fs::path dir = sc.name + "-seed" + std::to_string(sc.seed);
-        for (const fs::path& other : world_dirs) {
-          if (other == dir) {
+        WorldPlan plan{scenarios::LoadScenario(scenario_file, sets, seed), {}, method_list,
+                       suite_runs};
+        plan.dir = plan.scenario.name + "-seed" + std::to_string(plan.scenario.seed);
+        for (const WorldPlan& other : plans) {
+          if (other.dir == plan.dir) {
             fail(e, where,
-                 "runs of distinct (scenario, seed): " + dir.string() + " is listed twice");
+                 "runs of distinct (scenario, seed): " + plan.dir.string() + " is listed twice");
           }
         }
-        world_dirs.push_back(dir);
-        for (Method m : method_list) tasks.push_back({worlds.size() - 1, m});
+        suite_runs += method_list.size();
+        plans.push_back(std::move(plan));
       }
     }
   } catch (const YAML::Exception& e) {
@@ -484,9 +591,77 @@ int RunSuite(const SuiteOptions& o) {
                      std::to_string(e.mark.column + 1) + ": expected a suite of version 1 " +
                      "(runs of {scenario, methods, seeds, set}): " + e.msg);
   }
-  StagedOutput out(o.out);
-  const std::vector<ScoredRun> runs = RunTasks(worlds, tasks, o.jobs, o.quiet);
-  const nlohmann::json summary = WriteAll(out, worlds, world_dirs, tasks, runs);
+
+  // This machine's worlds, then those of them still to run.
+  std::vector<WorldPlan> mine, to_run;
+  for (size_t k = 0; k < plans.size(); ++k) {
+    if (ShardOfWorld(k, shard.count) == shard.index) mine.push_back(plans[k]);
+  }
+  for (const WorldPlan& plan : mine) {
+    if (!o.resume || !WorldComplete(o.out, plan)) to_run.push_back(plan);
+  }
+  if (o.list) {
+    for (const WorldPlan& plan : to_run) std::cout << plan.dir.generic_string() << "\n";
+    return 0;
+  }
+  if (!o.quiet && (shard.count > 1 || o.resume)) {
+    size_t runs = 0;
+    for (const WorldPlan& plan : to_run) runs += plan.methods.size();
+    std::string line = "suite: ";
+    if (shard.count > 1) line += "shard " + *o.shard + ": ";
+    line += std::to_string(mine.size()) + " of " + std::to_string(plans.size()) + " worlds";
+    if (o.resume) {
+      line += ", " + std::to_string(mine.size() - to_run.size()) + " complete already (--resume)";
+    }
+    line += "; running " + std::to_string(to_run.size()) + " (" + std::to_string(runs) + " runs)";
+    std::cerr << line << "\n";
+  }
+
+  // --resume takes the directory over: the staging folders of a killed command go (their
+  // worlds never reached the directory).
+  std::error_code ec;
+  if (o.resume && fs::is_directory(o.out, ec)) {
+    for (const fs::directory_entry& e : fs::directory_iterator(o.out)) {
+      if (e.path().filename().string().rfind(".staging-", 0) == 0) fs::remove_all(e.path());
+    }
+  }
+  // Each world is committed as soon as its runs are done, from its own staging folder, so a
+  // failure later leaves the completed worlds in place and the interrupted ones not at all.
+  StagedOutput out(o.out);  // the summary's staging folder, committed at the end
+  std::mutex commit_mutex;
+  bool first_commit = true;
+  RunWorlds(to_run, o.jobs, o.quiet,
+            [&](const WorldPlan& plan, const World& world, std::vector<ScoredRun>& runs) {
+              for (size_t m = 0; m < runs.size(); ++m) {
+                runs[m].json = WithSuiteIndex(runs[m].json, plan.first_run + m);
+              }
+              StagedOutput world_out(o.out, "world" + std::to_string(plan.first_run));
+              WriteWorld(world_out, plan.dir, world, runs);
+              {
+                // The directory is changing: the summary of an earlier suite no longer holds.
+                std::lock_guard<std::mutex> lock(commit_mutex);
+                if (first_commit) {
+                  fs::remove(o.out / "summary.json");
+                  fs::remove(o.out / "summary.md");
+                  first_commit = false;
+                }
+              }
+              for (Method m : plan.methods) {
+                fs::remove(o.out / plan.dir / MethodName(m) / "run.json");
+              }
+              world_out.Commit();
+            });
+
+  // The summary over every world of the shard, those of this command and those kept.
+  std::vector<fs::path> run_files;
+  for (const WorldPlan& plan : mine) {
+    for (Method m : plan.methods) {
+      run_files.push_back(o.out / plan.dir / MethodName(m) / "run.json");
+    }
+  }
+  const nlohmann::json summary = SummaryFromRunFiles(run_files, o.out);
+  WriteSummary(out.Path("summary.json"), summary);
+  WriteSummaryMarkdown(out.Path("summary.md"), summary);
   out.Commit();
   if (!o.quiet) std::cout << SummaryMarkdown(summary);
   return 0;

@@ -3,6 +3,7 @@
 #ifndef ROVER_BENCH_CLI_RUN_COMMAND_H_
 #define ROVER_BENCH_CLI_RUN_COMMAND_H_
 
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -25,14 +26,36 @@ struct RunOptions {
 
 int RunRun(const RunOptions& options);
 
+// The part of a suite one machine runs: shard `index` of `count` (1 <= index <= count).
+struct Shard {
+  int index = 1;
+  int count = 1;
+};
+
+// "I/N" as a Shard. Throws InputError naming --shard and what was expected.
+Shard ParseShard(const std::string& text);
+
+// The shard world k (0-based, in suite order; a world is one (scenario, seed) entry with all
+// its methods) belongs to: (k mod N) + 1. The same on every machine, and balanced: the shards'
+// sizes differ by at most one world.
+inline int ShardOfWorld(size_t world, int count) {
+  return static_cast<int>(world % static_cast<size_t>(count)) + 1;
+}
+
 struct SuiteOptions {
   std::filesystem::path suite;
   std::filesystem::path out;
   std::string command_line;
   int jobs = 1;  // runs at once
   bool quiet = false;
+  std::optional<std::string> shard;  // "I/N"; none: the whole suite
+  bool resume = false;               // keep the worlds of `out` that are complete
+  bool list = false;                 // print the world directories that would run, run nothing
 };
 
+// Runs the worlds of the suite (of its shard), writing each world's directory as soon as its
+// runs are done (staged, run.json moved last), then summary.json and summary.md over every
+// world of the shard.
 int RunSuite(const SuiteOptions& options);
 
 }  // namespace rover::bench
