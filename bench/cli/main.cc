@@ -10,6 +10,7 @@
 
 #include "bench/cli/check_command.h"
 #include "bench/cli/map_command.h"
+#include "bench/cli/merge_command.h"
 #include "bench/cli/run_command.h"
 #include "bench/cli/scan_command.h"
 #include "bench/cli/scene_command.h"
@@ -148,6 +149,15 @@ int main(int argc, char** argv) {
                       "print the world directories this command would run, one a line, and "
                       "run nothing");
 
+  rover::bench::MergeOptions merge;
+  CLI::App* merge_cmd = app.add_subcommand(
+      "merge", "Joins the --out directories of suite shards into one that looks like the "
+               "unsharded suite's: every world directory (hard links where possible), "
+               "summary.json and summary.md");
+  merge_cmd->add_option("inputs", merge.inputs, "the shards' output directories")->required();
+  merge_cmd->add_option("--out", merge.out, "output directory")->required();
+  merge_cmd->add_flag("--quiet", merge.quiet, "no table");
+
   rover::bench::ScanOptions scan;
   ScenarioArgs scan_args;
   CLI::App* scan_cmd = app.add_subcommand(
@@ -204,6 +214,7 @@ int main(int argc, char** argv) {
       suite.command_line = command_line;
       return rover::bench::RunSuite(suite);
     }
+    if (merge_cmd->parsed()) return rover::bench::RunMerge(merge);
     if (scan_cmd->parsed()) {
       TakeScenarioArgs(scan_args, &scan);
       scan.command_line = command_line;
