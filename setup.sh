@@ -18,6 +18,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev      # tests/, bench/micro
   gdal-bin                                        # tests: gdalinfo reads our TIFFs
   pcl-tools                                       # tests: PCL's own tools read scan.pcd
+  parallel                                        # tests: suite shards through GNU Parallel
 )
 
 missing=()
