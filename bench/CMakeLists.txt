@@ -40,6 +40,7 @@ add_library(rover_bench_lib
   score/features.cc
   score/map_quality.cc
   score/outcome.cc
+  score/statistics.cc
   score/summary.cc
 )
 target_include_directories(rover_bench_lib PUBLIC
