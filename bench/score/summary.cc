@@ -10,6 +10,7 @@
 
 #include "bench/common/input_error.h"
 #include "bench/score/outcome.h"
+#include "bench/score/statistics.h"
 #include "rover/bench/version.h"
 
 namespace rover::bench {
@@ -108,6 +109,10 @@ void ValidateSummary(const json& summary, const std::string& where) {
                        " (runs are matched by scenario/method/seed, which must be unique)");
     }
   }
+  const auto statistics = summary.find("statistics");
+  if (statistics != summary.end() && !statistics->is_object()) {
+    Fail(where, "statistics", "an object (see bench/score/statistics.h)", &*statistics);
+  }
 }
 
 json SummaryEntry(const json& run, const std::string& dir) {
@@ -138,6 +143,7 @@ json SummaryFromRunFiles(const std::vector<fs::path>& run_files, const fs::path&
     summary["runs"].push_back(SummaryEntry(run, dir.generic_string()));
   }
   ValidateSummary(summary, "summary of the run.json files");
+  summary["statistics"] = SummaryStatistics(summary);
   return summary;
 }
 
@@ -184,6 +190,268 @@ void Row(std::ostringstream& md, const std::string& label, const std::vector<std
   md << " |\n";
 }
 
+// More than this many seeds in a scenario: its run table has one row per run.
+constexpr size_t kMaxSeedColumns = 4;
+
+const json* Key(const json& object, const char* name) {
+  if (!object.is_object()) return nullptr;
+  const auto it = object.find(name);
+  return it == object.end() ? nullptr : &*it;
+}
+
+// A number with printf format `format`, "n/a" for missing or null.
+std::string Formatted(const json* v, const char* format) {
+  if (v == nullptr || !v->is_number()) return "n/a";
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), format, v->get<double>());
+  return buf;
+}
+
+// "point [lo, hi]" from a statistics entry.
+std::string WithInterval(const json& entry, const char* point, const std::string& interval) {
+  std::string out = Cell(Key(entry, point));
+  const json* ci = Key(entry, interval.c_str());
+  if (ci != nullptr && ci->is_array() && ci->size() == 2) {
+    out += " [" + Cell(&(*ci)[0]) + ", " + Cell(&(*ci)[1]) + "]";
+  }
+  return out;
+}
+
+std::string ScenarioLabel(const std::string& scenario) {
+  return scenario == "all" ? "all scenarios" : scenario;
+}
+
+// The short column label of a statistics metric.
+const char* MetricLabel(std::string_view name) {
+  static const std::pair<const char*, const char*> kLabels[] = {
+      {"reached_goal", "reached goal"},
+      {"time_s", "time, s (goal runs)"},
+      {"distance_m", "distance, m"},
+      {"collisions", "collisions"},
+      {"wheel_strikes", "wheel strikes"},
+      {"hazard_cells_entered", "hazard cells"},
+      {"vibration_rms", "vibration rms"},
+      {"recoveries", "recoveries"},
+      {"score", "BARN"},
+      {"map_quality.auc", "AUC"},
+      {"map_quality.spearman", "Spearman"},
+  };
+  for (const auto& [n, label] : kLabels) {
+    if (name == n) return label;
+  }
+  return "?";
+}
+
+// The entries of a statistics list grouped by scenario, in order of appearance.
+std::vector<std::pair<std::string, std::vector<const json*>>> ByScenario(const json* list) {
+  std::vector<std::pair<std::string, std::vector<const json*>>> groups;
+  if (list == nullptr || !list->is_array()) return groups;
+  for (const json& e : *list) {
+    const json* s = Key(e, "scenario");
+    if (s == nullptr || !s->is_string()) continue;
+    const std::string name = s->get<std::string>();
+    if (groups.empty() || groups.back().first != name) groups.push_back({name, {}});
+    groups.back().second.push_back(&e);
+  }
+  return groups;
+}
+
+std::string Name(const json& entry, const char* key) {
+  const json* v = Key(entry, key);
+  return v != nullptr && v->is_string() ? v->get<std::string>() : "?";
+}
+
+void VerdictsMarkdown(std::ostringstream& md, const json& stats) {
+  md << "## Verdicts\n\n"
+     << "Paired by seed: the differences A - B of the runs of both methods on the same seed "
+        "(time only where both reached the goal). \"<method> better\" only where the 95% "
+        "bootstrap interval of the mean paired difference excludes zero (definitions: "
+        "bench/score/statistics.h); distance has no direction and gets no verdict.\n\n";
+  bool any = false;
+  for (const auto& [scenario, entries] : ByScenario(Key(stats, "paired"))) {
+    for (const json* pair : entries) {
+      const std::string a = Name(*pair, "a"), b = Name(*pair, "b");
+      const std::string head = "- " + ScenarioLabel(scenario) + ", " + a + " vs " + b + ": ";
+      const json* metrics = Key(*pair, "metrics");
+      std::vector<std::string> none;
+      for (const Metric& m : Metrics()) {
+        const json* e = metrics != nullptr ? Key(*metrics, m.name) : nullptr;
+        const json* verdict = e != nullptr ? Key(*e, "verdict") : nullptr;
+        if (verdict == nullptr || !verdict->is_string()) continue;
+        any = true;
+        if (*verdict == "no difference shown") {
+          none.push_back(m.name);
+          continue;
+        }
+        md << head << m.name << ": " << verdict->get<std::string>() << " (mean paired difference "
+           << WithInterval(*e, "mean_diff", "mean_diff_ci")
+           << ", Wilcoxon p = " << Formatted(Key(*e, "wilcoxon_p"), "%.2g") << ", P(" << a
+           << " better) = " << Formatted(Key(*e, "p_improvement"), "%.2f") << ", "
+           << Cell(Key(*e, "n")) << " seeds)\n";
+      }
+      if (!none.empty()) {
+        md << head << "no difference shown: ";
+        for (size_t k = 0; k < none.size(); ++k) md << (k ? ", " : "") << none[k];
+        md << "\n";
+      }
+    }
+  }
+  if (!any) md << "No two methods ran on the same seed.\n";
+  md << "\n";
+}
+
+void PerMethodMarkdown(std::ostringstream& md, const json& stats) {
+  md << "## Statistics per method\n\n"
+     << "Goal rate: k/n (Wilson 95% interval); each metric: mean [95% bootstrap interval] over "
+        "the runs that have it (time only over the runs that reached the goal). \"all "
+        "scenarios\" pools the scenarios, the bootstrap stratified by scenario.\n\n";
+  for (const auto& [scenario, entries] : ByScenario(Key(stats, "per_method"))) {
+    std::vector<const char*> names;  // the metrics any method of the scenario has
+    for (const Metric& m : Metrics()) {
+      for (const json* e : entries) {
+        const json* metrics = Key(*e, "metrics");
+        if (metrics != nullptr && Key(*metrics, m.name) != nullptr) {
+          names.push_back(m.name);
+          break;
+        }
+      }
+    }
+    std::vector<std::string> heads = {"seeds", "goal rate"};
+    for (const char* n : names) heads.push_back(MetricLabel(n));
+    md << "### " << ScenarioLabel(scenario) << "\n\n";
+    Row(md, "method", heads);
+    Row(md, "---", std::vector<std::string>(heads.size(), "---"));
+    for (const json* e : entries) {
+      const json* goal = Key(*e, "goal");
+      std::string rate = "n/a";
+      if (goal != nullptr) {
+        rate = Cell(Key(*goal, "k")) + "/" + Cell(Key(*goal, "n"));
+        const json* w = Key(*goal, "wilson");
+        if (w != nullptr && w->is_array() && w->size() == 2) {
+          rate += " (" + Formatted(&(*w)[0], "%.2f") + "-" + Formatted(&(*w)[1], "%.2f") + ")";
+        }
+      }
+      std::vector<std::string> cells = {Cell(Key(*e, "n")), rate};
+      const json* metrics = Key(*e, "metrics");
+      for (const char* n : names) {
+        const json* m = metrics != nullptr ? Key(*metrics, n) : nullptr;
+        cells.push_back(m != nullptr ? WithInterval(*m, "mean", "mean_ci") : "n/a");
+      }
+      Row(md, Name(*e, "method"), cells);
+    }
+    md << "\n";
+  }
+}
+
+void PairedMarkdown(std::ostringstream& md, const json& stats) {
+  const auto groups = ByScenario(Key(stats, "paired"));
+  if (groups.empty()) return;
+  md << "## Paired differences (A - B)\n\n"
+     << "Over the seeds both methods ran: mean and median of the differences [95% bootstrap "
+        "interval], the two-sided Wilcoxon signed-rank p (McNemar's exact p too for reached "
+        "goal), P(A better than B), the seeds needed to detect the mean difference with 80% "
+        "power at alpha 0.05.\n\n";
+  const std::vector<std::string> heads = {
+      "metric",     "n",           "mean diff [95%]", "median diff [95%]",
+      "Wilcoxon p", "P(A better)", "seeds needed",    "verdict"};
+  for (const auto& [scenario, entries] : groups) {
+    md << "### " << ScenarioLabel(scenario) << "\n\n";
+    Row(md, "A vs B", heads);
+    Row(md, "---", std::vector<std::string>(heads.size(), "---"));
+    for (const json* pair : entries) {
+      const std::string label = Name(*pair, "a") + " vs " + Name(*pair, "b");
+      const json* metrics = Key(*pair, "metrics");
+      for (const Metric& m : Metrics()) {
+        const json* e = metrics != nullptr ? Key(*metrics, m.name) : nullptr;
+        if (e == nullptr) continue;
+        std::string p = Formatted(Key(*e, "wilcoxon_p"), "%.2g");
+        if (const json* mc = Key(*e, "mcnemar_p")) p += " (McNemar " + Formatted(mc, "%.2g") + ")";
+        const json* verdict = Key(*e, "verdict");
+        Row(md, label,
+            {m.name, Cell(Key(*e, "n")), WithInterval(*e, "mean_diff", "mean_diff_ci"),
+             WithInterval(*e, "median_diff", "median_diff_ci"), p,
+             Formatted(Key(*e, "p_improvement"), "%.2f"), Cell(Key(*e, "seeds_needed")),
+             verdict != nullptr ? Cell(verdict) : "-"});
+      }
+    }
+    md << "\n";
+  }
+}
+
+// The run table of a scenario with many seeds: one row per run, by method then seed.
+void TransposedRunsMarkdown(std::ostringstream& md, const std::string& scenario,
+                            std::vector<const json*> runs) {
+  std::map<std::string, size_t> method_rank;
+  for (const json* r : runs)
+    method_rank.emplace(r->at("method").get<std::string>(), method_rank.size());
+  std::stable_sort(runs.begin(), runs.end(), [&](const json* x, const json* y) {
+    const size_t mx = method_rank.at(x->at("method").get<std::string>());
+    const size_t my = method_rank.at(y->at("method").get<std::string>());
+    if (mx != my) return mx < my;
+    return x->at("seed").get<uint64_t>() < y->at("seed").get<uint64_t>();
+  });
+  struct Column {
+    const char* label;
+    const char* group;
+    const char* name;
+  };
+  static const Column kColumns[] = {
+      {"status", "outcome", "status"},
+      {"time, s", "outcome", "time_s"},
+      {"collisions", "outcome", "collisions"},
+      {"wheel strikes", "outcome", "wheel_strikes"},
+      {"hazard cells", "outcome", "hazard_cells_entered"},
+      {"vibration rms", "outcome", "vibration_rms"},
+      {"BARN", "outcome", "score"},
+      {"AUC", "map_quality", "auc"},
+      {"Spearman", "map_quality", "spearman"},
+  };
+  md << "## " << scenario << " (" << runs.size() << " runs, one row per run)\n\n";
+  std::vector<std::string> heads = {"method", "seed"};
+  for (const Column& c : kColumns) heads.push_back(c.label);
+  Row(md, "scenario", heads);
+  Row(md, "---", std::vector<std::string>(heads.size(), "---"));
+  for (const json* r : runs) {
+    std::vector<std::string> cells = {r->at("method").get<std::string>(),
+                                      std::to_string(r->at("seed").get<uint64_t>())};
+    for (const Column& c : kColumns) cells.push_back(Cell(Field(*r, c.group, c.name)));
+    Row(md, scenario, cells);
+  }
+  md << "\n";
+
+  std::vector<std::string> names;  // features, in order of first appearance
+  std::set<std::string> named;
+  for (const json* r : runs) {
+    const auto f = r->find("features");
+    if (f == r->end() || !f->is_object()) continue;
+    for (const auto& [name, v] : f->items()) {
+      if (named.insert(name).second) names.push_back(name);
+    }
+  }
+  if (names.empty()) return;
+  md << "### " << scenario << ": features (score over the cells whose centre is inside)\n\n";
+  std::vector<std::string> fheads = {"seed"};
+  for (const std::string& n : names) {
+    fheads.push_back(n + " truth hazard fraction");
+    fheads.push_back(n + " mean");
+    fheads.push_back(n + " max");
+  }
+  Row(md, "method", fheads);
+  Row(md, "---", std::vector<std::string>(fheads.size(), "---"));
+  for (const json* r : runs) {
+    std::vector<std::string> cells = {std::to_string(r->at("seed").get<uint64_t>())};
+    for (const std::string& n : names) {
+      const json* f = Field(*r, "features", n.c_str());
+      const json* no = nullptr;
+      cells.push_back(Cell(f != nullptr ? Key(*f, "truth_hazard_fraction") : no));
+      cells.push_back(Cell(f != nullptr ? Key(*f, "mean_score") : no));
+      cells.push_back(Cell(f != nullptr ? Key(*f, "max_score") : no));
+    }
+    Row(md, r->at("method").get<std::string>(), cells);
+  }
+  md << "\n";
+}
+
 }  // namespace
 
 std::string SummaryMarkdown(const json& summary) {
@@ -222,10 +490,31 @@ std::string SummaryMarkdown(const json& summary) {
   std::ostringstream md;
   md << "# rover-bench summary\n\n";
   if (summary.contains("version")) md << "rover-bench " << Cell(&summary["version"]) << "\n\n";
+
+  // Statistics first, when some method ran some scenario on several seeds.
+  std::map<std::pair<std::string, std::string>, int> seeds_of;
+  bool several = false;
+  for (const json& run : summary.at("runs")) {
+    const std::string scenario = run.at("scenario").get<std::string>();
+    several |= ++seeds_of[{scenario, run.at("method").get<std::string>()}] >= 2;
+  }
+  if (several) {
+    const json* attached = Key(summary, "statistics");
+    const json stats =
+        attached != nullptr && attached->is_object() ? *attached : SummaryStatistics(summary);
+    VerdictsMarkdown(md, stats);
+    PerMethodMarkdown(md, stats);
+    PairedMarkdown(md, stats);
+  }
+
   for (const std::string& s : scenarios) {
     const std::vector<const json*>& runs = runs_of[s];
     std::set<uint64_t> seeds;
     for (const json* r : runs) seeds.insert(r->at("seed").get<uint64_t>());
+    if (seeds.size() > kMaxSeedColumns) {
+      TransposedRunsMarkdown(md, s, runs);
+      continue;
+    }
     std::vector<std::string> heads;
     for (const json* r : runs) {
       std::string h = r->at("method").get<std::string>();

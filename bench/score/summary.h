@@ -3,10 +3,13 @@
 // summary.json = {"version": "<git describe of the writer>",
 //                 "runs": [{"scenario", "method", "seed", "dir", "outcome": {...},
 //                           "map_quality": {...} | null, "features": {...}, "perf": {...}},
-//                          ...]}
+//                          ...],
+//                 "statistics": {...}}
 // Each run is its run.json without `scenario_expanded` (the expanded scenario stays in the run
 // directory), plus `dir`: the run's directory, relative to the summary's own directory when the
-// caller gives one. Runs keep the order they were given in.
+// caller gives one. Runs keep the order they were given in. `statistics` is
+// SummaryStatistics(summary) (bench/score/statistics.h): intervals per method and paired
+// comparisons over the seeds; optional when a summary is read (older summaries have none).
 #ifndef ROVER_BENCH_SCORE_SUMMARY_H_
 #define ROVER_BENCH_SCORE_SUMMARY_H_
 
@@ -23,14 +26,16 @@ namespace rover::bench {
 // >= 0), outcome.status (one of RunStatusName), outcome.reached_goal (bool), outcome.time_s
 // (number), outcome.collisions and outcome.wheel_strikes (integers >= 0); map_quality, when
 // present and not null, an object whose auc is a number or null. No two runs may share
-// (scenario, method, seed). Other keys are free.
+// (scenario, method, seed). statistics, when present, an object (its content is not checked).
+// Other keys are free.
 void ValidateSummary(const nlohmann::json& summary, const std::string& where);
 
 // A run.json (already parsed) as a summary entry: scenario_expanded dropped, `dir` added.
 nlohmann::json SummaryEntry(const nlohmann::json& run, const std::string& dir);
 
-// Reads each run.json and makes the summary of them. `dir` of each run is its run.json's
-// parent directory, relative to `relative_to` when that is not empty. Throws InputError naming
+// Reads each run.json and makes the summary of them, with its `statistics` computed from the
+// runs. `dir` of each run is its run.json's parent directory, relative to `relative_to` when
+// that is not empty. Throws InputError naming
 // the run.json that is missing, not JSON or not a valid run (see ValidateSummary).
 nlohmann::json SummaryFromRunFiles(const std::vector<std::filesystem::path>& run_files,
                                    const std::filesystem::path& relative_to = {});
@@ -40,10 +45,25 @@ nlohmann::json ReadSummary(const std::filesystem::path& path);
 // Writes it indented, one key per line (stable: keys sorted).
 void WriteSummary(const std::filesystem::path& path, const nlohmann::json& summary);
 
-// summary.md: per scenario (in order of first appearance) a table with one column per run
-// (method, plus the seed when a scenario has several seeds) and one row per outcome and map
-// quality field; then, when runs carry `features`, a table of each feature's mean / max score
-// per method beside the truth's hazard fraction.
+// summary.md. When some (scenario, method) has 2 or more seeds it begins with the statistics
+// (the summary's `statistics` when it is an object, else SummaryStatistics(summary)):
+// - "## Verdicts": per scenario and pooled ("all scenarios"), per method pair, one line per
+//   directed metric with a verdict, e.g. "- rocks, roughness vs pta: wheel_strikes: roughness
+//   better (mean paired difference -3.5 [-4, -3], Wilcoxon p = 0.031, P(roughness better) =
+//   1.00, 6 seeds)", then one line "- rocks, roughness vs pta: no difference shown: time_s,
+//   ..." listing the other directed metrics;
+// - "## Statistics per method": per scenario (and "all scenarios") a table with one row per
+//   method: seeds, goal rate "k/n (Wilson lo-hi)", and "mean [lo, hi]" per metric;
+// - "## Paired differences (A - B)": per scenario a table with one row per method pair and
+//   metric: n, mean and median difference with intervals, Wilcoxon p (and McNemar's for
+//   reached_goal), P(A better), seeds needed, verdict.
+// Then per scenario (in order of first appearance) its runs: with up to kMaxSeedColumns (4)
+// seeds a table with one column per run (method, plus the seed when a scenario has several
+// seeds) and one row per outcome and map quality field, then, when runs carry `features`, a
+// table of each feature's mean / max score per method beside the truth's hazard fraction; with
+// more seeds the same transposed, one row per run (scenario, method, seed, status, time,
+// collisions, wheel strikes, hazard cells, vibration, BARN, AUC, Spearman; runs by method then
+// seed), and the features table one row per run.
 std::string SummaryMarkdown(const nlohmann::json& summary);
 void WriteSummaryMarkdown(const std::filesystem::path& path, const nlohmann::json& summary);
 

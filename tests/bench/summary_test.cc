@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "bench/common/input_error.h"
+#include "bench/score/statistics.h"
 #include "tests/support/command.h"
 
 namespace rover::bench {
@@ -163,6 +164,98 @@ TEST_F(SummaryTest, MarkdownPutsTheMethodsOfAScenarioSideBySide) {
 TEST_F(SummaryTest, MarkdownNamesTheSeedWhenAScenarioHasSeveral) {
   const json s = {{"runs", {RunJson("flat", "pta", 1), RunJson("flat", "pta", 2)}}};
   EXPECT_THAT(SummaryMarkdown(s), HasSubstr("## flat\n\n|  | pta (seed 1) | pta (seed 2) |\n"));
+}
+
+// Two methods on six seeds: roughness strikes fewer wheels on every seed (verdict), their
+// times differ by +-1 s alternately (no difference shown).
+json SixSeeds() {
+  json runs = json::array();
+  for (int seed = 1; seed <= 6; ++seed) {
+    json r = RunJson("rockyard", "roughness", seed), p = RunJson("rockyard", "pta", seed);
+    r["outcome"]["wheel_strikes"] = seed;
+    p["outcome"]["wheel_strikes"] = seed + 9;
+    r["outcome"]["time_s"] = 40.0 + (seed % 2 ? 1 : -1);
+    p["outcome"]["time_s"] = 40.0;
+    runs.push_back(SummaryEntry(r, "r" + std::to_string(seed)));
+    runs.push_back(SummaryEntry(p, "p" + std::to_string(seed)));
+  }
+  return {{"version", "v9"}, {"runs", runs}};
+}
+
+TEST_F(SummaryTest, FromRunFilesAttachesTheStatisticsAndReadAcceptsSummariesWithout) {
+  std::vector<fs::path> files;
+  json plain = SixSeeds();
+  for (const json& run : plain["runs"]) {
+    files.push_back(WriteRun(run["dir"].get<std::string>(), run.dump()));
+  }
+  const json s = SummaryFromRunFiles(files, dir_);
+  ASSERT_TRUE(s.contains("statistics"));
+  EXPECT_EQ(s["statistics"], SummaryStatistics(s));
+  EXPECT_EQ(s["statistics"]["paired"][0]["metrics"]["wheel_strikes"]["verdict"],
+            "roughness better");
+  // Round trip with the statistics, and a summary without them (older writers) reads too.
+  WriteSummary(dir_ / "summary.json", s);
+  EXPECT_EQ(ReadSummary(dir_ / "summary.json"), s);
+  json without = s;
+  without.erase("statistics");
+  WriteSummary(dir_ / "old.json", without);
+  EXPECT_EQ(ReadSummary(dir_ / "old.json"), without);
+  // statistics of the wrong type is an error naming the key.
+  json bad = s;
+  bad["statistics"] = 3;
+  WriteSummary(dir_ / "bad.json", bad);
+  EXPECT_THAT(InputErrorOf([&] { ReadSummary(dir_ / "bad.json"); }),
+              HasSubstr("bad.json: statistics: expected an object"));
+}
+
+TEST_F(SummaryTest, MarkdownWithSeveralSeedsBeginsWithVerdictsAndTransposesTheRunTable) {
+  const json s = SixSeeds();
+  const std::string md = SummaryMarkdown(s);
+  // Strikes: d = -9 on every seed; Wilcoxon exact p = 2 / 2^6 = 0.03125.
+  EXPECT_THAT(md, HasSubstr("## Verdicts\n\n"));
+  EXPECT_THAT(md, HasSubstr("- rockyard, roughness vs pta: wheel_strikes: roughness better (mean "
+                            "paired difference -9 [-9, -9], Wilcoxon p = 0.031, "
+                            "P(roughness better) = 1.00, 6 seeds)\n"));
+  // Time: +1, -1 alternately; equal otherwise.
+  EXPECT_THAT(md, HasSubstr("- rockyard, roughness vs pta: no difference shown: reached_goal, "
+                            "time_s, collisions, hazard_cells_entered, vibration_rms, score, "
+                            "map_quality.auc, map_quality.spearman\n"));
+  EXPECT_LT(md.find("## Verdicts"), md.find("## Statistics per method"));
+  EXPECT_LT(md.find("## Statistics per method"), md.find("## Paired differences"));
+  // Per method: goal rate with Wilson (6/6: 0.61-1.00) and mean [interval].
+  EXPECT_THAT(md, HasSubstr("| method | seeds | goal rate | time, s (goal runs) | distance, m | "
+                            "collisions | wheel strikes |"));
+  EXPECT_THAT(md, HasSubstr("| pta | 6 | 6/6 (0.61-1.00) | 40 [40, 40] | 73.5 [73.5, 73.5] | "
+                            "0 [0, 0] | 12.5 ["));
+  EXPECT_THAT(md, HasSubstr("| roughness vs pta | wheel_strikes | 6 | -9 [-9, -9] | -9 [-9, -9] | "
+                            "0.031 | 1.00 | 2 | roughness better |\n"));
+  EXPECT_THAT(md, HasSubstr("| roughness vs pta | reached_goal | 6 | 0 [0, 0] | 0 [0, 0] | 1 "
+                            "(McNemar 1) | 0.50 | n/a | no difference shown |\n"));
+  EXPECT_THAT(md, HasSubstr("| roughness vs pta | distance_m | 6 |"));
+  // Six seeds: one row per run, by method then seed.
+  EXPECT_THAT(md, HasSubstr("## rockyard (12 runs, one row per run)\n\n| scenario | method | "
+                            "seed | status | time, s | collisions | wheel strikes | hazard cells "
+                            "| vibration rms | BARN | AUC | Spearman |\n"));
+  EXPECT_THAT(md, HasSubstr("| rockyard | roughness | 1 | goal | 41 | 0 | 1 | 2 | 0.9 | 0.61 | "
+                            "0.93 | 0.7 |\n| rockyard | roughness | 2 | goal | 39 |"));
+  EXPECT_THAT(md, HasSubstr("| rockyard | pta | 6 | goal | 40 | 0 | 15 | 2 | 0.9 | 0.61 | 0.93 | "
+                            "0.7 |\n"));
+  EXPECT_THAT(md, HasSubstr("| method | seed | rock_a truth hazard fraction | rock_a mean | "
+                            "rock_a max |\n"));
+  EXPECT_THAT(md, Not(HasSubstr("pta (seed 1)")));
+  // The statistics attached to the summary are the ones shown.
+  json with = s;
+  with["statistics"] = SummaryStatistics(s);
+  EXPECT_EQ(SummaryMarkdown(with), md);
+}
+
+TEST_F(SummaryTest, MarkdownOfSingleSeedsHasNoStatistics) {
+  const json s = {{"runs", {RunJson("flat", "pta", 1), RunJson("flat", "roughness", 1)}}};
+  const std::string md = SummaryMarkdown(s);
+  EXPECT_THAT(md, Not(HasSubstr("Verdicts")));
+  EXPECT_THAT(md, Not(HasSubstr("Statistics")));
+  EXPECT_THAT(md,
+              HasSubstr("# rover-bench summary\n\n## flat (seed 1)\n\n|  | pta | roughness |\n"));
 }
 
 }  // namespace
