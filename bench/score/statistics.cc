@@ -370,9 +370,9 @@ json BootstrapJson(const BootstrapResult& b, const char* mean, const char* media
           {"exact", b.exact}};
 }
 
-std::string Verdict(const Interval& ci, Direction direction, int64_t n, const std::string& a,
-                    const std::string& b) {
-  if (n >= 2 && direction != Direction::kNone) {
+std::string Verdict(const Interval& ci, double test_p, Direction direction, int64_t n,
+                    const std::string& a, const std::string& b) {
+  if (n >= 2 && direction != Direction::kNone && test_p < kVerdictAlpha) {
     const bool positive = ci.lo > 0, negative = ci.hi < 0;  // false for NaN
     const bool higher = direction == Direction::kHigherBetter;
     if (positive) return (higher ? a : b) + " better";
@@ -496,13 +496,15 @@ json Paired(const Runs& runs, const std::string& scenario, const std::string& a,
     const double needed = SeedsNeeded(all);
     j["seeds_needed"] =
         std::isfinite(needed) && needed < 9e15 ? json(static_cast<int64_t>(needed)) : json(nullptr);
+    const bool binary = std::string_view(m.name) == "reached_goal";
+    const double mcnemar = binary ? McNemarExactP(a_only, b_only) : std::numeric_limits<double>::quiet_NaN();
     if (m.direction != Direction::kNone) {
-      j["verdict"] = Verdict(boot.mean_ci, m.direction, boot.n, a, b);
+      j["verdict"] = Verdict(boot.mean_ci, binary ? mcnemar : w.p, m.direction, boot.n, a, b);
     }
-    if (std::string_view(m.name) == "reached_goal") {
+    if (binary) {
       j["a_only"] = a_only;
       j["b_only"] = b_only;
-      j["mcnemar_p"] = Num(McNemarExactP(a_only, b_only));
+      j["mcnemar_p"] = Num(mcnemar);
     }
     metrics[m.name] = std::move(j);
   }

@@ -53,10 +53,14 @@
 //   the denominator), at least 2 (no spread can be estimated from fewer). NaN when mean_d = 0
 //   or there are fewer than 2 differences.
 // - Verdict of a directed metric for A vs B: "<A> better" when the 95% bootstrap interval of
-//   the mean paired difference A - B excludes zero on A's better side, "<B> better" when it
-//   excludes it on B's side, else "no difference shown"; also "no difference shown" with fewer
-//   than 2 pairs (a single pair has a degenerate interval). Metrics with no direction have no
-//   verdict.
+//   the mean paired difference A - B excludes zero on A's better side AND the paired test
+//   agrees at two-sided level kVerdictAlpha (Wilcoxon signed-rank p < 0.05; McNemar's exact p
+//   for reached_goal), "<B> better" likewise on B's side, else "no difference shown"; also "no
+//   difference shown" with fewer than 2 pairs. Why both: the percentile bootstrap's interval is
+//   too narrow for few pairs (with 3 seeds it excluded zero where Wilcoxon's exact p was 0.25;
+//   with 2 seeds where p was 0.5). The paired test's exact level keeps a verdict from a handful
+//   of seeds honest, and it needs at least 6 nonzero differences to reach p < 0.05. Metrics
+//   with no direction have no verdict.
 #ifndef ROVER_BENCH_SCORE_STATISTICS_H_
 #define ROVER_BENCH_SCORE_STATISTICS_H_
 
@@ -72,6 +76,7 @@ namespace rover::bench {
 
 inline constexpr double kZ95 = 1.959963984540054;   // the 97.5% quantile of N(0, 1)
 inline constexpr double kZ80 = 0.8416212335729143;  // the 80% quantile of N(0, 1)
+inline constexpr double kVerdictAlpha = 0.05;  // two-sided level of the paired test of a verdict
 inline constexpr int64_t kBootstrapResamples = 10000;
 inline constexpr uint64_t kBootstrapSeed = 0x726F7665722D6265;  // "rover-be"
 inline constexpr int kWilcoxonExactMaxN = 50;

@@ -506,6 +506,24 @@ TEST(StatisticsSummary, PairedDifferencesVerdictsAndMcNemar) {
   EXPECT_EQ(rg.at("a_only"), 3);
   EXPECT_EQ(rg.at("b_only"), 0);
   EXPECT_EQ(rg.at("mcnemar_p"), 0.25);  // 2 * (1/2)^3
+  // The bootstrap interval of the goal difference (0 or 1 per seed, mean 0.5) excludes zero,
+  // but 3 discordant pairs cannot make McNemar's test significant: no verdict.
+  EXPECT_GT(rg.at("mean_diff_ci")[0].get<double>(), 0.0);
+  EXPECT_EQ(rg.at("verdict"), "no difference shown");
+  // Likewise a continuous metric from 3 seeds: A fewer strikes on each (interval below zero)
+  // but Wilcoxon's exact p = 2 / 2^3 = 0.25: no verdict.
+  json three = TwoMethods();
+  json kept = json::array();
+  for (const json& r : three["runs"]) {
+    if (r["scenario"] == "rocks" && r["seed"].get<int>() <= 3) kept.push_back(r);
+  }
+  three["runs"] = kept;
+  const json st3 = SummaryStatistics(three);
+  const json& ws3 = st3.at("paired")[0].at("metrics").at("wheel_strikes");
+  ASSERT_EQ(ws3.at("n"), 3);
+  ASSERT_LT(ws3.at("mean_diff_ci")[1].get<double>(), 0.0);
+  EXPECT_EQ(ws3.at("wilcoxon_p"), 0.25);
+  EXPECT_EQ(ws3.at("verdict"), "no difference shown");
   // A vs blind on rocks: one pair only, never a verdict.
   const json& ab = paired[1];
   EXPECT_EQ(ab.at("b"), "blind");
