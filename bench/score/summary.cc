@@ -162,6 +162,13 @@ void WriteSummary(const fs::path& path, const json& summary) {
 
 namespace {
 
+// A field of a run shown in a table: its label, and where it is in the run (group.name).
+struct FieldSpec {
+  const char* label;
+  const char* group;
+  const char* name;
+};
+
 // A table cell: "n/a" for missing or null, integers as they are, other numbers to 4
 // significant digits.
 std::string Cell(const json* v) {
@@ -390,12 +397,7 @@ void TransposedRunsMarkdown(std::ostringstream& md, const std::string& scenario,
     if (mx != my) return mx < my;
     return x->at("seed").get<uint64_t>() < y->at("seed").get<uint64_t>();
   });
-  struct Column {
-    const char* label;
-    const char* group;
-    const char* name;
-  };
-  static const Column kColumns[] = {
+  static const FieldSpec kColumns[] = {
       {"status", "outcome", "status"},
       {"time, s", "outcome", "time_s"},
       {"collisions", "outcome", "collisions"},
@@ -408,13 +410,13 @@ void TransposedRunsMarkdown(std::ostringstream& md, const std::string& scenario,
   };
   md << "## " << scenario << " (" << runs.size() << " runs, one row per run)\n\n";
   std::vector<std::string> heads = {"method", "seed"};
-  for (const Column& c : kColumns) heads.push_back(c.label);
+  for (const FieldSpec& c : kColumns) heads.push_back(c.label);
   Row(md, "scenario", heads);
   Row(md, "---", std::vector<std::string>(heads.size(), "---"));
   for (const json* r : runs) {
     std::vector<std::string> cells = {r->at("method").get<std::string>(),
                                       std::to_string(r->at("seed").get<uint64_t>())};
-    for (const Column& c : kColumns) cells.push_back(Cell(Field(*r, c.group, c.name)));
+    for (const FieldSpec& c : kColumns) cells.push_back(Cell(Field(*r, c.group, c.name)));
     Row(md, scenario, cells);
   }
   md << "\n";
@@ -463,12 +465,7 @@ std::string SummaryMarkdown(const json& summary) {
     if (!runs_of.count(s)) scenarios.push_back(s);
     runs_of[s].push_back(&run);
   }
-  struct RowSpec {
-    const char* label;
-    const char* group;
-    const char* name;
-  };
-  static const RowSpec kRows[] = {
+  static const FieldSpec kRows[] = {
       {"status", "outcome", "status"},
       {"reached goal", "outcome", "reached_goal"},
       {"time, s", "outcome", "time_s"},
@@ -526,7 +523,7 @@ std::string SummaryMarkdown(const json& summary) {
     md << "\n\n";
     Row(md, "", heads);
     Row(md, "---", std::vector<std::string>(heads.size(), "---"));
-    for (const RowSpec& spec : kRows) {
+    for (const FieldSpec& spec : kRows) {
       std::vector<std::string> cells;
       for (const json* r : runs) cells.push_back(Cell(Field(*r, spec.group, spec.name)));
       Row(md, spec.label, cells);

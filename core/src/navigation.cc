@@ -70,6 +70,28 @@ Pose2 ArcPose(const Pose2& p, double k, double d) {
           yaw};
 }
 
+// The arclength of the point of the polyline pts (cumulative arclengths ss) nearest to pos,
+// searching the segments from *seg on (those starting at most `window` m beyond *seg's start);
+// *seg becomes the nearest one's (the first of equals).
+double ProjectOntoPolyline(const std::vector<Eigen::Vector2d>& pts, const std::vector<double>& ss,
+                           const Eigen::Vector2d& pos, double window, size_t* seg) {
+  double best = kInf, s_proj = 0;
+  const size_t from = *seg;
+  for (size_t k = from; k + 1 < pts.size(); ++k) {
+    if (ss[k] > ss[from] + window && k > from) break;
+    const Eigen::Vector2d a = pts[k], b = pts[k + 1];
+    const double l2 = (b - a).squaredNorm();
+    const double u = l2 > 0 ? std::clamp((pos - a).dot(b - a) / l2, 0.0, 1.0) : 0.0;
+    const double d = (a + u * (b - a) - pos).norm();
+    if (d < best) {
+      best = d;
+      *seg = k;
+      s_proj = ss[k] + u * std::sqrt(l2);
+    }
+  }
+  return s_proj;
+}
+
 // The point at arclength s along the polyline pts (cumulative arclengths ss), clamped to it.
 Eigen::Vector2d PolylinePoint(const std::vector<Eigen::Vector2d>& pts,
                               const std::vector<double>& ss, double s) {
@@ -775,20 +797,7 @@ NavCommand Navigator::RecoveryControl(const Pose2& pose, double measured_speed, 
   const Eigen::Vector2d pos(pose.x, pose.y);
   if (phase_ == Phase::kReverse) {
     // Where the rover is along the way back (searching on from the last segment).
-    double best = kInf, s_proj = 0;
-    size_t best_seg = reverse_seg_;
-    for (size_t k = reverse_seg_; k + 1 < reverse_path_.size(); ++k) {
-      const Eigen::Vector2d a = reverse_path_[k], b = reverse_path_[k + 1];
-      const double l2 = (b - a).squaredNorm();
-      const double u = l2 > 0 ? std::clamp((pos - a).dot(b - a) / l2, 0.0, 1.0) : 0.0;
-      const double d = (a + u * (b - a) - pos).norm();
-      if (d < best) {
-        best = d;
-        best_seg = k;
-        s_proj = reverse_s_[k] + u * std::sqrt(l2);
-      }
-    }
-    reverse_seg_ = best_seg;
+    const double s_proj = ProjectOntoPolyline(reverse_path_, reverse_s_, pos, kInf, &reverse_seg_);
     rec.reversed_m = std::max(rec.reversed_m, s_proj);
     // The track the rover has backed over is undone.
     for (size_t v = 1; v < reverse_path_.size() && reverse_s_[v] <= s_proj; ++v) {
@@ -939,21 +948,7 @@ NavCommand Navigator::DriveControl(const Pose2& pose, double measured_speed, dou
   if (status_ == PlanStatus::kOk && path_.size() >= 2) {
     const Eigen::Vector2d pos(pose.x, pose.y);
     // Projection onto the path, searching forward from the last segment over 10 m.
-    double best = kInf, s_proj = 0;
-    size_t best_seg = path_seg_;
-    for (size_t k = path_seg_; k + 1 < path_.size(); ++k) {
-      if (path_s_[k] > path_s_[path_seg_] + 10.0 && k > path_seg_) break;
-      const Eigen::Vector2d a = path_[k], b = path_[k + 1];
-      const double l2 = (b - a).squaredNorm();
-      const double u = l2 > 0 ? std::clamp((pos - a).dot(b - a) / l2, 0.0, 1.0) : 0.0;
-      const double d = (a + u * (b - a) - pos).norm();
-      if (d < best) {
-        best = d;
-        best_seg = k;
-        s_proj = path_s_[k] + u * std::sqrt(l2);
-      }
-    }
-    path_seg_ = best_seg;
+    const double s_proj = ProjectOntoPolyline(path_, path_s_, pos, 10.0, &path_seg_);
     const double s_end = path_s_.back();
     auto point_at = [&](double s, double* yaw) {
       s = std::clamp(s, 0.0, s_end);

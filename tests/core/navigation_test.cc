@@ -44,13 +44,16 @@ struct Trace {
   std::vector<NavCommand> cmds;
 };
 
+// `stop` ends the drive after a step; `hook` runs before every step (to change the map).
 Trace Drive(Navigator& nav, Pose2 pose, double speed, double seconds, double dt = 0.01,
-            double replan_period = 0.5, const std::function<bool(const Pose2&)>& stop = {}) {
+            double replan_period = 0.5, const std::function<bool(const Pose2&)>& stop = {},
+            const std::function<void(const Pose2&)>& hook = {}) {
   Trace t;
   const int steps = static_cast<int>(std::lround(seconds / dt));
   const int replan_every =
       replan_period > 0 ? static_cast<int>(std::lround(replan_period / dt)) : 0;
   for (int k = 0; k < steps; ++k) {
+    if (hook) hook(pose);
     if (k == 0 || (replan_every > 0 && k % replan_every == 0)) nav.Replan(pose, speed);
     nav.MarkDriven(pose);
     const NavCommand c = nav.Control(pose, speed, dt);
@@ -806,26 +809,10 @@ bool OutlineOnBlocked(const Raster& speed, const Pose2& q) {
   return false;
 }
 
-// Drives the unicycle of Drive; `hook` runs before every step (to change the map mid-run).
+// Drives the unicycle of Drive from rest, replanning at 2 Hz, with `hook` before every step.
 Trace DriveWithHook(Navigator& nav, Pose2 pose, double seconds,
                     const std::function<void(const Pose2&)>& hook) {
-  Trace t;
-  const double dt = 0.01;
-  double speed = 0;
-  for (int k = 0; k < static_cast<int>(std::lround(seconds / dt)); ++k) {
-    hook(pose);
-    if (k % 50 == 0) nav.Replan(pose, speed);
-    nav.MarkDriven(pose);
-    const NavCommand c = nav.Control(pose, speed, dt);
-    t.poses.push_back(pose);
-    t.cmds.push_back(c);
-    speed = c.speed;
-    pose.x += speed * std::cos(pose.yaw) * dt;
-    pose.y += speed * std::sin(pose.yaw) * dt;
-    pose.yaw += (c.turn_in_place ? c.yaw_rate : speed * c.curvature) * dt;
-    if (nav.goal_reached() && speed == 0) break;
-  }
-  return t;
+  return Drive(nav, pose, 0.0, seconds, 0.01, 0.5, {}, hook);
 }
 
 // A U of rocks open toward the rover, whose bottom the map shows only once the rover is inside
