@@ -706,11 +706,13 @@ bool Navigator::KnownAndFree(const Pose2& pose) const {
   bool ok = true;
   ForEachCellOverlapping(pose.x, pose.y, pose.yaw, footprint_.half_length, footprint_.half_width,
                          cs, [&](CellIndex cell) {
-                           if (ok && (std::isnan(CellSpeed(cell)) || IsObstacle(cell))) {
-                             ok = false;
-                           }
+                           // Ground the rover has covered is known: it stood there, whatever
+                           // the map came to say of it (a small rock it rolled over, noise).
+                           if (!ok || IsDriven(cell)) return;
+                           const double v = RasterValue(speed_, cell);
+                           if (!(v > 0.0)) ok = false;  // unknown or blocked
                          });
-  return ok && FootprintSpeed(pose, 0.0) > 0.0;
+  return ok;
 }
 
 void Navigator::WatchForRecovery(const Pose2& pose, double measured_speed, const NavCommand& cmd,

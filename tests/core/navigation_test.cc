@@ -898,6 +898,32 @@ TEST(RecoveryTest, NeverBacksIntoUnseenGroundAndGivesUpAfterTheAttempts) {
   for (const NavCommand& c : t.cmds) EXPECT_LE(c.speed, 0.0) << "never forward: no path";
 }
 
+// Ground the rover has covered is known: it backs up over a cell of its track that the map
+// came to call blocked (a small rock it rolled over).
+TEST(RecoveryTest, BacksUpOverItsOwnTrackWhateverTheMapSaysOfIt) {
+  ControllerParams p;
+  p.v_max = 1.0;
+  Raster open = Uniform(-5, -8, 30, 8, 1.0);
+  Raster later = open;
+  Fill(later, 9.6, -8.0, 10.4, 8.0, 0.0);  // a wall across ahead: held
+  Fill(later, 3.2, -0.2, 3.6, 0.2, 0.0);   // a "rock" on its own track behind
+  Navigator nav(p, RoverFootprint(), {{20, 0}}, 1.0);
+  nav.SetSpeedMap(open);
+  nav.MarkDrivenDisc({0, 0}, 3.5);
+  bool changed = false;
+  const Trace t = DriveWithHook(nav, {0, 0, 0}, 40.0, [&](const Pose2& q) {
+    if (!changed && q.x > 6.0) {
+      nav.SetSpeedMap(later);
+      changed = true;
+    }
+  });
+  ASSERT_GE(nav.recoveries(), 1);
+  const RecoveryRecord& first = nav.recovery_log().front();
+  EXPECT_NEAR(first.reversed_m, p.recovery_distance, 0.1) << "over the rock cells it drove";
+  EXPECT_LT(first.start.x - first.reversed_m - RoverFootprint().half_length, 3.2)
+      << "its rear passed over the rock cells";
+}
+
 // A rover commanded forward that does not move (pushing against something the map does not
 // show) is stalled: it recovers, unless it is blind (no map to recover by).
 TEST(RecoveryTest, AStalledRoverRecoversButNotABlindOne) {

@@ -60,15 +60,16 @@
 //    recovery_wait seconds, recovers:
 //      1. it backs up along its own driven track (a stack of the poses it drove; backing up
 //         pops them), recovery_distance at most, at recovery_speed, by pure pursuit on the
-//         track behind it. Every pose of its outline within the stopping distance behind it
-//         must lie on known cells (driven, or known to the map) with no obstacle under it; it
-//         never backs into cells it has not seen. Where the track is shorter, it backs
-//         straight on under the same rule;
+//         track behind it. Every cell under its outline, at every pose within the stopping
+//         distance behind it, must be driven (ground it has covered is known, whatever the map
+//         came to say of it: a small rock it rolled over, a noisy cell) or known to the map
+//         and not blocked; it never backs into cells it has not seen. Where the track is
+//         shorter, it backs straight on under the same rule;
 //      2. it stops and replans with what it now knows;
 //      3. where the steering allows (RoverFootprint::can_turn_in_place: wheels at
 //         +-atan(wheelbase / track) turn the rover about its centre) and the new path leaves
 //         at more than 15 deg from its heading, it turns in place toward the path, as far as
-//         its outline stays on known obstacle-free cells (checked every 5 deg of the turn);
+//         its outline stays on such cells (checked every 5 deg of the turn);
 //      4. it replans again and drives on. The controller's held state (the previous command,
 //         which the rate limit starts from, and the previous curvature, which the arc rule
 //         compares with) restarts from rest and straight wheels: a reverse leaves no negative
@@ -301,8 +302,8 @@ class Navigator {
   NavCommand RecoveryControl(const Pose2& pose, double measured_speed, double dt);
   void BeginTurnOrFinish(const Pose2& pose);
   void FinishRecovery(const Pose2& pose);
-  // Every cell under the outline at `pose` is known (driven or known to the map) and none is
-  // an obstacle, and every wheel has a speed > 0: where recovery may put the rover.
+  // Every cell under the outline at `pose` is driven, or known to the map and not blocked:
+  // where recovery may put the rover.
   bool KnownAndFree(const Pose2& pose) const;
 
   enum class Phase { kDrive, kReverse, kSettle, kTurn };
