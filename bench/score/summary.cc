@@ -272,8 +272,10 @@ void VerdictsMarkdown(std::ostringstream& md, const json& stats) {
   md << "## Verdicts\n\n"
      << "Paired by seed: the differences A - B of the runs of both methods on the same seed "
         "(time only where both reached the goal). \"<method> better\" only where the 95% "
-        "bootstrap interval of the mean paired difference excludes zero (definitions: "
-        "bench/score/statistics.h); distance has no direction and gets no verdict.\n\n";
+        "bootstrap interval of the mean paired difference excludes zero and the paired test "
+        "agrees at p < 0.05 (Wilcoxon signed-rank; McNemar's exact test for reached_goal; "
+        "definitions: bench/score/statistics.h); distance has no direction and gets no "
+        "verdict.\n\n";
   bool any = false;
   for (const auto& [scenario, entries] : ByScenario(Key(stats, "paired"))) {
     for (const json* pair : entries) {
@@ -292,7 +294,10 @@ void VerdictsMarkdown(std::ostringstream& md, const json& stats) {
         }
         md << head << m.name << ": " << verdict->get<std::string>() << " (mean paired difference "
            << WithInterval(*e, "mean_diff", "mean_diff_ci")
-           << ", Wilcoxon p = " << Formatted(Key(*e, "wilcoxon_p"), "%.2g") << ", P(" << a
+           << (Key(*e, "mcnemar_p") != nullptr
+                   ? ", McNemar p = " + Formatted(Key(*e, "mcnemar_p"), "%.2g")
+                   : ", Wilcoxon p = " + Formatted(Key(*e, "wilcoxon_p"), "%.2g"))
+           << ", P(" << a
            << " better) = " << Formatted(Key(*e, "p_improvement"), "%.2f") << ", "
            << Cell(Key(*e, "n")) << " seeds)\n";
       }
