@@ -162,6 +162,20 @@ void WriteSummary(const fs::path& path, const json& summary) {
 
 namespace {
 
+// The names of the runs' features, in order of first appearance over the runs.
+std::vector<std::string> FeatureNames(const std::vector<const json*>& runs) {
+  std::vector<std::string> names;
+  std::set<std::string> named;
+  for (const json* r : runs) {
+    const auto f = r->find("features");
+    if (f == r->end() || !f->is_object()) continue;
+    for (const auto& [name, v] : f->items()) {
+      if (named.insert(name).second) names.push_back(name);
+    }
+  }
+  return names;
+}
+
 // A field of a run shown in a table: its label, and where it is in the run (group.name).
 struct FieldSpec {
   const char* label;
@@ -426,15 +440,7 @@ void TransposedRunsMarkdown(std::ostringstream& md, const std::string& scenario,
   }
   md << "\n";
 
-  std::vector<std::string> names;  // features, in order of first appearance
-  std::set<std::string> named;
-  for (const json* r : runs) {
-    const auto f = r->find("features");
-    if (f == r->end() || !f->is_object()) continue;
-    for (const auto& [name, v] : f->items()) {
-      if (named.insert(name).second) names.push_back(name);
-    }
-  }
+  const std::vector<std::string> names = FeatureNames(runs);
   if (names.empty()) return;
   md << "### " << scenario << ": features (score over the cells whose centre is inside)\n\n";
   std::vector<std::string> fheads = {"seed"};
@@ -535,16 +541,7 @@ std::string SummaryMarkdown(const json& summary) {
     }
     md << "\n";
 
-    // Features: names in order of first appearance over the runs.
-    std::vector<std::string> names;
-    std::set<std::string> named;
-    for (const json* r : runs) {
-      const auto f = r->find("features");
-      if (f == r->end() || !f->is_object()) continue;
-      for (const auto& [name, v] : f->items()) {
-        if (named.insert(name).second) names.push_back(name);
-      }
-    }
+    const std::vector<std::string> names = FeatureNames(runs);
     if (names.empty()) continue;
     std::vector<std::string> fheads = {"truth hazard fraction"};
     for (const std::string& h : heads) {
