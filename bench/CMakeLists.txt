@@ -23,6 +23,7 @@ add_library(rover_bench_lib
   cli/run_command.cc
   cli/map_command.cc
   cli/merge_command.cc
+  cli/profile_command.cc
   cli/scan_command.cc
   cli/scene_command.cc
   cli/terrain_command.cc

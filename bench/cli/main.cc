@@ -11,6 +11,7 @@
 #include "bench/cli/check_command.h"
 #include "bench/cli/map_command.h"
 #include "bench/cli/merge_command.h"
+#include "bench/cli/profile_command.h"
 #include "bench/cli/run_command.h"
 #include "bench/cli/scan_command.h"
 #include "bench/cli/scene_command.h"
@@ -158,6 +159,13 @@ int main(int argc, char** argv) {
   merge_cmd->add_option("--out", merge.out, "output directory")->required();
   merge_cmd->add_flag("--quiet", merge.quiet, "no table");
 
+  rover::bench::ProfileOptions profile;
+  CLI::App* profile_cmd = app.add_subcommand(
+      "profile", "Where the wall time of a run's or a suite's runs went, by stage, per "
+                 "(scenario, method), from the perf blocks of its summary.json");
+  profile_cmd->add_option("summary", profile.summary, "summary.json, or the directory holding it")
+      ->required();
+
   rover::bench::ScanOptions scan;
   ScenarioArgs scan_args;
   CLI::App* scan_cmd = app.add_subcommand(
@@ -221,6 +229,7 @@ int main(int argc, char** argv) {
       return rover::bench::RunScan(scan);
     }
     if (check_cmd->parsed()) return rover::bench::RunCheck(check);
+    if (profile_cmd->parsed()) return rover::bench::RunProfile(profile);
     if (scene_cmd->parsed()) {
       TakeScenarioArgs(scene_args, &scene);
       scene.command_line = command_line;
