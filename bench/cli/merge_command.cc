@@ -29,8 +29,6 @@ struct FoundRun {
   json run;
 };
 
-bool IsStaging(const fs::path& p) { return p.filename().string().rfind(".staging-", 0) == 0; }
-
 // The run.json files of an input: those its summary.json lists, else every one under it.
 std::vector<fs::path> RunFilesOf(const fs::path& input, bool quiet) {
   if (!fs::is_directory(input)) {
@@ -52,7 +50,7 @@ std::vector<fs::path> RunFilesOf(const fs::path& input, bool quiet) {
     return files;
   }
   for (auto it = fs::recursive_directory_iterator(input); it != fs::end(it); ++it) {
-    if (it->is_directory() && IsStaging(it->path())) {
+    if (it->is_directory() && StagedOutput::IsStagingFolder(it->path())) {
       it.disable_recursion_pending();
     } else if (it->is_regular_file() && it->path().filename() == "run.json") {
       files.push_back(it->path());
@@ -67,21 +65,6 @@ std::vector<fs::path> RunFilesOf(const fs::path& input, bool quiet) {
               << "taking the " << files.size() << " run.json files under it\n";
   }
   return files;
-}
-
-json ReadRun(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file.string() + ": cannot open the file (missing or unreadable)");
-  std::stringstream text;
-  text << in.rdbuf();
-  json run;
-  try {
-    run = json::parse(text.str());
-  } catch (const json::parse_error& e) {
-    throw InputError(file.string() + ": not valid JSON: " + e.what());
-  }
-  ValidateSummary({{"runs", json::array({run})}}, file.string());
-  return run;
 }
 
 std::string RunKey(const json& run) {
@@ -159,7 +142,7 @@ int RunMerge(const MergeOptions& options) {
     const fs::path& input = o.inputs[i];
     for (const fs::path& file : RunFilesOf(input, o.quiet)) {
       FoundRun r{i, file.parent_path().lexically_relative(input).lexically_normal(), file,
-                 ReadRun(file)};
+                 ReadRunFile(file)};
       const fs::path world = r.run_dir.parent_path();
       if (std::distance(r.run_dir.begin(), r.run_dir.end()) != 2 || world.empty() ||
           *r.run_dir.begin() == "..") {
@@ -194,7 +177,7 @@ int RunMerge(const MergeOptions& options) {
   for (const fs::path& world : worlds) {
     const fs::path from = o.inputs[input_of_world.at(world)] / world;
     for (auto it = fs::recursive_directory_iterator(from); it != fs::end(it); ++it) {
-      if (it->is_directory() && IsStaging(it->path())) {
+      if (it->is_directory() && StagedOutput::IsStagingFolder(it->path())) {
         it.disable_recursion_pending();
         continue;
       }

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/common/format.h"
 #include "bench/common/input_error.h"
 #include "bench/score/summary.h"
 
@@ -23,12 +24,6 @@ double Number(const json& perf, const std::string& name, size_t k) {
     throw InputError("runs[" + std::to_string(k) + "].perf." + name + ": expected a number");
   }
   return it->get<double>();
-}
-
-std::string Fixed(double v, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
 }
 
 struct Totals {

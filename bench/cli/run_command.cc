@@ -421,12 +421,9 @@ bool WorldComplete(const fs::path& out, const WorldPlan& plan) {
     const std::string method = MethodName(plan.methods[m]);
     nlohmann::json run;
     try {
-      std::ifstream in(dir / method / "run.json", std::ios::binary);
-      if (!in) return false;
-      run = nlohmann::json::parse(in);
-      ValidateSummary({{"runs", nlohmann::json::array({run})}}, "run.json");
-    } catch (const std::exception&) {
-      return false;
+      run = ReadRunFile(dir / method / "run.json");
+    } catch (const InputError&) {
+      return false;  // missing, cut short or not a run: to be run again
     }
     if (run["scenario"] != plan.scenario.name || run["method"] != method ||
         run["seed"] != plan.scenario.seed || run["version"] != ROVER_BENCH_VERSION ||
@@ -634,7 +631,7 @@ int RunSuite(const SuiteOptions& o) {
   std::error_code ec;
   if (o.resume && fs::is_directory(o.out, ec)) {
     for (const fs::directory_entry& e : fs::directory_iterator(o.out)) {
-      if (e.path().filename().string().rfind(".staging-", 0) == 0) fs::remove_all(e.path());
+      if (StagedOutput::IsStagingFolder(e.path())) fs::remove_all(e.path());
     }
   }
   // Each world is committed as soon as its runs are done, from its own staging folder, so a

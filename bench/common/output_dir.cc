@@ -8,6 +8,13 @@
 
 namespace rover::bench {
 namespace fs = std::filesystem;
+namespace {
+const std::string kStagingPrefix = ".staging-";
+}  // namespace
+
+bool StagedOutput::IsStagingFolder(const fs::path& p) {
+  return p.filename().string().rfind(kStagingPrefix, 0) == 0;
+}
 
 StagedOutput::StagedOutput(fs::path dir, const std::string& tag) : dir_(std::move(dir)) {
   std::error_code ec;
@@ -16,7 +23,7 @@ StagedOutput::StagedOutput(fs::path dir, const std::string& tag) : dir_(std::mov
     throw InputError("--out " + dir_.string() + ": cannot create the output directory (" +
                      (ec ? ec.message() : std::string("exists and is not a directory")) + ")");
   }
-  staging_ = dir_ / (".staging-" + std::to_string(::getpid()) + (tag.empty() ? "" : "-" + tag));
+  staging_ = dir_ / (kStagingPrefix + std::to_string(::getpid()) + (tag.empty() ? "" : "-" + tag));
   fs::remove_all(staging_, ec);
   if (!fs::create_directory(staging_, ec) || ec) {
     throw InputError("--out " + dir_.string() + ": the directory is not writable (" +

@@ -32,6 +32,8 @@ class StagedOutput {
   void Commit();
 
   const std::filesystem::path& dir() const { return dir_; }
+  // Whether `p` names a staging folder (of any StagedOutput, live or left by a killed process).
+  static bool IsStagingFolder(const std::filesystem::path& p);
   const std::vector<std::filesystem::path>& files() const { return files_; }
 
  private:

@@ -13,6 +13,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "bench/common/format.h"
 #include "bench/common/input_error.h"
 #include "bench/common/scenario_setup.h"
 #include "bench/run/lidar_stage.h"
@@ -54,13 +55,6 @@ class StageTimer {
   double* acc_;
   Clock::time_point t0_;
 };
-
-// `v` with `digits` decimals, for messages.
-std::string Fixed(double v, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
 
 std::string GeomName(const mjModel* m, int geom) {
   const char* name = mj_id2name(m, mjOBJ_GEOM, geom);

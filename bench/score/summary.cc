@@ -122,12 +122,17 @@ json SummaryEntry(const json& run, const std::string& dir) {
   return entry;
 }
 
+json ReadRunFile(const fs::path& file) {
+  json run = ParseFile(file);
+  ValidateRun(run, file.string(), "run");
+  return run;
+}
+
 json SummaryFromRunFiles(const std::vector<fs::path>& run_files, const fs::path& relative_to) {
   json summary = {{"version", std::string(ROVER_BENCH_VERSION)}, {"runs", json::array()}};
   std::map<std::string, fs::path> first_file;  // run key -> the run.json that has it
   for (const fs::path& file : run_files) {
-    const json run = ParseFile(file);
-    ValidateRun(run, file.string(), "run");
+    const json run = ReadRunFile(file);
     const auto [it, fresh] = first_file.emplace(RunKey(run), file);
     if (!fresh) {
       throw InputError(file.string() + ": a second run " + it->first + " (the first is " +

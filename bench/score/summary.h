@@ -30,6 +30,10 @@ namespace rover::bench {
 // Other keys are free.
 void ValidateSummary(const nlohmann::json& summary, const std::string& where);
 
+// Reads one run.json and checks it as a run of a summary (the rules of ValidateSummary).
+// Throws InputError naming the file: missing, not JSON, or not a valid run.
+nlohmann::json ReadRunFile(const std::filesystem::path& file);
+
 // A run.json (already parsed) as a summary entry: scenario_expanded dropped, `dir` added.
 nlohmann::json SummaryEntry(const nlohmann::json& run, const std::string& dir);
 
