@@ -911,7 +911,6 @@ void Navigator::FinishRecovery(const Pose2& pose) {
   RecoveryRecord& rec = recovery_log_.back();
   Replan(pose, 0.0);
   rec.end_step = stats_.control_steps;
-  rec.end = pose;
   rec.plan_after = status_;
   phase_ = Phase::kDrive;
   // Driving restarts from rest with straight wheels: the rate limit from 0 and the arc rule

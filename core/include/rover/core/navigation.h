@@ -209,7 +209,7 @@ struct RecoveryRecord {
   int attempt = 0;  // 1, 2, ... in a row without progress
   RecoveryReason reason = RecoveryReason::kHeld;
   int64_t start_step = 0, end_step = -1;  // Control calls (1-based); end -1: still running
-  Pose2 start, end;
+  Pose2 start;  // where it started
   double reversed_m = 0;   // backed up, along the way driven
   double turned_rad = 0;   // turned in place, signed
   PlanStatus plan_after = PlanStatus::kNoPath;
