@@ -28,6 +28,41 @@ double Gaussian(uint64_t seed, int64_t firing, int ring) {
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
 }
 
+// Eigen's Quaterniond::slerp(t, q1) from q0, with what does not depend on t (the dot product,
+// the angle and its sine) computed once for all the rays of a step: the same expressions in the
+// same order, so the same quaternions bit for bit (tests/sim/lidar_test.cc compares them).
+class Slerp {
+ public:
+  Slerp(const Eigen::Quaterniond& q0, const Eigen::Quaterniond& q1) : q0_(q0), q1_(q1) {
+    const double one = 1.0 - Eigen::NumTraits<double>::epsilon();
+    const double d = q0.dot(q1);
+    const double abs_d = std::abs(d);
+    linear_ = abs_d >= one;
+    negate_ = d < 0.0;
+    if (!linear_) {
+      theta_ = std::acos(abs_d);
+      sin_theta_ = std::sin(theta_);
+    }
+  }
+  Eigen::Quaterniond At(double t) const {
+    double scale0, scale1;
+    if (linear_) {
+      scale0 = 1.0 - t;
+      scale1 = t;
+    } else {
+      scale0 = std::sin((1.0 - t) * theta_) / sin_theta_;
+      scale1 = std::sin(t * theta_) / sin_theta_;
+    }
+    if (negate_) scale1 = -scale1;
+    return Eigen::Quaterniond(scale0 * q0_.coeffs() + scale1 * q1_.coeffs());
+  }
+
+ private:
+  Eigen::Quaterniond q0_, q1_;
+  bool linear_ = true, negate_ = false;
+  double theta_ = 0.0, sin_theta_ = 0.0;
+};
+
 }  // namespace
 
 // INTERFACE.md gives -30.67 to +10.67 degrees "in equal steps of 4/3 degree", which do not
@@ -51,7 +86,8 @@ Lidar::Lidar(const LidarParams& params) : params_(params) {
   firing_period_ = 1.0 / (params_.rate_hz * params_.firings_per_revolution);
   pool_ = std::make_unique<CastPool>(params_.threads);
   for (int ring = 0; ring < kHdl32eLasers; ++ring) {
-    elevation_[static_cast<size_t>(ring)] = Hdl32eElevation(ring);
+    cos_elevation_[static_cast<size_t>(ring)] = std::cos(Hdl32eElevation(ring));
+    sin_elevation_[static_cast<size_t>(ring)] = std::sin(Hdl32eElevation(ring));
   }
 }
 
@@ -63,6 +99,7 @@ void Lidar::Fire(const SceneCaster& caster, double t0, double t1,
   const auto last = static_cast<int64_t>(std::ceil(t1 / firing_period_));  // exclusive
   if (last <= first) return;
   const Eigen::Quaterniond q0(pose0.rotation()), q1(pose1.rotation());
+  const Slerp slerp(q0, q1);
   const size_t n = static_cast<size_t>(last - first) * kHdl32eLasers;
   points_.resize(n);
   hit_.resize(n);
@@ -75,12 +112,12 @@ void Lidar::Fire(const SceneCaster& caster, double t0, double t1,
       const double t = static_cast<double>(firing) * firing_period_ + ring * laser_period();
       const double s = (t - t0) / (t1 - t0);
       const Eigen::Vector3d origin = (1.0 - s) * pose0.translation() + s * pose1.translation();
-      const Eigen::Quaterniond q = q0.slerp(s, q1);
+      const Eigen::Quaterniond q = slerp.At(s);
       const double az = 2.0 * kPi * params_.rate_hz * t;
-      const double el = elevation_[static_cast<size_t>(ring)];
+      const double cos_el = cos_elevation_[static_cast<size_t>(ring)];
       const Eigen::Vector3d dir =
-          q * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
-                              std::sin(el));
+          q * Eigen::Vector3d(cos_el * std::cos(az), cos_el * std::sin(az),
+                              sin_elevation_[static_cast<size_t>(ring)]);
       double r = caster.Cast(origin.data(), dir.data(), params_.max_range, nullptr);
       hit_[k] = r >= 0;
       if (r < 0) continue;

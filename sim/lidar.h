@@ -63,7 +63,7 @@ class Lidar {
  private:
   LidarParams params_;
   double firing_period_ = 0;
-  std::array<double, kHdl32eLasers> elevation_{};  // rad, Hdl32eElevation(ring)
+  std::array<double, kHdl32eLasers> cos_elevation_{}, sin_elevation_{};  // of Hdl32eElevation(ring)
   std::vector<LidarPoint> points_;  // scratch of one Fire: every ray's point
   std::vector<char> hit_;           // and whether it has one
   std::unique_ptr<CastPool> pool_;  // params_.threads persistent casting threads

@@ -58,6 +58,29 @@ void ToFrame(const double pos[3], const double mat[9], const double pnt[3], cons
   lvec[2] = mat[2] * vec[0] + mat[5] * vec[1] + mat[8] * vec[2];
 }
 
+// MuJoCo 2.2.2's mju_dot3, mju_cross and mju_normalize3, operation for operation (read from its
+// x86-64 build), inline: the basis of every ray that reaches a cell is made with them.
+inline double Dot3(const double a[3], const double b[3]) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+inline void Cross(double res[3], const double a[3], const double b[3]) {
+  res[0] = a[1] * b[2] - a[2] * b[1];
+  res[1] = a[2] * b[0] - a[0] * b[2];
+  res[2] = a[0] * b[1] - a[1] * b[0];
+}
+inline void Normalize3(double v[3]) {
+  const double norm = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  if (norm < mjMINVAL) {
+    v[0] = 1;
+    v[1] = v[2] = 0;
+    return;
+  }
+  const double inv = 1.0 / norm;
+  v[0] *= inv;
+  v[1] *= inv;
+  v[2] *= inv;
+}
+
 // Ray against a sphere of squared radius r2 centred at pos: the nearest t >= 0 on it, or -1,
 // with MuJoCo's arithmetic (its boxes are tested against their bounding spheres first).
 double RaySphere(const double pos[3], double r2, const double pnt[3], const double vec[3]) {
@@ -277,6 +300,7 @@ DataPtr PosesAtQpos0(const mjModel* m) {
 
 struct HeightfieldCaster::Ray {
   double p[3], v[3];          // MuJoCo's lpnt, lvec: the ray in the geom frame
+  bool has_basis;             // b0, b1 computed (only rays that reach a cell need them)
   double b0[3], b1[3];        // MuJoCo's basis of the plane normal to the ray
   GridRay g[kMaxLevels + 1];  // the xy-projection in cells, then in each level's blocks
 };
@@ -385,6 +409,7 @@ double HeightfieldCaster::Cast(const mjtNum origin[3], const mjtNum unit_dir[3],
   if (!(max_range_m >= 0)) return -1;
   const double range = std::min(max_range_m, 1e15);
   Ray ray;
+  ray.has_basis = false;
   ToFrame(xpos_, xmat_, origin, unit_dir, ray.p, ray.v);
   // The base box is solid below z = 0. From an origin above z = 0 a ray meets it only going
   // down, after every surface or wall hit it could have (those are at z >= 0), so there it is
@@ -395,23 +420,6 @@ double HeightfieldCaster::Cast(const mjtNum origin[3], const mjtNum unit_dir[3],
   double all[6];
   const double top = RayBoxFaces(top_pos_, xmat_, top_size_, origin, unit_dir, all);
   if (top >= 0) {
-    // MuJoCo's basis normal to the ray, with its own functions: the triangle tests below then
-    // put edges and vertices on the same side as mj_rayHfield does.
-    double* b0 = ray.b0;
-    double* b1 = ray.b1;
-    const double* v = ray.v;
-    b0[0] = b0[1] = b0[2] = 1;
-    if (std::abs(v[0]) >= std::abs(v[1]) && std::abs(v[0]) >= std::abs(v[2])) {
-      b0[0] = 0;
-    } else if (std::abs(v[1]) >= std::abs(v[2])) {
-      b0[1] = 0;
-    } else {
-      b0[2] = 0;
-    }
-    mju_addScl3(b1, b0, v, -mju_dot3(v, b0) / mju_dot3(v, v));
-    mju_normalize3(b1);
-    mju_cross(b0, b1, v);
-    mju_normalize3(b0);
     ray.g[0] = MakeGridRay((ray.p[0] + size_[0]) / dx_, (ray.p[1] + size_[1]) / dy_, ray.v[0] / dx_,
                            ray.v[1] / dy_, ray.p[2], ray.v[2], kCellEps);
     for (size_t k = 0; k < levels_.size(); ++k) {
@@ -442,7 +450,7 @@ double HeightfieldCaster::Cast(const mjtNum origin[3], const mjtNum unit_dir[3],
   return x >= 0 && x <= range ? x : -1;
 }
 
-void HeightfieldCaster::Walk(int level, const Ray& ray, double t0, double t1, int parent_u,
+void HeightfieldCaster::Walk(int level, Ray& ray, double t0, double t1, int parent_u,
                              int parent_v, double* x, double* bound) const {
   // This level's blocks (cells at level -1) inside the parent block, or all at the top.
   const Level* lv = level < 0 ? nullptr : &levels_[static_cast<size_t>(level)];
@@ -506,7 +514,7 @@ inline void Project(const double v[3], const double lpnt[3], const double b0[3],
 
 }  // namespace
 
-void HeightfieldCaster::TestCell(const Ray& ray, int r, int c, double zlo, double zhi, double* x,
+void HeightfieldCaster::TestCell(Ray& ray, int r, int c, double zlo, double zhi, double* x,
                                  double* bound) const {
   const float* lo = &data_[static_cast<size_t>(r) * ncol_ + c];
   const float* hi = lo + ncol_;
@@ -514,6 +522,27 @@ void HeightfieldCaster::TestCell(const Ray& ray, int r, int c, double zlo, doubl
   const double h10 = hi[0] * size_[2], h11 = hi[1] * size_[2];
   if (zlo > std::max(std::max(h00, h01), std::max(h10, h11)) + kZEps) return;
   if (zhi < std::min(std::min(h00, h01), std::min(h10, h11)) - kZEps) return;
+  if (!ray.has_basis) {
+    // MuJoCo's basis normal to the ray, with its arithmetic: the triangle tests below then put
+    // edges and vertices on the same side as mj_rayHfield does.
+    double* b0 = ray.b0;
+    double* b1 = ray.b1;
+    const double* v = ray.v;
+    b0[0] = b0[1] = b0[2] = 1;
+    if (std::abs(v[0]) >= std::abs(v[1]) && std::abs(v[0]) >= std::abs(v[2])) {
+      b0[0] = 0;
+    } else if (std::abs(v[1]) >= std::abs(v[2])) {
+      b0[1] = 0;
+    } else {
+      b0[2] = 0;
+    }
+    const double scl = -Dot3(v, b0) / Dot3(v, v);
+    for (int k = 0; k < 3; ++k) b1[k] = b0[k] + v[k] * scl;  // mju_addScl3
+    Normalize3(b1);
+    Cross(b0, b1, v);
+    Normalize3(b0);
+    ray.has_basis = true;
+  }
   // The vertices as mj_rayHfield computes them.
   const double xc = dx_ * c - size_[0], xc1 = dx_ * (c + 1) - size_[0];
   const double yr = dy_ * r - size_[1], yr1 = dy_ * (r + 1) - size_[1];

@@ -86,10 +86,10 @@ class HeightfieldCaster {
   // Walks the blocks of pyramid level `level` (-1: the cells) inside block (parent_u,
   // parent_v) of the level above (-1: all of them) along the ray for t in [t0, t1], lowering
   // *x (MuJoCo's nearest hit, -1 = none) and *bound (no hit beyond it matters).
-  void Walk(int level, const Ray& ray, double t0, double t1, int parent_u, int parent_v, double* x,
+  void Walk(int level, Ray& ray, double t0, double t1, int parent_u, int parent_v, double* x,
             double* bound) const;
   // Cell (r, c)'s two triangles, for a stretch of ray between heights zlo and zhi.
-  void TestCell(const Ray& ray, int r, int c, double zlo, double zhi, double* x,
+  void TestCell(Ray& ray, int r, int c, double zlo, double zhi, double* x,
                 double* bound) const;
   // The nearest side-wall hit among the top box's side-face crossings `all`, or -1.
   double WallHit(const Ray& ray, const double all[6]) const;

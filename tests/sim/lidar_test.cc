@@ -108,5 +108,75 @@ TEST(LidarTest, NoiseIsDeterministicAndHasItsSigma) {
   EXPECT_NEAR(std::sqrt(sum2 / a.size()), 0.02, 0.001);
 }
 
+// Each laser's ray from its own time's pose, as the sensor model defines it: the position
+// interpolated linearly, the rotation by Eigen's slerp, the azimuth 2 pi rate t. Fire computes the
+// parts shared by a step's rays once; its points must be these rays' bit for bit, and at mj_ray's
+// distance.
+TEST(LidarTest, MovingSensorRaysAreEachLasersOwnPoseBitForBit) {
+  const ModelPtr m = LoadModelFromString(R"(
+    <mujoco>
+      <worldbody>
+        <geom type="plane" size="200 200 0.1"/>
+        <geom type="box" pos="6 2 0.5" size="1 1 0.5" euler="0 0 0.4"/>
+        <geom type="sphere" pos="-4 -3 0.3" size="0.8"/>
+      </worldbody>
+    </mujoco>)");
+  const DataPtr d = MakeData(m.get());
+  mj_forward(m.get(), d.get());
+  const SceneCaster caster(m.get(), d.get());
+  LidarParams p;
+  p.range_noise = 0;
+  p.max_range = 60;
+  Lidar lidar(p);
+  // 20 ms (0.2 rad of yaw, 0.05 rad of roll, 6 cm) per call: far more motion than a 2 ms physics
+  // step, so the interpolation matters.
+  Eigen::Isometry3d pose0 = At(0.0, 0.0, 2.0);
+  for (int call = 0; call < 5; ++call) {
+    const double t0 = 0.02 * call, t1 = t0 + 0.02;
+    Eigen::Isometry3d pose1 = At(0.05 * (call + 1), 0.03 * (call + 1), 2.0 + 0.01 * (call + 1));
+    pose1.linear() = (Eigen::AngleAxisd(0.2 * (call + 1), Eigen::Vector3d::UnitZ()) *
+                      Eigen::AngleAxisd(0.05 * (call + 1), Eigen::Vector3d::UnitX()))
+                         .toRotationMatrix();
+    std::vector<LidarPoint> points;
+    lidar.Fire(caster, t0, t1, pose0, pose1, &points);
+    const Eigen::Quaterniond q0(pose0.rotation()), q1(pose1.rotation());
+    const double period = lidar.firing_period();
+    size_t k = 0;
+    int hits = 0;
+    for (auto f = static_cast<int64_t>(std::ceil(t0 / period)); f < std::ceil(t1 / period); ++f) {
+      for (int ring = 0; ring < kHdl32eLasers; ++ring) {
+        const double t = static_cast<double>(f) * period + ring * lidar.laser_period();
+        const double s = (t - t0) / (t1 - t0);
+        const Eigen::Vector3d origin = (1.0 - s) * pose0.translation() + s * pose1.translation();
+        const double az = 2.0 * M_PI * 10 * t, el = Hdl32eElevation(ring);
+        const Eigen::Vector3d dir =
+            q0.slerp(s, q1) *
+            Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+        const double r = caster.Cast(origin.data(), dir.data(), p.max_range, nullptr);
+        int geom = -1;
+        const double oracle = mj_ray(m.get(), d.get(), origin.data(), dir.data(), nullptr, 1, -1,
+                                     &geom);
+        if (r < 0) {
+          EXPECT_TRUE(oracle < 0 || oracle > p.max_range) << f << " " << ring;
+          continue;
+        }
+        EXPECT_NEAR(r, oracle, 1e-9) << f << " " << ring;
+        ASSERT_LT(k, points.size());
+        const LidarPoint& q = points[k++];
+        ASSERT_EQ(q.ring, ring);
+        ASSERT_EQ(q.t, t);
+        ASSERT_EQ(q.range, static_cast<float>(r));
+        ASSERT_EQ(q.x, origin[0] + r * dir[0]);
+        ASSERT_EQ(q.y, origin[1] + r * dir[1]);
+        ASSERT_EQ(q.z, origin[2] + r * dir[2]);
+        ++hits;
+      }
+    }
+    EXPECT_EQ(k, points.size());
+    EXPECT_GT(hits, 5000);
+    pose0 = pose1;
+  }
+}
+
 }  // namespace
 }  // namespace rover::sim
