@@ -103,7 +103,12 @@ double RayBoxFaces(const double pos[3], const double mat[9], const double size[3
                    const double pnt[3], const double vec[3], double all[6]) {
   std::fill(all, all + 6, -1.0);
   const double r2 = size[0] * size[0] + size[1] * size[1] + size[2] * size[2];
-  if (RaySphere(pos, r2, pnt, vec) < 0) return -1;
+  // From well inside the sphere (as a LiDAR inside the top box is) the sphere test passes for
+  // sure: c < 0 makes det >= a |c|, far above mjMINVAL and the rounding of b^2, so x1 > 0. Only
+  // other rays pay for its square root and divisions.
+  const double dif[3] = {pnt[0] - pos[0], pnt[1] - pos[1], pnt[2] - pos[2]};
+  const bool inside = Dot3(vec, vec) >= 0.25 && Dot3(dif, dif) - r2 < -1e-6 * r2;
+  if (!inside && RaySphere(pos, r2, pnt, vec) < 0) return -1;
   constexpr int kFace[3][2] = {{1, 2}, {0, 2}, {0, 1}};
   double lpnt[3], lvec[3];
   ToFrame(pos, mat, pnt, vec, lpnt, lvec);
@@ -345,6 +350,8 @@ HeightfieldCaster::HeightfieldCaster(const mjModel* m, const mjData* d, int geom
   }
   dx_ = (2.0 * size_[0]) / (ncol_ - 1);
   dy_ = (2.0 * size_[1]) / (nrow_ - 1);
+  inv_dx_ = 1.0 / dx_;
+  inv_dy_ = 1.0 / dy_;
 
   // The pyramid: blocks of 8 x 8 cells, then 8 x 8 of those, ... while a level has more than
   // 4 blocks a side.
@@ -420,8 +427,10 @@ double HeightfieldCaster::Cast(const mjtNum origin[3], const mjtNum unit_dir[3],
   double all[6];
   const double top = RayBoxFaces(top_pos_, xmat_, top_size_, origin, unit_dir, all);
   if (top >= 0) {
-    ray.g[0] = MakeGridRay((ray.p[0] + size_[0]) / dx_, (ray.p[1] + size_[1]) / dy_, ray.v[0] / dx_,
-                           ray.v[1] / dy_, ray.p[2], ray.v[2], kCellEps);
+    // Grid coordinates for the walk only (the triangle tests use MuJoCo's own): a reciprocal's
+    // rounding is ~1e-13 cells, far inside the walk's kCellEps.
+    ray.g[0] = MakeGridRay((ray.p[0] + size_[0]) * inv_dx_, (ray.p[1] + size_[1]) * inv_dy_,
+                           ray.v[0] * inv_dx_, ray.v[1] * inv_dy_, ray.p[2], ray.v[2], kCellEps);
     for (size_t k = 0; k < levels_.size(); ++k) {
       ray.g[k + 1] = Coarser(ray.g[0], levels_[k].span);
     }
@@ -514,6 +523,28 @@ inline void Project(const double v[3], const double lpnt[3], const double b0[3],
 
 }  // namespace
 
+// MuJoCo's basis normal to the ray, with its arithmetic: the triangle tests then put edges and
+// vertices on the same side as mj_rayHfield does.
+void HeightfieldCaster::MakeBasis(Ray& ray) {
+  double* b0 = ray.b0;
+  double* b1 = ray.b1;
+  const double* v = ray.v;
+  b0[0] = b0[1] = b0[2] = 1;
+  if (std::abs(v[0]) >= std::abs(v[1]) && std::abs(v[0]) >= std::abs(v[2])) {
+    b0[0] = 0;
+  } else if (std::abs(v[1]) >= std::abs(v[2])) {
+    b0[1] = 0;
+  } else {
+    b0[2] = 0;
+  }
+  const double scl = -Dot3(v, b0) / Dot3(v, v);
+  for (int k = 0; k < 3; ++k) b1[k] = b0[k] + v[k] * scl;  // mju_addScl3
+  Normalize3(b1);
+  Cross(b0, b1, v);
+  Normalize3(b0);
+  ray.has_basis = true;
+}
+
 void HeightfieldCaster::TestCell(Ray& ray, int r, int c, double zlo, double zhi, double* x,
                                  double* bound) const {
   const float* lo = &data_[static_cast<size_t>(r) * ncol_ + c];
@@ -522,27 +553,7 @@ void HeightfieldCaster::TestCell(Ray& ray, int r, int c, double zlo, double zhi,
   const double h10 = hi[0] * size_[2], h11 = hi[1] * size_[2];
   if (zlo > std::max(std::max(h00, h01), std::max(h10, h11)) + kZEps) return;
   if (zhi < std::min(std::min(h00, h01), std::min(h10, h11)) - kZEps) return;
-  if (!ray.has_basis) {
-    // MuJoCo's basis normal to the ray, with its arithmetic: the triangle tests below then put
-    // edges and vertices on the same side as mj_rayHfield does.
-    double* b0 = ray.b0;
-    double* b1 = ray.b1;
-    const double* v = ray.v;
-    b0[0] = b0[1] = b0[2] = 1;
-    if (std::abs(v[0]) >= std::abs(v[1]) && std::abs(v[0]) >= std::abs(v[2])) {
-      b0[0] = 0;
-    } else if (std::abs(v[1]) >= std::abs(v[2])) {
-      b0[1] = 0;
-    } else {
-      b0[2] = 0;
-    }
-    const double scl = -Dot3(v, b0) / Dot3(v, v);
-    for (int k = 0; k < 3; ++k) b1[k] = b0[k] + v[k] * scl;  // mju_addScl3
-    Normalize3(b1);
-    Cross(b0, b1, v);
-    Normalize3(b0);
-    ray.has_basis = true;
-  }
+  if (!ray.has_basis) MakeBasis(ray);
   // The vertices as mj_rayHfield computes them.
   const double xc = dx_ * c - size_[0], xc1 = dx_ * (c + 1) - size_[0];
   const double yr = dy_ * r - size_[1], yr1 = dy_ * (r + 1) - size_[1];
@@ -796,8 +807,10 @@ double SceneCaster::Cast(const mjtNum origin[3], const mjtNum unit_dir[3], doubl
     }
     if (nx_ > 0) {
       double bound = RangeBound(best >= 0 ? std::min(best, range) : range);
-      const double u0 = (origin[0] - x0_) / cell_, v0 = (origin[1] - y0_) / cell_;
-      const double du = unit_dir[0] / cell_, dv = unit_dir[1] / cell_;
+      // Grid coordinates for the walk only (rounding far inside kCellEps).
+      const double inv_cell = 1.0 / cell_;
+      const double u0 = (origin[0] - x0_) * inv_cell, v0 = (origin[1] - y0_) * inv_cell;
+      const double du = unit_dir[0] * inv_cell, dv = unit_dir[1] * inv_cell;
       const GridRay ray = MakeGridRay(u0, v0, du, dv, origin[2], unit_dir[2], kCellEps);
       // Only the stretch over the grid and within the geoms' heights.
       double ta = 0, tb = bound, s0, s1;

@@ -88,6 +88,7 @@ class HeightfieldCaster {
   // *x (MuJoCo's nearest hit, -1 = none) and *bound (no hit beyond it matters).
   void Walk(int level, Ray& ray, double t0, double t1, int parent_u, int parent_v, double* x,
             double* bound) const;
+  static void MakeBasis(Ray& ray);
   // Cell (r, c)'s two triangles, for a stretch of ray between heights zlo and zhi.
   void TestCell(Ray& ray, int r, int c, double zlo, double zhi, double* x,
                 double* bound) const;
@@ -98,6 +99,7 @@ class HeightfieldCaster {
   int nrow_ = 0, ncol_ = 0;
   double size_[4] = {0, 0, 0, 0};
   double dx_ = 0, dy_ = 0;
+  double inv_dx_ = 0, inv_dy_ = 0;  // 1 / dx_, 1 / dy_
   double xpos_[3] = {0, 0, 0};
   double xmat_[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   double base_pos_[3] = {0, 0, 0}, base_size_[3] = {0, 0, 0};
