@@ -245,6 +245,55 @@ void BM_NavigationReplan(benchmark::State& state) {
 }
 BENCHMARK(BM_NavigationReplan)->Arg(0)->Arg(200)->Arg(800)->Unit(benchmark::kMillisecond);
 
+// A field as the loop sees it after a few seconds of driving: `size` m square at 0.2 m, the
+// rover 5 m inside its west edge, the goal 5 m inside its east edge; the ground within 25 m of
+// the rover known (roughness 0.02-0.3, 10% noisy cells at 0.6, a few rocks of 0.4-1.0 m), the
+// rest unknown (NaN: the planner's unknown_speed, 0.2 m/s), as in the marscape runs.
+Raster NavigationField(double size, const ControllerParams& p) {
+  const auto half = static_cast<int64_t>(std::lround(size / 2 / 0.2));
+  const CellBox box{-half, -half, half, half};
+  Raster r = Raster::Unknown(box, 0.2);
+  const Eigen::Vector2d rover(-size / 2 + 5, 0);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int64_t j = box.j_min; j < box.j_max; ++j) {
+    for (int64_t i = box.i_min; i < box.i_max; ++i) {
+      const Eigen::Vector2d c(CellCenter(i, 0.2), CellCenter(j, 0.2));
+      if ((c - rover).norm() > 25) continue;
+      r.at({i, j}) = static_cast<float>(u(rng) < 0.1 ? 0.6 : 0.02 + 0.28 * u(rng));
+    }
+  }
+  for (int k = 0; k < 12; ++k) {
+    const Eigen::Vector2d rock = rover + Eigen::Vector2d(5 + 18 * u(rng), 30 * u(rng) - 15);
+    const double radius = 0.2 + 0.3 * u(rng);
+    for (int64_t j = box.j_min; j < box.j_max; ++j) {
+      for (int64_t i = box.i_min; i < box.i_max; ++i) {
+        if ((Eigen::Vector2d(CellCenter(i, 0.2), CellCenter(j, 0.2)) - rock).norm() <= radius) {
+          r.at({i, j}) = 1.0f;
+        }
+      }
+    }
+  }
+  return SpeedMapFromRoughness(r, p);
+}
+
+// One Replan on NavigationField(Arg m) at 2 m/s: the loop's planner cost per call (2 Hz).
+void BM_NavigationReplanField(benchmark::State& state) {
+  ControllerParams p;
+  const double size = static_cast<double>(state.range(0));
+  const Raster speed = NavigationField(size, p);
+  Navigator nav(p, RoverFootprint(), {{size / 2 - 5, 0}}, 1.5);
+  nav.SetSpeedMap(speed);
+  nav.MarkDrivenDisc({-size / 2 + 5, 0}, 3.5);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(nav.Replan({-size / 2 + 5, 0, 0}, 2.0));
+  }
+  state.counters["nodes_per_plan"] =
+      benchmark::Counter(static_cast<double>(nav.stats().nodes_expanded) / nav.stats().plans);
+  state.counters["path_vertices"] = static_cast<double>(nav.path().size());
+}
+BENCHMARK(BM_NavigationReplanField)->Arg(80)->Arg(240)->Unit(benchmark::kMillisecond);
+
 // One control step at 3 m/s on the same map (the loop runs it at 20 Hz or more).
 void BM_NavigationControl(benchmark::State& state) {
   ControllerParams p;

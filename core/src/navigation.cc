@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <queue>
@@ -108,6 +109,109 @@ Eigen::Vector2d PolylinePoint(const std::vector<Eigen::Vector2d>& pts,
 double RasterValue(const Raster& r, CellIndex c) {
   if (r.values.size() == 0 || !r.box.Contains(c)) return kNaN;
   return r.at(c);
+}
+
+// The grid a search ran on, as the path's construction reads it: cells of side cs, the box's
+// cells indexed (j - j_min) nx + (i - i_min), per-cell cost (s/m) and passability.
+template <typename Passable>
+struct SearchGrid {
+  CellBox box;
+  int64_t nx = 0, ny = 0;
+  double cs = 0;
+  const float* cost = nullptr;
+  Passable passable;
+  Eigen::Vector2d center(int64_t k) const {
+    return Eigen::Vector2d(CellCenter(box.i_min + k % nx, cs), CellCenter(box.j_min + k / nx, cs));
+  }
+};
+
+// The path from an A* cell path (`cells`, start first; `gs`: the time at each, s): the cell
+// centres with the rover's position first and the goal's last (when the search reached the
+// goal's cell or the virtual goal), shortened by straight segments that cross no impassable
+// cell and cost no more time. `far_goal`: the search ended at the virtual goal, reached from the
+// last cell in a straight unknown line. `exact_goal`: the target was the goal's own cell.
+template <typename Passable>
+std::vector<Eigen::Vector2d> SmoothedPath(const SearchGrid<Passable>& grid,
+                                          const std::vector<int64_t>& cells,
+                                          std::vector<double> gs, const Eigen::Vector2d& start_p,
+                                          const Eigen::Vector2d& goal_p, bool far_goal,
+                                          bool exact_goal) {
+  const double cs = grid.cs;
+  const CellBox& box = grid.box;
+  const int64_t nx = grid.nx, ny = grid.ny;
+  const float* cost = grid.cost;
+  const Passable& passable = grid.passable;
+  const int64_t s_idx = cells.front();
+  std::vector<Eigen::Vector2d> pts;
+  pts.reserve(cells.size() + 1);
+  for (int64_t k : cells) pts.push_back(grid.center(k));
+  // The path starts at the rover and ends at the goal, not at their cells' centres: the time
+  // budgets of the shortcuts get the difference (at most half a cell's diagonal each end).
+  const double start_slack = (start_p - pts.front()).norm() * cost[static_cast<size_t>(s_idx)];
+  for (size_t k = 1; k < gs.size(); ++k) gs[k] += start_slack;
+  pts.front() = start_p;
+  if (!far_goal && exact_goal && pts.size() > 1) {
+    gs.back() += (goal_p - pts.back()).norm() * cost[static_cast<size_t>(cells.back())];
+    pts.back() = goal_p;
+  }
+
+  // Shortcuts: the straight segment a -> b replaces the cell path between them when every cell
+  // it crosses is passable and its time (exact lengths in each cell) is no more than the path's.
+  auto segment_ok = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b, double budget) {
+    // Amanatides-Woo traversal in grid units.
+    const double ax = a.x() / cs - static_cast<double>(box.i_min);
+    const double ay = a.y() / cs - static_cast<double>(box.j_min);
+    const double bx = b.x() / cs - static_cast<double>(box.i_min);
+    const double by = b.y() / cs - static_cast<double>(box.j_min);
+    const double len = (b - a).norm();
+    auto x = static_cast<int64_t>(std::floor(ax)), y = static_cast<int64_t>(std::floor(ay));
+    const auto x1 = static_cast<int64_t>(std::floor(bx)), y1 = static_cast<int64_t>(std::floor(by));
+    const double dx = bx - ax, dy = by - ay;
+    const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
+    const double tdx = dx != 0 ? 1.0 / std::abs(dx) : kInf;
+    const double tdy = dy != 0 ? 1.0 / std::abs(dy) : kInf;
+    double tx = dx != 0 ? (dx > 0 ? std::floor(ax) + 1 - ax : ax - std::floor(ax)) * tdx : kInf;
+    double ty = dy != 0 ? (dy > 0 ? std::floor(ay) + 1 - ay : ay - std::floor(ay)) * tdy : kInf;
+    double t = 0, total = 0;
+    for (int guard = 0; guard < 100000; ++guard) {
+      if (x < 0 || y < 0 || x >= nx || y >= ny) return false;
+      const int64_t k = y * nx + x;
+      if (!passable(k)) return false;
+      const double t_next = std::min({tx, ty, 1.0});
+      total += (t_next - t) * len * cost[static_cast<size_t>(k)];
+      if (total > budget) return false;
+      if ((x == x1 && y == y1) || t_next >= 1.0) break;
+      t = t_next;
+      if (tx < ty) {
+        x += sx;
+        tx += tdx;
+      } else if (ty < tx) {
+        y += sy;
+        ty += tdy;
+      } else {  // through a corner: both neighbours must be passable
+        if (!passable(y * nx + x + sx) || !passable((y + sy) * nx + x)) return false;
+        x += sx;
+        y += sy;
+        tx += tdx;
+        ty += tdy;
+      }
+    }
+    return true;
+  };
+  std::vector<Eigen::Vector2d> out;
+  out.push_back(pts.front());
+  for (size_t i = 0; i + 1 < pts.size();) {
+    size_t best = i + 1;
+    for (size_t j = i + 2; j < pts.size() && j <= i + kMaxShortcut; ++j) {
+      if (!segment_ok(pts[i], pts[j], (gs[j] - gs[i]) * (1.0 + 1e-9) + 1e-12)) break;
+      best = j;
+    }
+    out.push_back(pts[best]);
+    i = best;
+  }
+  if (far_goal) out.push_back(goal_p);
+  if (out.size() == 1) out.push_back(goal_p);
+  return out;
 }
 
 }  // namespace
@@ -386,8 +490,12 @@ PlanStatus Navigator::Replan(const Pose2& pose, double speed) {
     BuildBlindPath(pose);
     status_ = PlanStatus::kOk;
   } else {
-    status_ = Search(pose, speed);
-    if (status_ != PlanStatus::kOk) path_.clear();
+    status_ = reference_planner_ ? SearchReference(pose, speed) : Search(pose, speed);
+    if (status_ != PlanStatus::kOk) {
+      path_.clear();
+      plan_cells_.clear();
+      plan_times_.clear();
+    }
   }
   path_s_.assign(path_.size(), 0.0);
   for (size_t k = 1; k < path_.size(); ++k) {
@@ -398,8 +506,303 @@ PlanStatus Navigator::Replan(const Pose2& pose, double speed) {
 
 // ---- The planner -----------------------------------------------------------------------------
 
+// The planner. The same A* as SearchReference (below), cell for cell: the same grid, costs,
+// flags, tie-breaks and arithmetic. What differs is what a call costs besides the expansions:
+// the grids live in plan_ between calls (no allocation, no page faults), the targets are a flag,
+// the distance to the rover is computed only for the cells whose flags need it, the inflation
+// visits the lethal cells found by the cost pass instead of scanning the grid for them, and the
+// expansion loop reads a cell's coordinates from the popped index once and computes its
+// neighbours' heuristics from their coordinates (no divisions).
 PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   ++stats_.plans;
+  plan_cells_.clear();
+  plan_times_.clear();
+  const double cs = have_map_ ? speed_.cell_size : kDefaultCellSize;
+  const Eigen::Vector2d start_p(pose.x, pose.y);
+  const Eigen::Vector2d goal_p = waypoints_[current_];
+  const CellIndex start = CellOf(pose.x, pose.y, cs);
+  const CellIndex goal = CellOf(goal_p.x(), goal_p.y(), cs);
+  const double inflate = footprint_.half_width + params_.clearance;  // m
+  const auto pad = static_cast<int64_t>(std::ceil((inflate + 1.0) / cs)) + 1;
+
+  // The grid: the map's box and the rover, and the goal unless that makes it too large.
+  CellBox box{start.i, start.j, start.i + 1, start.j + 1};
+  if (have_map_ && !speed_.box.empty()) {
+    box = {std::min(box.i_min, speed_.box.i_min), std::min(box.j_min, speed_.box.j_min),
+           std::max(box.i_max, speed_.box.i_max), std::max(box.j_max, speed_.box.j_max)};
+  }
+  auto padded = [&](CellBox b) {
+    return CellBox{b.i_min - pad, b.j_min - pad, b.i_max + pad, b.j_max + pad};
+  };
+  CellBox with_goal{std::min(box.i_min, goal.i), std::min(box.j_min, goal.j),
+                    std::max(box.i_max, goal.i + 1), std::max(box.j_max, goal.j + 1)};
+  with_goal = padded(with_goal);
+  const bool goal_inside = with_goal.rows() * with_goal.cols() <= kMaxGridCells;
+  box = goal_inside ? with_goal : padded(box);
+  const int64_t nx = box.cols(), ny = box.rows();
+  const int64_t n = nx * ny;
+  const auto nz = static_cast<size_t>(n);
+  auto index = [&](int64_t i, int64_t j) { return (j - box.j_min) * nx + (i - box.i_min); };
+  auto center_xy = [&](int64_t x, int64_t y) {
+    return Eigen::Vector2d(CellCenter(box.i_min + x, cs), CellCenter(box.j_min + y, cs));
+  };
+
+  // Per-cell cost (s/m) and flags, every cell written before any is read.
+  enum : uint8_t {
+    kLethal = 1,
+    kInflated = 2,
+    kNearUnknown = 4,
+    kDriven = 8,
+    kTarget = 16,
+    kClosed = 32,
+  };
+  constexpr uint8_t kMaybeImpassable = kLethal | kInflated | kNearUnknown;
+  PlanScratch& w = plan_;
+  w.cost.resize(nz);
+  w.flags.assign(nz, 0);
+  w.g.assign(nz + 1, kInf);  // the last: the virtual goal (a far goal)
+  w.parent.resize(nz + 1);
+  w.lethal.clear();
+  float* const cost = w.cost.data();
+  uint8_t* const flags = w.flags.data();
+  double* const g = w.g.data();
+  int32_t* const parent = w.parent.data();
+  if (driven_cell_size_ == cs) {
+    for (uint64_t key : driven_) {
+      const auto i = static_cast<int64_t>(static_cast<int32_t>(key >> 32));
+      const auto j = static_cast<int64_t>(static_cast<int32_t>(key & 0xffffffffu));
+      if (box.Contains({i, j})) flags[static_cast<size_t>(index(i, j))] |= kDriven;
+    }
+  } else if (!driven_shapes_.empty()) {
+    // No map yet: the driven shapes at the default cell size.
+    for (const DrivenShape& s : driven_shapes_) {
+      auto mark = [&](CellIndex c) {
+        if (box.Contains(c)) flags[static_cast<size_t>(index(c.i, c.j))] |= kDriven;
+      };
+      if (s.disc) {
+        const int64_t r = static_cast<int64_t>(std::ceil(s.radius / cs)) + 1;
+        const CellIndex c0 = CellOf(s.pose.x, s.pose.y, cs);
+        for (int64_t j = c0.j - r; j <= c0.j + r; ++j) {
+          for (int64_t i = c0.i - r; i <= c0.i + r; ++i) {
+            if (std::hypot(CellCenter(i, cs) - s.pose.x, CellCenter(j, cs) - s.pose.y) <=
+                s.radius) {
+              mark({i, j});
+            }
+          }
+        }
+      } else {
+        ForEachCellOverlapping(s.pose.x, s.pose.y, s.pose.yaw, footprint_.half_length,
+                               footprint_.half_width, cs, mark);
+      }
+    }
+  }
+  const double near_unknown = StoppingDistance(speed);
+  const double lethal_range = near_unknown + params_.block_horizon;
+  // No cell farther than this along x or y can lie within near_unknown of the rover: hypot is
+  // at least the larger of its arguments (the margin covers its last-bit rounding).
+  const double near_box = near_unknown * (1.0 + 1e-9) + 1e-9;
+  const float unknown_cost = static_cast<float>(1.0 / params_.unknown_speed);
+  const bool map_rows = speed_.values.size() != 0;
+  for (int64_t j = box.j_min; j < box.j_max; ++j) {
+    const double dy = CellCenter(j, cs) - pose.y;
+    // The row's speeds where it crosses the map (RasterValue without its per-cell tests).
+    const float* row = nullptr;
+    int64_t row_i0 = 0, row_i1 = 0;
+    if (map_rows && j >= speed_.box.j_min && j < speed_.box.j_max) {
+      row = &speed_.values(speed_.RowOf({speed_.box.i_min, j}), 0);
+      row_i0 = speed_.box.i_min;
+      row_i1 = speed_.box.i_max;
+    }
+    const bool near_row = std::abs(dy) <= near_box;
+    for (int64_t i = box.i_min; i < box.i_max; ++i) {
+      const auto k = static_cast<size_t>(index(i, j));
+      double v = row != nullptr && i >= row_i0 && i < row_i1 ? row[i - row_i0] : kNaN;
+      if (std::isnan(v) && (flags[k] & kDriven)) v = params_.v_max;
+      if (std::isnan(v)) {
+        cost[k] = unknown_cost;
+        if (near_row) {
+          const double dx = CellCenter(i, cs) - pose.x;
+          if (std::abs(dx) <= near_box && std::hypot(dx, dy) <= near_unknown) {
+            flags[k] |= kNearUnknown;
+          }
+        }
+      } else if (v <= 0.0) {
+        if (!IsObstacle({i, j})) {
+          cost[k] = static_cast<float>(1.0 / params_.v_min);  // a lone noisy cell
+        } else {
+          cost[k] = unknown_cost;
+          if (std::hypot(CellCenter(i, cs) - pose.x, dy) <= lethal_range) {
+            flags[k] |= kLethal;
+            w.lethal.push_back(static_cast<int64_t>(k));
+          }
+        }
+      } else {
+        cost[k] = static_cast<float>(1.0 / v);
+      }
+    }
+  }
+  // Inflation: every cell whose centre is within `inflate` of a lethal cell's square. Only the
+  // lethal cells on the region's edge need stamping (a lethal cell with a non-lethal
+  // 8-neighbour inside the grid).
+  std::vector<std::pair<int, int>> disc;
+  {
+    const auto r = static_cast<int>(std::ceil(inflate / cs + 0.5));
+    for (int dj = -r; dj <= r; ++dj) {
+      for (int di = -r; di <= r; ++di) {
+        const double ex = std::max(0.0, std::abs(di) - 0.5) * cs;
+        const double ey = std::max(0.0, std::abs(dj) - 0.5) * cs;
+        if (ex * ex + ey * ey < inflate * inflate) disc.emplace_back(di, dj);
+      }
+    }
+  }
+  for (const int64_t k : w.lethal) {
+    const int64_t x = k % nx, y = k / nx;
+    bool edge = false;
+    for (int dy = -1; dy <= 1 && !edge; ++dy) {
+      for (int dx = -1; dx <= 1 && !edge; ++dx) {
+        const int64_t xx = x + dx, yy = y + dy;
+        if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
+        if (!(flags[static_cast<size_t>(yy * nx + xx)] & kLethal)) edge = true;
+      }
+    }
+    if (!edge) continue;
+    for (const auto& [di, dj] : disc) {
+      const int64_t xx = x + di, yy = y + dj;
+      if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
+      flags[static_cast<size_t>(yy * nx + xx)] |= kInflated;
+    }
+  }
+  const int64_t s_idx = index(start.i, start.j);
+  // Escape: a rover that stands in an inflated zone may leave it (inflated, not lethal, cells
+  // within `inflate` of the start are passable).
+  const bool escape = (flags[static_cast<size_t>(s_idx)] & kInflated) != 0;
+  auto passable = [&](int64_t k) {
+    const uint8_t f = flags[static_cast<size_t>(k)];
+    if (!(f & kMaybeImpassable) || k == s_idx) return true;
+    if (f & (kLethal | kNearUnknown)) return false;
+    return escape && (center_xy(k % nx, k / nx) - start_p).norm() <= inflate;
+  };
+
+  // Targets.
+  const int64_t virtual_goal = n;
+  double h_offset = 0;  // m subtracted from the heuristic's distance (goal radius targets)
+  Eigen::Vector2d h_point = goal_p;
+  if (goal_inside) {
+    const int64_t g_idx = index(goal.i, goal.j);
+    if (passable(g_idx)) {
+      flags[static_cast<size_t>(g_idx)] |= kTarget;
+      h_point = center_xy(goal.i - box.i_min, goal.j - box.j_min);
+    } else {
+      bool any = false;
+      const auto r = static_cast<int64_t>(std::ceil(goal_radius_ / cs)) + 1;
+      for (int64_t j = goal.j - r; j <= goal.j + r; ++j) {
+        for (int64_t i = goal.i - r; i <= goal.i + r; ++i) {
+          if (!box.Contains({i, j})) continue;
+          const int64_t k = index(i, j);
+          if ((center_xy(i - box.i_min, j - box.j_min) - goal_p).norm() <= goal_radius_ &&
+              passable(k)) {
+            flags[static_cast<size_t>(k)] |= kTarget;
+            any = true;
+          }
+        }
+      }
+      if (!any) return PlanStatus::kNoPath;
+      h_offset = goal_radius_ + cs;
+    }
+  }
+  const double inv_vh = 1.0 / std::max(params_.v_max, params_.unknown_speed);
+  auto heuristic = [&](int64_t x, int64_t y) {
+    return std::max(0.0, (center_xy(x, y) - h_point).norm() - h_offset) * inv_vh;
+  };
+
+  // A*: (f, index) pairs, ties on the smaller index. Any min-heap pops them in the same order
+  // (a cell's entries differ in f, or are equal and interchangeable).
+  using Entry = std::pair<double, int64_t>;
+  std::vector<Entry>& open = w.open;
+  open.clear();
+  const std::greater<Entry> later;
+  auto push = [&](double f, int64_t k) {
+    open.emplace_back(f, k);
+    std::push_heap(open.begin(), open.end(), later);
+  };
+  g[static_cast<size_t>(s_idx)] = 0;
+  parent[static_cast<size_t>(s_idx)] = -1;
+  push(heuristic(start.i - box.i_min, start.j - box.j_min), s_idx);
+  constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
+  constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+  const double diag = cs * std::numbers::sqrt2;
+  int64_t reached = -1;
+  while (!open.empty()) {
+    std::pop_heap(open.begin(), open.end(), later);
+    const int64_t k = open.back().second;
+    open.pop_back();
+    if (k == virtual_goal) {
+      ++stats_.nodes_expanded;
+      reached = k;
+      break;
+    }
+    uint8_t& fk = flags[static_cast<size_t>(k)];
+    if (fk & kClosed) continue;
+    fk |= kClosed;
+    ++stats_.nodes_expanded;
+    if (fk & kTarget) {
+      reached = k;
+      break;
+    }
+    const int64_t x = k % nx, y = k / nx;
+    const double gk = g[static_cast<size_t>(k)];
+    const double ck = cost[static_cast<size_t>(k)];
+    for (int d = 0; d < 8; ++d) {
+      const int64_t xx = x + kDx[d], yy = y + kDy[d];
+      if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
+      const int64_t m = yy * nx + xx;
+      if ((flags[static_cast<size_t>(m)] & kClosed) || !passable(m)) continue;
+      if (d >= 4 && (!passable(y * nx + xx) || !passable(yy * nx + x))) continue;
+      const double gm = gk + (d >= 4 ? diag : cs) * 0.5 * (ck + cost[static_cast<size_t>(m)]);
+      if (gm < g[static_cast<size_t>(m)]) {
+        g[static_cast<size_t>(m)] = gm;
+        parent[static_cast<size_t>(m)] = static_cast<int32_t>(k);
+        push(gm + heuristic(xx, yy), m);
+      }
+    }
+    if (!goal_inside && (x == 0 || y == 0 || x == nx - 1 || y == ny - 1)) {
+      const double gm = gk + (center_xy(x, y) - goal_p).norm() * unknown_cost;
+      if (gm < g[static_cast<size_t>(virtual_goal)]) {
+        g[static_cast<size_t>(virtual_goal)] = gm;
+        parent[static_cast<size_t>(virtual_goal)] = static_cast<int32_t>(k);
+        push(gm, virtual_goal);
+      }
+    }
+  }
+  if (reached < 0) return PlanStatus::kNoPath;
+
+  // The cell path, start first.
+  std::vector<int64_t> cells;
+  for (int64_t k = reached == virtual_goal ? parent[static_cast<size_t>(reached)] : reached; k >= 0;
+       k = parent[static_cast<size_t>(k)]) {
+    cells.push_back(k);
+  }
+  std::reverse(cells.begin(), cells.end());
+  std::vector<double> gs;
+  gs.reserve(cells.size());
+  for (int64_t k : cells) {
+    gs.push_back(g[static_cast<size_t>(k)]);
+    plan_cells_.push_back({box.i_min + k % nx, box.j_min + k / nx});
+  }
+  plan_times_ = gs;
+  const SearchGrid<decltype(passable)> grid{box, nx, ny, cs, cost, passable};
+  path_ = SmoothedPath(grid, cells, std::move(gs), start_p, goal_p, reached == virtual_goal,
+                       reached == virtual_goal || h_offset == 0);
+  return PlanStatus::kOk;
+}
+
+// The reference planner (set_reference_planner): the straightforward A* that Search must
+// reproduce exactly, kept as written first. It allocates and fills every per-cell grid on
+// every call.
+PlanStatus Navigator::SearchReference(const Pose2& pose, double speed) {
+  ++stats_.plans;
+  plan_cells_.clear();
+  plan_times_.clear();
   const double cs = have_map_ ? speed_.cell_size : kDefaultCellSize;
   const Eigen::Vector2d start_p(pose.x, pose.y);
   const Eigen::Vector2d goal_p = waypoints_[current_];
@@ -621,81 +1024,15 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
     cells.push_back(k);
   }
   std::reverse(cells.begin(), cells.end());
-  std::vector<Eigen::Vector2d> pts;
   std::vector<double> gs;
-  pts.reserve(cells.size() + 1);
   for (int64_t k : cells) {
-    pts.push_back(center(k));
     gs.push_back(g[static_cast<size_t>(k)]);
+    plan_cells_.push_back({box.i_min + k % nx, box.j_min + k / nx});
   }
-  // The path starts at the rover and ends at the goal, not at their cells' centres: the time
-  // budgets of the shortcuts get the difference (at most half a cell's diagonal each end).
-  const double start_slack = (start_p - pts.front()).norm() * cost[static_cast<size_t>(s_idx)];
-  for (size_t k = 1; k < gs.size(); ++k) gs[k] += start_slack;
-  pts.front() = start_p;
-  const bool exact_goal = reached == virtual_goal || h_offset == 0;
-  if (reached != virtual_goal && exact_goal && pts.size() > 1) {
-    gs.back() += (goal_p - pts.back()).norm() * cost[static_cast<size_t>(cells.back())];
-    pts.back() = goal_p;
-  }
-
-  // Shortcuts: the straight segment a -> b replaces the cell path between them when every cell
-  // it crosses is passable and its time (exact lengths in each cell) is no more than the path's.
-  auto segment_ok = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b, double budget) {
-    // Amanatides-Woo traversal in grid units.
-    const double ax = a.x() / cs - static_cast<double>(box.i_min);
-    const double ay = a.y() / cs - static_cast<double>(box.j_min);
-    const double bx = b.x() / cs - static_cast<double>(box.i_min);
-    const double by = b.y() / cs - static_cast<double>(box.j_min);
-    const double len = (b - a).norm();
-    auto x = static_cast<int64_t>(std::floor(ax)), y = static_cast<int64_t>(std::floor(ay));
-    const auto x1 = static_cast<int64_t>(std::floor(bx)), y1 = static_cast<int64_t>(std::floor(by));
-    const double dx = bx - ax, dy = by - ay;
-    const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
-    const double tdx = dx != 0 ? 1.0 / std::abs(dx) : kInf;
-    const double tdy = dy != 0 ? 1.0 / std::abs(dy) : kInf;
-    double tx = dx != 0 ? (dx > 0 ? std::floor(ax) + 1 - ax : ax - std::floor(ax)) * tdx : kInf;
-    double ty = dy != 0 ? (dy > 0 ? std::floor(ay) + 1 - ay : ay - std::floor(ay)) * tdy : kInf;
-    double t = 0, total = 0;
-    for (int guard = 0; guard < 100000; ++guard) {
-      if (x < 0 || y < 0 || x >= nx || y >= ny) return false;
-      const int64_t k = y * nx + x;
-      if (!passable(k)) return false;
-      const double t_next = std::min({tx, ty, 1.0});
-      total += (t_next - t) * len * cost[static_cast<size_t>(k)];
-      if (total > budget) return false;
-      if ((x == x1 && y == y1) || t_next >= 1.0) break;
-      t = t_next;
-      if (tx < ty) {
-        x += sx;
-        tx += tdx;
-      } else if (ty < tx) {
-        y += sy;
-        ty += tdy;
-      } else {  // through a corner: both neighbours must be passable
-        if (!passable(y * nx + x + sx) || !passable((y + sy) * nx + x)) return false;
-        x += sx;
-        y += sy;
-        tx += tdx;
-        ty += tdy;
-      }
-    }
-    return true;
-  };
-  std::vector<Eigen::Vector2d> out;
-  out.push_back(pts.front());
-  for (size_t i = 0; i + 1 < pts.size();) {
-    size_t best = i + 1;
-    for (size_t j = i + 2; j < pts.size() && j <= i + kMaxShortcut; ++j) {
-      if (!segment_ok(pts[i], pts[j], (gs[j] - gs[i]) * (1.0 + 1e-9) + 1e-12)) break;
-      best = j;
-    }
-    out.push_back(pts[best]);
-    i = best;
-  }
-  if (reached == virtual_goal) out.push_back(goal_p);
-  if (out.size() == 1) out.push_back(goal_p);
-  path_ = std::move(out);
+  plan_times_ = gs;
+  const SearchGrid<decltype(passable)> grid{box, nx, ny, cs, cost.data(), passable};
+  path_ = SmoothedPath(grid, cells, std::move(gs), start_p, goal_p, reached == virtual_goal,
+                       reached == virtual_goal || h_offset == 0);
   return PlanStatus::kOk;
 }
 

@@ -9,6 +9,7 @@
 #include <limits>
 #include <numbers>
 #include <random>
+#include <string>
 #include <vector>
 
 namespace rover {
@@ -721,6 +722,160 @@ TEST(PlannerTest, Deterministic) {
     EXPECT_EQ(paths[0][k].x(), paths[1][k].x());
     EXPECT_EQ(paths[0][k].y(), paths[1][k].y());
   }
+}
+
+// ---- The planner against its reference -----------------------------------------------------
+
+// A random speed map over [x0, x0 + w) x [y0, y0 + h): known speeds between v_min and v_max,
+// noisy lone blocked cells, blocked rocks (discs), unknown patches and slow rough patches.
+Raster RandomSpeedMap(std::mt19937& rng, double x0, double y0, double w, double h,
+                      const ControllerParams& p) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Raster map = Uniform(x0, y0, x0 + w, y0 + h, p.v_max);
+  for (Eigen::Index k = 0; k < map.values.size(); ++k) {
+    const double r = u(rng);
+    map.values.data()[k] = static_cast<float>(r < 0.02   ? 0.0
+                                              : r < 0.05 ? kNaN
+                                                         : p.v_min + (p.v_max - p.v_min) * u(rng));
+  }
+  auto blob = [&](double value, double r_max) {
+    const double cx = x0 + w * u(rng), cy = y0 + h * u(rng), r = r_max * u(rng);
+    for (int64_t j = map.box.j_min; j < map.box.j_max; ++j) {
+      for (int64_t i = map.box.i_min; i < map.box.i_max; ++i) {
+        if (std::hypot(CellCenter(i, kCs) - cx, CellCenter(j, kCs) - cy) <= r) {
+          map.at({i, j}) = static_cast<float>(value);
+        }
+      }
+    }
+  };
+  for (int k = 0; k < 8; ++k) blob(0.0, 1.5);     // rocks
+  for (int k = 0; k < 4; ++k) blob(kNaN, 4.0);    // unseen ground
+  for (int k = 0; k < 3; ++k) blob(p.v_min, 3.0);  // rough patches
+  return map;
+}
+
+// Replans with the planner and the reference planner and expects the same plan: status, cell
+// path, A*'s time at every cell, nodes expanded, and the smoothed path, all exactly.
+void ExpectSamePlan(Navigator& fast, Navigator& ref, const Pose2& pose, double speed,
+                    const std::string& what) {
+  SCOPED_TRACE(what);
+  const int64_t fast_nodes = fast.stats().nodes_expanded, ref_nodes = ref.stats().nodes_expanded;
+  const PlanStatus a = fast.Replan(pose, speed), b = ref.Replan(pose, speed);
+  ASSERT_EQ(a, b);
+  EXPECT_EQ(fast.stats().nodes_expanded - fast_nodes, ref.stats().nodes_expanded - ref_nodes);
+  ASSERT_EQ(fast.plan_cells().size(), ref.plan_cells().size());
+  for (size_t k = 0; k < fast.plan_cells().size(); ++k) {
+    ASSERT_EQ(fast.plan_cells()[k].i, ref.plan_cells()[k].i) << k;
+    ASSERT_EQ(fast.plan_cells()[k].j, ref.plan_cells()[k].j) << k;
+    ASSERT_EQ(fast.plan_times()[k], ref.plan_times()[k]) << k;  // bit for bit
+  }
+  ASSERT_EQ(fast.path().size(), ref.path().size());
+  for (size_t k = 0; k < fast.path().size(); ++k) {
+    ASSERT_EQ(fast.path()[k].x(), ref.path()[k].x()) << k;
+    ASSERT_EQ(fast.path()[k].y(), ref.path()[k].y()) << k;
+  }
+  if (a == PlanStatus::kOk) {
+    EXPECT_FALSE(fast.plan_cells().empty());
+    EXPECT_EQ(fast.plan_times().front(), 0.0);
+    EXPECT_EQ(fast.path().front(), Eigen::Vector2d(pose.x, pose.y));
+  } else {
+    EXPECT_TRUE(fast.plan_cells().empty());
+  }
+}
+
+TEST(PlannerTest, SameAsTheReferenceOnRandomMaps) {
+  std::mt19937 rng(20240917);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int ok = 0, no_path = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    ControllerParams p;
+    // Every rule of the grid: far blocked cells as unknown (short horizons), every blocked cell
+    // an obstacle (0 neighbours), the unknown rule at speed.
+    p.block_horizon = trial % 3 == 0 ? 2.0 + 6.0 * u(rng) : 1e4;
+    p.min_blocked_neighbours = trial % 4 == 1 ? 0 : 1;
+    const Raster map = RandomSpeedMap(rng, -10, -8, 30, 16, p);
+    // Goals inside the map, in a rock (the goal-radius targets) or beyond the grid.
+    Eigen::Vector2d goal(-8 + 26 * u(rng), -7 + 14 * u(rng));
+    if (trial % 10 == 7) goal = {5000, 300};
+    const double radius = 0.5 + 1.5 * u(rng);
+    Navigator fast(p, RoverFootprint(), {goal}, radius);
+    Navigator ref(p, RoverFootprint(), {goal}, radius);
+    ref.set_reference_planner(true);
+    const Pose2 start{-8 + 26 * u(rng), -7 + 14 * u(rng), 6.3 * u(rng)};
+    for (Navigator* nav : {&fast, &ref}) {
+      nav->MarkDrivenDisc({start.x, start.y}, 2.0);
+      nav->SetSpeedMap(map);
+    }
+    ExpectSamePlan(fast, ref, start, 3.0 * u(rng), "trial " + std::to_string(trial));
+    (fast.last_plan_status() == PlanStatus::kOk ? ok : no_path) += 1;
+  }
+  // Both outcomes were exercised.
+  EXPECT_GE(ok, 20);
+  EXPECT_GE(no_path, 1);
+}
+
+// One planner replanning as the map changes under it and the rover moves (the grids it keeps
+// between calls must not carry anything over), including a map that grows and a goal that
+// moves beyond the grid and back.
+TEST(PlannerTest, SameAsTheReferenceAfterMapChangesBetweenCalls) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  ControllerParams p;
+  const std::vector<Eigen::Vector2d> waypoints = {{18, 4}, {5000, -20}, {-6, -5}};
+  Navigator fast(p, RoverFootprint(), waypoints, 1.0);
+  Navigator ref(p, RoverFootprint(), waypoints, 1.0);
+  ref.set_reference_planner(true);
+  Raster map = RandomSpeedMap(rng, -10, -8, 30, 16, p);
+  Pose2 pose{-8, 0, 0};
+  for (Navigator* nav : {&fast, &ref}) nav->MarkDrivenDisc({pose.x, pose.y}, 3.0);
+  ExpectSamePlan(fast, ref, pose, 0.0, "no map yet");
+  for (int call = 0; call < 30; ++call) {
+    // Change a few patches: cells seen, rocks found or lost, speeds revised.
+    for (int patch = 0; patch < 3; ++patch) {
+      const double x = -10 + 30 * u(rng), y = -8 + 16 * u(rng), r = 2.0 * u(rng);
+      const double value = u(rng) < 0.3 ? 0.0 : u(rng) < 0.3 ? kNaN : 0.2 + 2.8 * u(rng);
+      for (int64_t j = map.box.j_min; j < map.box.j_max; ++j) {
+        for (int64_t i = map.box.i_min; i < map.box.i_max; ++i) {
+          if (std::hypot(CellCenter(i, kCs) - x, CellCenter(j, kCs) - y) <= r) {
+            map.at({i, j}) = static_cast<float>(value);
+          }
+        }
+      }
+    }
+    if (call == 12) {
+      // The map grows: a larger box (the grids are resized).
+      Raster grown = RandomSpeedMap(rng, -14, -12, 40, 24, p);
+      for (int64_t j = map.box.j_min; j < map.box.j_max; ++j) {
+        for (int64_t i = map.box.i_min; i < map.box.i_max; ++i) grown.at({i, j}) = map.at({i, j});
+      }
+      map = grown;
+    }
+    if (call == 20) {
+      // The first waypoint reached: on to the one beyond the grid, then the third.
+      pose = {17.5, 4, 0.2};
+    } else if (call == 24) {
+      pose = {4999.5, -20, 0};  // the second waypoint reached, 5 km from the map
+    } else if (call == 25) {
+      pose = {0, 0, 0};  // back on the map (the driven cells keep the track)
+    } else {
+      // Drive a little along the current path, or jitter where there is none.
+      const std::vector<Eigen::Vector2d>& path = fast.path();
+      if (path.size() >= 2) {
+        const Eigen::Vector2d step = (path[1] - path[0]).normalized() * std::min(
+            1.0, (path[1] - path[0]).norm());
+        pose = {pose.x + step.x(), pose.y + step.y(), std::atan2(step.y(), step.x())};
+      } else {
+        pose = {pose.x + 0.3 * (u(rng) - 0.5), pose.y + 0.3 * (u(rng) - 0.5), pose.yaw};
+      }
+    }
+    for (Navigator* nav : {&fast, &ref}) {
+      nav->MarkDriven(pose);
+      nav->SetSpeedMap(map);
+    }
+    ExpectSamePlan(fast, ref, pose, 3.0 * u(rng), "call " + std::to_string(call));
+    ASSERT_EQ(fast.current_waypoint(), ref.current_waypoint());
+  }
+  EXPECT_EQ(fast.current_waypoint(), 2);  // every kind of goal was planned to
 }
 
 // ---- Path following --------------------------------------------------------------------------

@@ -84,6 +84,7 @@
 #include <array>
 #include <cstdint>
 #include <unordered_set>
+#include <utility>
 #include <vector>
 
 #include "rover/core/grid_index.h"
@@ -253,6 +254,18 @@ class Navigator {
   // for the unknown and blocked rules above.
   PlanStatus Replan(const Pose2& pose, double speed);
 
+  // With `on`, Replan runs the reference planner: the same A* written straightforwardly, over
+  // grids it allocates and fills whole on every call (slow: the planner's tests check the
+  // default one against it, cell for cell and cost for cost). Off by default.
+  void set_reference_planner(bool on) { reference_planner_ = on; }
+  // The last search's cell path, the start's cell first and the target's (the goal's cell, a
+  // cell within goal_radius of it, or the grid-edge cell a far goal is reached from) last, and
+  // the time in s at which A* reached each of those cells (0 at the start; before the
+  // shortcuts and the start's and goal's sub-cell corrections). Empty unless the last search
+  // found a path.
+  const std::vector<CellIndex>& plan_cells() const { return plan_cells_; }
+  const std::vector<double>& plan_times() const { return plan_times_; }
+
   // Every control step: pure-pursuit steering toward the point one lookahead (lookahead_min +
   // lookahead_gain v) along the path, the lookahead shortened until the chord stays within
   // clearance / 2 of the path (no corner cutting into inflated cells), curvature clamped to
@@ -292,6 +305,7 @@ class Navigator {
   bool IsObstacle(CellIndex c) const;
   void AdvanceWaypoints(const Pose2& pose);
   PlanStatus Search(const Pose2& pose, double speed);
+  PlanStatus SearchReference(const Pose2& pose, double speed);  // set_reference_planner
   void BuildBlindPath(const Pose2& pose);
   // The command of normal driving (pure pursuit and the braking envelope).
   NavCommand DriveControl(const Pose2& pose, double measured_speed, double dt);
@@ -330,6 +344,21 @@ class Navigator {
   double last_command_ = 0;
   double last_curvature_ = 0;
   NavStats stats_;
+  bool reference_planner_ = false;
+  std::vector<CellIndex> plan_cells_;  // plan_cells()
+  std::vector<double> plan_times_;     // plan_times(), s
+  // Search's grids, kept between calls so that a search allocates nothing once the grid's size
+  // is stable (it is the map's box, the same every call in the loop). Each search overwrites
+  // them whole before reading them.
+  struct PlanScratch {
+    std::vector<float> cost;      // s/m per cell
+    std::vector<uint8_t> flags;   // Search's kLethal, kInflated, ... bits per cell
+    std::vector<double> g;        // s, the best time found to each cell and the virtual goal
+    std::vector<int32_t> parent;  // cell index A* reached each cell from
+    std::vector<int64_t> lethal;  // the cells flagged lethal, ascending
+    std::vector<std::pair<double, int64_t>> open;  // A*'s heap of (f, cell)
+  };
+  PlanScratch plan_;
 
   // Recovery state.
   std::vector<Pose2> track_;          // the driven track, a stack (backing up pops it)
