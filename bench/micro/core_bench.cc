@@ -229,11 +229,13 @@ Raster NavigationMap(int rocks, const ControllerParams& p) {
 }
 
 // Replan over the whole 400 x 400 map from the west edge to the east edge (the loop's 2 Hz
-// budget is 500 ms); Arg = number of rocks. Counters: nodes expanded per plan.
+// budget is 500 ms); Args = number of rocks, and 1 for the reference planner. Counters: nodes
+// expanded per plan.
 void BM_NavigationReplan(benchmark::State& state) {
   ControllerParams p;
   const Raster speed = NavigationMap(static_cast<int>(state.range(0)), p);
   Navigator nav(p, RoverFootprint(), {{38, 0}}, 1.5);
+  nav.set_reference_planner(state.range(1) != 0);
   nav.SetSpeedMap(speed);
   nav.MarkDrivenDisc({-38, 0}, 3.5);
   for (auto _ : state) {
@@ -243,7 +245,9 @@ void BM_NavigationReplan(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(nav.stats().nodes_expanded) / nav.stats().plans);
   state.counters["path_vertices"] = static_cast<double>(nav.path().size());
 }
-BENCHMARK(BM_NavigationReplan)->Arg(0)->Arg(200)->Arg(800)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_NavigationReplan)
+    ->ArgsProduct({{0, 200, 800}, {0, 1}})
+    ->Unit(benchmark::kMillisecond);
 
 // A field as the loop sees it after a few seconds of driving: `size` m square at 0.2 m, the
 // rover 5 m inside its west edge, the goal 5 m inside its east edge; the ground within 25 m of
@@ -277,12 +281,15 @@ Raster NavigationField(double size, const ControllerParams& p) {
   return SpeedMapFromRoughness(r, p);
 }
 
-// One Replan on NavigationField(Arg m) at 2 m/s: the loop's planner cost per call (2 Hz).
+// One Replan on NavigationField(first Arg, m) at 2 m/s: the loop's planner cost per call
+// (2 Hz). Second Arg 1: the reference planner (Navigator::set_reference_planner), the same A*
+// as written first, for the before/after in one binary.
 void BM_NavigationReplanField(benchmark::State& state) {
   ControllerParams p;
   const double size = static_cast<double>(state.range(0));
   const Raster speed = NavigationField(size, p);
   Navigator nav(p, RoverFootprint(), {{size / 2 - 5, 0}}, 1.5);
+  nav.set_reference_planner(state.range(1) != 0);
   nav.SetSpeedMap(speed);
   nav.MarkDrivenDisc({-size / 2 + 5, 0}, 3.5);
   for (auto _ : state) {
@@ -292,7 +299,12 @@ void BM_NavigationReplanField(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(nav.stats().nodes_expanded) / nav.stats().plans);
   state.counters["path_vertices"] = static_cast<double>(nav.path().size());
 }
-BENCHMARK(BM_NavigationReplanField)->Arg(80)->Arg(240)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_NavigationReplanField)
+    ->Args({80, 0})
+    ->Args({80, 1})
+    ->Args({240, 0})
+    ->Args({240, 1})
+    ->Unit(benchmark::kMillisecond);
 
 // One control step at 3 m/s on the same map (the loop runs it at 20 Hz or more).
 void BM_NavigationControl(benchmark::State& state) {

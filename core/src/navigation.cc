@@ -1,6 +1,7 @@
 #include "rover/core/navigation.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -112,13 +113,13 @@ double RasterValue(const Raster& r, CellIndex c) {
 }
 
 // The grid a search ran on, as the path's construction reads it: cells of side cs, the box's
-// cells indexed (j - j_min) nx + (i - i_min), per-cell cost (s/m) and passability.
-template <typename Passable>
+// cells indexed (j - j_min) nx + (i - i_min), per-cell cost (s/m, a float) and passability.
+template <typename Passable, typename Cost>
 struct SearchGrid {
   CellBox box;
   int64_t nx = 0, ny = 0;
   double cs = 0;
-  const float* cost = nullptr;
+  Cost cost;
   Passable passable;
   Eigen::Vector2d center(int64_t k) const {
     return Eigen::Vector2d(CellCenter(box.i_min + k % nx, cs), CellCenter(box.j_min + k / nx, cs));
@@ -130,8 +131,8 @@ struct SearchGrid {
 // goal's cell or the virtual goal), shortened by straight segments that cross no impassable
 // cell and cost no more time. `far_goal`: the search ended at the virtual goal, reached from the
 // last cell in a straight unknown line. `exact_goal`: the target was the goal's own cell.
-template <typename Passable>
-std::vector<Eigen::Vector2d> SmoothedPath(const SearchGrid<Passable>& grid,
+template <typename Passable, typename Cost>
+std::vector<Eigen::Vector2d> SmoothedPath(const SearchGrid<Passable, Cost>& grid,
                                           const std::vector<int64_t>& cells,
                                           std::vector<double> gs, const Eigen::Vector2d& start_p,
                                           const Eigen::Vector2d& goal_p, bool far_goal,
@@ -139,7 +140,7 @@ std::vector<Eigen::Vector2d> SmoothedPath(const SearchGrid<Passable>& grid,
   const double cs = grid.cs;
   const CellBox& box = grid.box;
   const int64_t nx = grid.nx, ny = grid.ny;
-  const float* cost = grid.cost;
+  const Cost& cost = grid.cost;
   const Passable& passable = grid.passable;
   const int64_t s_idx = cells.front();
   std::vector<Eigen::Vector2d> pts;
@@ -147,11 +148,11 @@ std::vector<Eigen::Vector2d> SmoothedPath(const SearchGrid<Passable>& grid,
   for (int64_t k : cells) pts.push_back(grid.center(k));
   // The path starts at the rover and ends at the goal, not at their cells' centres: the time
   // budgets of the shortcuts get the difference (at most half a cell's diagonal each end).
-  const double start_slack = (start_p - pts.front()).norm() * cost[static_cast<size_t>(s_idx)];
+  const double start_slack = (start_p - pts.front()).norm() * cost(s_idx);
   for (size_t k = 1; k < gs.size(); ++k) gs[k] += start_slack;
   pts.front() = start_p;
   if (!far_goal && exact_goal && pts.size() > 1) {
-    gs.back() += (goal_p - pts.back()).norm() * cost[static_cast<size_t>(cells.back())];
+    gs.back() += (goal_p - pts.back()).norm() * cost(cells.back());
     pts.back() = goal_p;
   }
 
@@ -178,7 +179,7 @@ std::vector<Eigen::Vector2d> SmoothedPath(const SearchGrid<Passable>& grid,
       const int64_t k = y * nx + x;
       if (!passable(k)) return false;
       const double t_next = std::min({tx, ty, 1.0});
-      total += (t_next - t) * len * cost[static_cast<size_t>(k)];
+      total += (t_next - t) * len * cost(k);
       if (total > budget) return false;
       if ((x == x1 && y == y1) || t_next >= 1.0) break;
       t = t_next;
@@ -213,6 +214,58 @@ std::vector<Eigen::Vector2d> SmoothedPath(const SearchGrid<Passable>& grid,
   if (out.size() == 1) out.push_back(goal_p);
   return out;
 }
+
+// A*'s open list: a 4-ary min-heap of (f, cell) ordered by f, then by the smaller cell index,
+// exactly as std::priority_queue<std::pair<double, int64_t>, ..., std::greater<>> orders them
+// (any min-heap pops the same sequence: a cell's entries differ in f or are interchangeable).
+// f >= 0 is stored as its IEEE bits, which order non-negative doubles as the values do, so a
+// comparison is two integer compares. Half the levels of a binary heap.
+class OpenList {
+ public:
+  explicit OpenList(std::vector<std::pair<uint64_t, int64_t>>* heap) : h_(*heap) { h_.clear(); }
+  bool empty() const { return h_.empty(); }
+  void Push(double f, int64_t k) {
+    const Entry e{std::bit_cast<uint64_t>(f), k};
+    size_t i = h_.size();
+    h_.push_back(e);
+    while (i > 0) {
+      const size_t up = (i - 1) / 4;
+      if (!Less(e, h_[up])) break;
+      h_[i] = h_[up];
+      i = up;
+    }
+    h_[i] = e;
+  }
+  int64_t Pop() {  // the least entry's cell; the list must not be empty
+    const int64_t top = h_.front().second;
+    const Entry last = h_.back();
+    h_.pop_back();
+    const size_t n = h_.size();
+    if (n == 0) return top;
+    size_t i = 0;
+    for (;;) {
+      const size_t c0 = 4 * i + 1;
+      if (c0 >= n) break;
+      size_t best = c0;
+      const size_t c_end = std::min(c0 + 4, n);
+      for (size_t c = c0 + 1; c < c_end; ++c) {
+        if (Less(h_[c], h_[best])) best = c;
+      }
+      if (!Less(h_[best], last)) break;
+      h_[i] = h_[best];
+      i = best;
+    }
+    h_[i] = last;
+    return top;
+  }
+
+ private:
+  using Entry = std::pair<uint64_t, int64_t>;
+  static bool Less(const Entry& a, const Entry& b) {
+    return a.first < b.first || (a.first == b.first && a.second < b.second);
+  }
+  std::vector<Entry>& h_;
+};
 
 }  // namespace
 
@@ -557,27 +610,28 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
     kClosed = 32,
   };
   constexpr uint8_t kMaybeImpassable = kLethal | kInflated | kNearUnknown;
+  // One struct per cell: what an expansion reads of a cell shares its cache line (A* over a
+  // large grid waits on memory, not on arithmetic).
   PlanScratch& w = plan_;
-  w.cost.resize(nz);
-  w.flags.assign(nz, 0);
-  w.g.assign(nz + 1, kInf);  // the last: the virtual goal (a far goal)
-  w.parent.resize(nz + 1);
+  w.cells.resize(nz);
+  w.parent.resize(nz);
   w.lethal.clear();
-  float* const cost = w.cost.data();
-  uint8_t* const flags = w.flags.data();
-  double* const g = w.g.data();
+  PlanScratch::Cell* const cell = w.cells.data();
   int32_t* const parent = w.parent.data();
+  for (size_t k = 0; k < nz; ++k) cell[k] = PlanScratch::Cell{};
+  double g_virtual = kInf;  // the virtual goal's (a far goal)
+  int32_t parent_virtual = -1;
   if (driven_cell_size_ == cs) {
     for (uint64_t key : driven_) {
       const auto i = static_cast<int64_t>(static_cast<int32_t>(key >> 32));
       const auto j = static_cast<int64_t>(static_cast<int32_t>(key & 0xffffffffu));
-      if (box.Contains({i, j})) flags[static_cast<size_t>(index(i, j))] |= kDriven;
+      if (box.Contains({i, j})) cell[index(i, j)].flags |= kDriven;
     }
   } else if (!driven_shapes_.empty()) {
     // No map yet: the driven shapes at the default cell size.
     for (const DrivenShape& s : driven_shapes_) {
       auto mark = [&](CellIndex c) {
-        if (box.Contains(c)) flags[static_cast<size_t>(index(c.i, c.j))] |= kDriven;
+        if (box.Contains(c)) cell[index(c.i, c.j)].flags |= kDriven;
       };
       if (s.disc) {
         const int64_t r = static_cast<int64_t>(std::ceil(s.radius / cs)) + 1;
@@ -616,28 +670,29 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
     const bool near_row = std::abs(dy) <= near_box;
     for (int64_t i = box.i_min; i < box.i_max; ++i) {
       const auto k = static_cast<size_t>(index(i, j));
+      PlanScratch::Cell& c = cell[k];
       double v = row != nullptr && i >= row_i0 && i < row_i1 ? row[i - row_i0] : kNaN;
-      if (std::isnan(v) && (flags[k] & kDriven)) v = params_.v_max;
+      if (std::isnan(v) && (c.flags & kDriven)) v = params_.v_max;
       if (std::isnan(v)) {
-        cost[k] = unknown_cost;
+        c.cost = unknown_cost;
         if (near_row) {
           const double dx = CellCenter(i, cs) - pose.x;
           if (std::abs(dx) <= near_box && std::hypot(dx, dy) <= near_unknown) {
-            flags[k] |= kNearUnknown;
+            c.flags |= kNearUnknown;
           }
         }
       } else if (v <= 0.0) {
         if (!IsObstacle({i, j})) {
-          cost[k] = static_cast<float>(1.0 / params_.v_min);  // a lone noisy cell
+          c.cost = static_cast<float>(1.0 / params_.v_min);  // a lone noisy cell
         } else {
-          cost[k] = unknown_cost;
+          c.cost = unknown_cost;
           if (std::hypot(CellCenter(i, cs) - pose.x, dy) <= lethal_range) {
-            flags[k] |= kLethal;
+            c.flags |= kLethal;
             w.lethal.push_back(static_cast<int64_t>(k));
           }
         }
       } else {
-        cost[k] = static_cast<float>(1.0 / v);
+        c.cost = static_cast<float>(1.0 / v);
       }
     }
   }
@@ -662,22 +717,22 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
       for (int dx = -1; dx <= 1 && !edge; ++dx) {
         const int64_t xx = x + dx, yy = y + dy;
         if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
-        if (!(flags[static_cast<size_t>(yy * nx + xx)] & kLethal)) edge = true;
+        if (!(cell[yy * nx + xx].flags & kLethal)) edge = true;
       }
     }
     if (!edge) continue;
     for (const auto& [di, dj] : disc) {
       const int64_t xx = x + di, yy = y + dj;
       if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
-      flags[static_cast<size_t>(yy * nx + xx)] |= kInflated;
+      cell[yy * nx + xx].flags |= kInflated;
     }
   }
   const int64_t s_idx = index(start.i, start.j);
   // Escape: a rover that stands in an inflated zone may leave it (inflated, not lethal, cells
   // within `inflate` of the start are passable).
-  const bool escape = (flags[static_cast<size_t>(s_idx)] & kInflated) != 0;
+  const bool escape = (cell[s_idx].flags & kInflated) != 0;
   auto passable = [&](int64_t k) {
-    const uint8_t f = flags[static_cast<size_t>(k)];
+    const uint8_t f = cell[k].flags;
     if (!(f & kMaybeImpassable) || k == s_idx) return true;
     if (f & (kLethal | kNearUnknown)) return false;
     return escape && (center_xy(k % nx, k / nx) - start_p).norm() <= inflate;
@@ -690,7 +745,7 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   if (goal_inside) {
     const int64_t g_idx = index(goal.i, goal.j);
     if (passable(g_idx)) {
-      flags[static_cast<size_t>(g_idx)] |= kTarget;
+      cell[g_idx].flags |= kTarget;
       h_point = center_xy(goal.i - box.i_min, goal.j - box.j_min);
     } else {
       bool any = false;
@@ -701,7 +756,7 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
           const int64_t k = index(i, j);
           if ((center_xy(i - box.i_min, j - box.j_min) - goal_p).norm() <= goal_radius_ &&
               passable(k)) {
-            flags[static_cast<size_t>(k)] |= kTarget;
+            cell[k].flags |= kTarget;
             any = true;
           }
         }
@@ -715,62 +770,53 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
     return std::max(0.0, (center_xy(x, y) - h_point).norm() - h_offset) * inv_vh;
   };
 
-  // A*: (f, index) pairs, ties on the smaller index. Any min-heap pops them in the same order
-  // (a cell's entries differ in f, or are equal and interchangeable).
-  using Entry = std::pair<double, int64_t>;
-  std::vector<Entry>& open = w.open;
-  open.clear();
-  const std::greater<Entry> later;
-  auto push = [&](double f, int64_t k) {
-    open.emplace_back(f, k);
-    std::push_heap(open.begin(), open.end(), later);
-  };
-  g[static_cast<size_t>(s_idx)] = 0;
-  parent[static_cast<size_t>(s_idx)] = -1;
-  push(heuristic(start.i - box.i_min, start.j - box.j_min), s_idx);
+  // A*: (f, index) pairs, ties on the smaller index (OpenList).
+  OpenList open(&w.open);
+  cell[s_idx].g = 0;
+  parent[s_idx] = -1;
+  open.Push(heuristic(start.i - box.i_min, start.j - box.j_min), s_idx);
   constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
   const double diag = cs * std::numbers::sqrt2;
   int64_t reached = -1;
   while (!open.empty()) {
-    std::pop_heap(open.begin(), open.end(), later);
-    const int64_t k = open.back().second;
-    open.pop_back();
+    const int64_t k = open.Pop();
     if (k == virtual_goal) {
       ++stats_.nodes_expanded;
       reached = k;
       break;
     }
-    uint8_t& fk = flags[static_cast<size_t>(k)];
-    if (fk & kClosed) continue;
-    fk |= kClosed;
+    PlanScratch::Cell& ck_cell = cell[k];
+    if (ck_cell.flags & kClosed) continue;
+    ck_cell.flags |= kClosed;
     ++stats_.nodes_expanded;
-    if (fk & kTarget) {
+    if (ck_cell.flags & kTarget) {
       reached = k;
       break;
     }
     const int64_t x = k % nx, y = k / nx;
-    const double gk = g[static_cast<size_t>(k)];
-    const double ck = cost[static_cast<size_t>(k)];
+    const double gk = ck_cell.g;
+    const double ck = ck_cell.cost;
     for (int d = 0; d < 8; ++d) {
       const int64_t xx = x + kDx[d], yy = y + kDy[d];
       if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
       const int64_t m = yy * nx + xx;
-      if ((flags[static_cast<size_t>(m)] & kClosed) || !passable(m)) continue;
+      PlanScratch::Cell& cm = cell[m];
+      if ((cm.flags & kClosed) || !passable(m)) continue;
       if (d >= 4 && (!passable(y * nx + xx) || !passable(yy * nx + x))) continue;
-      const double gm = gk + (d >= 4 ? diag : cs) * 0.5 * (ck + cost[static_cast<size_t>(m)]);
-      if (gm < g[static_cast<size_t>(m)]) {
-        g[static_cast<size_t>(m)] = gm;
-        parent[static_cast<size_t>(m)] = static_cast<int32_t>(k);
-        push(gm + heuristic(xx, yy), m);
+      const double gm = gk + (d >= 4 ? diag : cs) * 0.5 * (ck + cm.cost);
+      if (gm < cm.g) {
+        cm.g = gm;
+        parent[m] = static_cast<int32_t>(k);
+        open.Push(gm + heuristic(xx, yy), m);
       }
     }
     if (!goal_inside && (x == 0 || y == 0 || x == nx - 1 || y == ny - 1)) {
       const double gm = gk + (center_xy(x, y) - goal_p).norm() * unknown_cost;
-      if (gm < g[static_cast<size_t>(virtual_goal)]) {
-        g[static_cast<size_t>(virtual_goal)] = gm;
-        parent[static_cast<size_t>(virtual_goal)] = static_cast<int32_t>(k);
-        push(gm, virtual_goal);
+      if (gm < g_virtual) {
+        g_virtual = gm;
+        parent_virtual = static_cast<int32_t>(k);
+        open.Push(gm, virtual_goal);
       }
     }
   }
@@ -778,19 +824,19 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
 
   // The cell path, start first.
   std::vector<int64_t> cells;
-  for (int64_t k = reached == virtual_goal ? parent[static_cast<size_t>(reached)] : reached; k >= 0;
-       k = parent[static_cast<size_t>(k)]) {
+  for (int64_t k = reached == virtual_goal ? parent_virtual : reached; k >= 0; k = parent[k]) {
     cells.push_back(k);
   }
   std::reverse(cells.begin(), cells.end());
   std::vector<double> gs;
   gs.reserve(cells.size());
   for (int64_t k : cells) {
-    gs.push_back(g[static_cast<size_t>(k)]);
+    gs.push_back(cell[k].g);
     plan_cells_.push_back({box.i_min + k % nx, box.j_min + k / nx});
   }
   plan_times_ = gs;
-  const SearchGrid<decltype(passable)> grid{box, nx, ny, cs, cost, passable};
+  auto cost_of = [&](int64_t k) { return cell[k].cost; };
+  const SearchGrid<decltype(passable), decltype(cost_of)> grid{box, nx, ny, cs, cost_of, passable};
   path_ = SmoothedPath(grid, cells, std::move(gs), start_p, goal_p, reached == virtual_goal,
                        reached == virtual_goal || h_offset == 0);
   return PlanStatus::kOk;
@@ -1030,7 +1076,8 @@ PlanStatus Navigator::SearchReference(const Pose2& pose, double speed) {
     plan_cells_.push_back({box.i_min + k % nx, box.j_min + k / nx});
   }
   plan_times_ = gs;
-  const SearchGrid<decltype(passable)> grid{box, nx, ny, cs, cost.data(), passable};
+  auto cost_of = [&](int64_t k) { return cost[static_cast<size_t>(k)]; };
+  const SearchGrid<decltype(passable), decltype(cost_of)> grid{box, nx, ny, cs, cost_of, passable};
   path_ = SmoothedPath(grid, cells, std::move(gs), start_p, goal_p, reached == virtual_goal,
                        reached == virtual_goal || h_offset == 0);
   return PlanStatus::kOk;

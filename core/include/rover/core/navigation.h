@@ -83,6 +83,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <unordered_set>
 #include <utility>
 #include <vector>
@@ -351,12 +352,15 @@ class Navigator {
   // is stable (it is the map's box, the same every call in the loop). Each search overwrites
   // them whole before reading them.
   struct PlanScratch {
-    std::vector<float> cost;      // s/m per cell
-    std::vector<uint8_t> flags;   // Search's kLethal, kInflated, ... bits per cell
-    std::vector<double> g;        // s, the best time found to each cell and the virtual goal
+    struct Cell {
+      double g = std::numeric_limits<double>::infinity();  // s, the best time found to it
+      float cost = 0;     // s/m
+      uint8_t flags = 0;  // Search's kLethal, kInflated, ... bits
+    };
+    std::vector<Cell> cells;
     std::vector<int32_t> parent;  // cell index A* reached each cell from
     std::vector<int64_t> lethal;  // the cells flagged lethal, ascending
-    std::vector<std::pair<double, int64_t>> open;  // A*'s heap of (f, cell)
+    std::vector<std::pair<uint64_t, int64_t>> open;  // A*'s heap: (f's bits, cell)
   };
   PlanScratch plan_;
 
