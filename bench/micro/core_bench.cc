@@ -283,13 +283,15 @@ Raster NavigationField(double size, const ControllerParams& p) {
 
 // One Replan on NavigationField(first Arg, m) at 2 m/s: the loop's planner cost per call
 // (2 Hz). Second Arg 1: the reference planner (Navigator::set_reference_planner), the same A*
-// as written first, for the before/after in one binary.
+// as written first, for the before/after in one binary; 2: the unknown-aware heuristic
+// (Navigator::set_unknown_aware_heuristic, off in the loop).
 void BM_NavigationReplanField(benchmark::State& state) {
   ControllerParams p;
   const double size = static_cast<double>(state.range(0));
   const Raster speed = NavigationField(size, p);
   Navigator nav(p, RoverFootprint(), {{size / 2 - 5, 0}}, 1.5);
-  nav.set_reference_planner(state.range(1) != 0);
+  nav.set_reference_planner(state.range(1) == 1);
+  nav.set_unknown_aware_heuristic(state.range(1) == 2);
   nav.SetSpeedMap(speed);
   nav.MarkDrivenDisc({-size / 2 + 5, 0}, 3.5);
   for (auto _ : state) {
@@ -300,10 +302,7 @@ void BM_NavigationReplanField(benchmark::State& state) {
   state.counters["path_vertices"] = static_cast<double>(nav.path().size());
 }
 BENCHMARK(BM_NavigationReplanField)
-    ->Args({80, 0})
-    ->Args({80, 1})
-    ->Args({240, 0})
-    ->Args({240, 1})
+    ->ArgsProduct({{80, 240}, {0, 1, 2}})
     ->Unit(benchmark::kMillisecond);
 
 // One control step at 3 m/s on the same map (the loop runs it at 20 Hz or more).

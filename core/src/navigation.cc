@@ -657,6 +657,11 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   const double near_box = near_unknown * (1.0 + 1e-9) + 1e-9;
   const float unknown_cost = static_cast<float>(1.0 / params_.unknown_speed);
   const bool map_rows = speed_.values.size() != 0;
+  // The unknown-aware heuristic's inputs: the box of the cells cheaper than unknown ground, and
+  // the least cost (s/m) of any cell in it.
+  const bool aware = unknown_aware_heuristic_;
+  CellBox fast{box.i_max, box.j_max, box.i_min, box.j_min};  // empty
+  double fast_cost = kInf;
   for (int64_t j = box.j_min; j < box.j_max; ++j) {
     const double dy = CellCenter(j, cs) - pose.y;
     // The row's speeds where it crosses the map (RasterValue without its per-cell tests).
@@ -693,6 +698,11 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
         }
       } else {
         c.cost = static_cast<float>(1.0 / v);
+      }
+      if (aware && c.cost < unknown_cost) {
+        fast = {std::min(fast.i_min, i), std::min(fast.j_min, j), std::max(fast.i_max, i + 1),
+                std::max(fast.j_max, j + 1)};
+        fast_cost = std::min(fast_cost, static_cast<double>(c.cost));
       }
     }
   }
@@ -766,8 +776,30 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
     }
   }
   const double inv_vh = 1.0 / std::max(params_.v_max, params_.unknown_speed);
+  // Unknown-aware (set_unknown_aware_heuristic): a lower bound on the time left that knows the
+  // ground outside the box F of cells cheaper than unknown costs at least unknown_cost s/m.
+  // A path of length L >= D (D: the straight distance to the targets) either stays outside F
+  // (time >= u D) or enters it, covering at least a (the cell's distance to F) before and b
+  // (the targets' distance to F) after it outside (time >= lo D + (u - lo)(a + b), lo: the
+  // least cost inside). The bound is the smaller of the two. It is consistent: a move of
+  // length l changes it by at most l u outside F and l lo inside, and a move across F's edge
+  // (half of it on each side, F being whole cells) costs at least l (lo + u) / 2.
+  const double u_h = static_cast<double>(unknown_cost);
+  const double lo = std::min(inv_vh, fast_cost);
+  const double fx0 = static_cast<double>(fast.i_min) * cs, fx1 = static_cast<double>(fast.i_max) * cs;
+  const double fy0 = static_cast<double>(fast.j_min) * cs, fy1 = static_cast<double>(fast.j_max) * cs;
+  auto to_fast = [&](const Eigen::Vector2d& q) {  // m from q to F (infinite when F is empty)
+    if (fast.empty()) return kInf;
+    return std::hypot(std::max({0.0, fx0 - q.x(), q.x() - fx1}),
+                      std::max({0.0, fy0 - q.y(), q.y() - fy1}));
+  };
+  const double b_fast = aware ? std::max(0.0, to_fast(h_point) - h_offset) : 0.0;
   auto heuristic = [&](int64_t x, int64_t y) {
-    return std::max(0.0, (center_xy(x, y) - h_point).norm() - h_offset) * inv_vh;
+    const Eigen::Vector2d q = center_xy(x, y);
+    const double dist = std::max(0.0, (q - h_point).norm() - h_offset);
+    if (!aware) return dist * inv_vh;
+    if (!(u_h > lo)) return dist * lo;
+    return std::min(u_h * dist, lo * dist + (u_h - lo) * (to_fast(q) + b_fast));
   };
 
   // A*: (f, index) pairs, ties on the smaller index (OpenList).

@@ -264,6 +264,13 @@ class Navigator {
   // the time in s at which A* reached each of those cells (0 at the start; before the
   // shortcuts and the start's and goal's sub-cell corrections). Empty unless the last search
   // found a path.
+  // Off by default. With `on`, the planner's heuristic also knows that unknown ground costs
+  // 1 / unknown_speed s/m (not only the distance at v_max): still a lower bound, and
+  // consistent, so the paths keep their time (to rounding), but A* no longer expands most of an
+  // unknown field (a goal 200 m across unknown ground costs the straight line's cells, not the
+  // disc around the rover). Ties between paths of equal time may break otherwise than the
+  // default's, so the paths, and the runs, may differ from it.
+  void set_unknown_aware_heuristic(bool on) { unknown_aware_heuristic_ = on; }
   const std::vector<CellIndex>& plan_cells() const { return plan_cells_; }
   const std::vector<double>& plan_times() const { return plan_times_; }
 
@@ -346,6 +353,7 @@ class Navigator {
   double last_curvature_ = 0;
   NavStats stats_;
   bool reference_planner_ = false;
+  bool unknown_aware_heuristic_ = false;
   std::vector<CellIndex> plan_cells_;  // plan_cells()
   std::vector<double> plan_times_;     // plan_times(), s
   // Search's grids, kept between calls so that a search allocates nothing once the grid's size
