@@ -259,11 +259,6 @@ class Navigator {
   // grids it allocates and fills whole on every call (slow: the planner's tests check the
   // default one against it, cell for cell and cost for cost). Off by default.
   void set_reference_planner(bool on) { reference_planner_ = on; }
-  // The last search's cell path, the start's cell first and the target's (the goal's cell, a
-  // cell within goal_radius of it, or the grid-edge cell a far goal is reached from) last, and
-  // the time in s at which A* reached each of those cells (0 at the start; before the
-  // shortcuts and the start's and goal's sub-cell corrections). Empty unless the last search
-  // found a path.
   // Off by default. With `on`, the planner's heuristic also knows that unknown ground costs
   // 1 / unknown_speed s/m (not only the distance at v_max): still a lower bound, and
   // consistent, so the paths keep their time (to rounding), but A* no longer expands most of an
@@ -271,6 +266,11 @@ class Navigator {
   // disc around the rover). Ties between paths of equal time may break otherwise than the
   // default's, so the paths, and the runs, may differ from it.
   void set_unknown_aware_heuristic(bool on) { unknown_aware_heuristic_ = on; }
+  // The last search's cell path, the start's cell first and the target's (the goal's cell, a
+  // cell within goal_radius of it, or the grid-edge cell a far goal is reached from) last, and
+  // the time in s at which A* reached each of those cells (0 at the start; before the
+  // shortcuts and the start's and goal's sub-cell corrections). Empty unless the last search
+  // found a path.
   const std::vector<CellIndex>& plan_cells() const { return plan_cells_; }
   const std::vector<double>& plan_times() const { return plan_times_; }
 
