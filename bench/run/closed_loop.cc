@@ -218,6 +218,11 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   for (const scenarios::Waypoint& w : s.mission.waypoints) waypoints.emplace_back(w.x, w.y);
   Navigator nav(s.controller, FootprintOf(rover), waypoints, s.mission.goal_radius);
   nav.SetBlind(method == Method::kBlind);
+  // The planner's unknown-aware heuristic (navigation.h): plans of the same time, A* expanding
+  // the cells along the way instead of most of an unknown field. Measured: every run.json,
+  // trajectory.csv and events.csv of the CI suite, marscape roughness and PTA and the 240 m
+  // marscape identical to the distance heuristic's.
+  nav.set_unknown_aware_heuristic(true);
   std::optional<Raster> oracle_r;
   if (method == Method::kOracle) {
     oracle_r = OracleRoughness(world.truth);
