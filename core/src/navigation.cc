@@ -1,7 +1,9 @@
 #include "rover/core/navigation.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <queue>
@@ -109,6 +111,161 @@ double RasterValue(const Raster& r, CellIndex c) {
   if (r.values.size() == 0 || !r.box.Contains(c)) return kNaN;
   return r.at(c);
 }
+
+// The grid a search ran on, as the path's construction reads it: cells of side cs, the box's
+// cells indexed (j - j_min) nx + (i - i_min), per-cell cost (s/m, a float) and passability.
+template <typename Passable, typename Cost>
+struct SearchGrid {
+  CellBox box;
+  int64_t nx = 0, ny = 0;
+  double cs = 0;
+  Cost cost;
+  Passable passable;
+  Eigen::Vector2d center(int64_t k) const {
+    return Eigen::Vector2d(CellCenter(box.i_min + k % nx, cs), CellCenter(box.j_min + k / nx, cs));
+  }
+};
+
+// The path from an A* cell path (`cells`, start first; `gs`: the time at each, s): the cell
+// centres with the rover's position first and the goal's last (when the search reached the
+// goal's cell or the virtual goal), shortened by straight segments that cross no impassable
+// cell and cost no more time. `far_goal`: the search ended at the virtual goal, reached from the
+// last cell in a straight unknown line. `exact_goal`: the target was the goal's own cell.
+template <typename Passable, typename Cost>
+std::vector<Eigen::Vector2d> SmoothedPath(const SearchGrid<Passable, Cost>& grid,
+                                          const std::vector<int64_t>& cells,
+                                          std::vector<double> gs, const Eigen::Vector2d& start_p,
+                                          const Eigen::Vector2d& goal_p, bool far_goal,
+                                          bool exact_goal) {
+  const double cs = grid.cs;
+  const CellBox& box = grid.box;
+  const int64_t nx = grid.nx, ny = grid.ny;
+  const Cost& cost = grid.cost;
+  const Passable& passable = grid.passable;
+  const int64_t s_idx = cells.front();
+  std::vector<Eigen::Vector2d> pts;
+  pts.reserve(cells.size() + 1);
+  for (int64_t k : cells) pts.push_back(grid.center(k));
+  // The path starts at the rover and ends at the goal, not at their cells' centres: the time
+  // budgets of the shortcuts get the difference (at most half a cell's diagonal each end).
+  const double start_slack = (start_p - pts.front()).norm() * cost(s_idx);
+  for (size_t k = 1; k < gs.size(); ++k) gs[k] += start_slack;
+  pts.front() = start_p;
+  if (!far_goal && exact_goal && pts.size() > 1) {
+    gs.back() += (goal_p - pts.back()).norm() * cost(cells.back());
+    pts.back() = goal_p;
+  }
+
+  // Shortcuts: the straight segment a -> b replaces the cell path between them when every cell
+  // it crosses is passable and its time (exact lengths in each cell) is no more than the path's.
+  auto segment_ok = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b, double budget) {
+    // Amanatides-Woo traversal in grid units.
+    const double ax = a.x() / cs - static_cast<double>(box.i_min);
+    const double ay = a.y() / cs - static_cast<double>(box.j_min);
+    const double bx = b.x() / cs - static_cast<double>(box.i_min);
+    const double by = b.y() / cs - static_cast<double>(box.j_min);
+    const double len = (b - a).norm();
+    auto x = static_cast<int64_t>(std::floor(ax)), y = static_cast<int64_t>(std::floor(ay));
+    const auto x1 = static_cast<int64_t>(std::floor(bx)), y1 = static_cast<int64_t>(std::floor(by));
+    const double dx = bx - ax, dy = by - ay;
+    const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
+    const double tdx = dx != 0 ? 1.0 / std::abs(dx) : kInf;
+    const double tdy = dy != 0 ? 1.0 / std::abs(dy) : kInf;
+    double tx = dx != 0 ? (dx > 0 ? std::floor(ax) + 1 - ax : ax - std::floor(ax)) * tdx : kInf;
+    double ty = dy != 0 ? (dy > 0 ? std::floor(ay) + 1 - ay : ay - std::floor(ay)) * tdy : kInf;
+    double t = 0, total = 0;
+    for (int guard = 0; guard < 100000; ++guard) {
+      if (x < 0 || y < 0 || x >= nx || y >= ny) return false;
+      const int64_t k = y * nx + x;
+      if (!passable(k)) return false;
+      const double t_next = std::min({tx, ty, 1.0});
+      total += (t_next - t) * len * cost(k);
+      if (total > budget) return false;
+      if ((x == x1 && y == y1) || t_next >= 1.0) break;
+      t = t_next;
+      if (tx < ty) {
+        x += sx;
+        tx += tdx;
+      } else if (ty < tx) {
+        y += sy;
+        ty += tdy;
+      } else {  // through a corner: both neighbours must be passable
+        if (!passable(y * nx + x + sx) || !passable((y + sy) * nx + x)) return false;
+        x += sx;
+        y += sy;
+        tx += tdx;
+        ty += tdy;
+      }
+    }
+    return true;
+  };
+  std::vector<Eigen::Vector2d> out;
+  out.push_back(pts.front());
+  for (size_t i = 0; i + 1 < pts.size();) {
+    size_t best = i + 1;
+    for (size_t j = i + 2; j < pts.size() && j <= i + kMaxShortcut; ++j) {
+      if (!segment_ok(pts[i], pts[j], (gs[j] - gs[i]) * (1.0 + 1e-9) + 1e-12)) break;
+      best = j;
+    }
+    out.push_back(pts[best]);
+    i = best;
+  }
+  if (far_goal) out.push_back(goal_p);
+  if (out.size() == 1) out.push_back(goal_p);
+  return out;
+}
+
+// A*'s open list: a 4-ary min-heap of (f, cell) ordered by f, then by the smaller cell index,
+// exactly as std::priority_queue<std::pair<double, int64_t>, ..., std::greater<>> orders them
+// (any min-heap pops the same sequence: a cell's entries differ in f or are interchangeable).
+// f >= 0 is stored as its IEEE bits, which order non-negative doubles as the values do, so a
+// comparison is two integer compares. Half the levels of a binary heap.
+class OpenList {
+ public:
+  explicit OpenList(std::vector<std::pair<uint64_t, int64_t>>* heap) : h_(*heap) { h_.clear(); }
+  bool empty() const { return h_.empty(); }
+  void Push(double f, int64_t k) {
+    const Entry e{std::bit_cast<uint64_t>(f), k};
+    size_t i = h_.size();
+    h_.push_back(e);
+    while (i > 0) {
+      const size_t up = (i - 1) / 4;
+      if (!Less(e, h_[up])) break;
+      h_[i] = h_[up];
+      i = up;
+    }
+    h_[i] = e;
+  }
+  int64_t Pop() {  // the least entry's cell; the list must not be empty
+    const int64_t top = h_.front().second;
+    const Entry last = h_.back();
+    h_.pop_back();
+    const size_t n = h_.size();
+    if (n == 0) return top;
+    size_t i = 0;
+    for (;;) {
+      const size_t c0 = 4 * i + 1;
+      if (c0 >= n) break;
+      size_t best = c0;
+      const size_t c_end = std::min(c0 + 4, n);
+      for (size_t c = c0 + 1; c < c_end; ++c) {
+        if (Less(h_[c], h_[best])) best = c;
+      }
+      if (!Less(h_[best], last)) break;
+      h_[i] = h_[best];
+      i = best;
+    }
+    h_[i] = last;
+    return top;
+  }
+
+ private:
+  using Entry = std::pair<uint64_t, int64_t>;
+  static bool Less(const Entry& a, const Entry& b) {
+    return a.first < b.first || (a.first == b.first && a.second < b.second);
+  }
+  std::vector<Entry>& h_;
+};
 
 }  // namespace
 
@@ -386,8 +543,12 @@ PlanStatus Navigator::Replan(const Pose2& pose, double speed) {
     BuildBlindPath(pose);
     status_ = PlanStatus::kOk;
   } else {
-    status_ = Search(pose, speed);
-    if (status_ != PlanStatus::kOk) path_.clear();
+    status_ = reference_planner_ ? SearchReference(pose, speed) : Search(pose, speed);
+    if (status_ != PlanStatus::kOk) {
+      path_.clear();
+      plan_cells_.clear();
+      plan_times_.clear();
+    }
   }
   path_s_.assign(path_.size(), 0.0);
   for (size_t k = 1; k < path_.size(); ++k) {
@@ -398,8 +559,328 @@ PlanStatus Navigator::Replan(const Pose2& pose, double speed) {
 
 // ---- The planner -----------------------------------------------------------------------------
 
+// The planner. The same A* as SearchReference (below), cell for cell: the same grid, costs,
+// flags, tie-breaks and arithmetic. What differs is what a call costs besides the expansions:
+// the grids live in plan_ between calls (no allocation, no page faults), the targets are a flag,
+// the distance to the rover is computed only for the cells whose flags need it, the inflation
+// visits the lethal cells found by the cost pass instead of scanning the grid for them, and the
+// expansion loop reads a cell's coordinates from the popped index once and computes its
+// neighbours' heuristics from their coordinates (no divisions).
 PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   ++stats_.plans;
+  plan_cells_.clear();
+  plan_times_.clear();
+  const double cs = have_map_ ? speed_.cell_size : kDefaultCellSize;
+  const Eigen::Vector2d start_p(pose.x, pose.y);
+  const Eigen::Vector2d goal_p = waypoints_[current_];
+  const CellIndex start = CellOf(pose.x, pose.y, cs);
+  const CellIndex goal = CellOf(goal_p.x(), goal_p.y(), cs);
+  const double inflate = footprint_.half_width + params_.clearance;  // m
+  const auto pad = static_cast<int64_t>(std::ceil((inflate + 1.0) / cs)) + 1;
+
+  // The grid: the map's box and the rover, and the goal unless that makes it too large.
+  CellBox box{start.i, start.j, start.i + 1, start.j + 1};
+  if (have_map_ && !speed_.box.empty()) {
+    box = {std::min(box.i_min, speed_.box.i_min), std::min(box.j_min, speed_.box.j_min),
+           std::max(box.i_max, speed_.box.i_max), std::max(box.j_max, speed_.box.j_max)};
+  }
+  auto padded = [&](CellBox b) {
+    return CellBox{b.i_min - pad, b.j_min - pad, b.i_max + pad, b.j_max + pad};
+  };
+  CellBox with_goal{std::min(box.i_min, goal.i), std::min(box.j_min, goal.j),
+                    std::max(box.i_max, goal.i + 1), std::max(box.j_max, goal.j + 1)};
+  with_goal = padded(with_goal);
+  const bool goal_inside = with_goal.rows() * with_goal.cols() <= kMaxGridCells;
+  box = goal_inside ? with_goal : padded(box);
+  const int64_t nx = box.cols(), ny = box.rows();
+  const int64_t n = nx * ny;
+  const auto nz = static_cast<size_t>(n);
+  auto index = [&](int64_t i, int64_t j) { return (j - box.j_min) * nx + (i - box.i_min); };
+  auto center_xy = [&](int64_t x, int64_t y) {
+    return Eigen::Vector2d(CellCenter(box.i_min + x, cs), CellCenter(box.j_min + y, cs));
+  };
+
+  // Per-cell cost (s/m) and flags, every cell written before any is read.
+  enum : uint8_t {
+    kLethal = 1,
+    kInflated = 2,
+    kNearUnknown = 4,
+    kDriven = 8,
+    kTarget = 16,
+    kClosed = 32,
+  };
+  constexpr uint8_t kMaybeImpassable = kLethal | kInflated | kNearUnknown;
+  // One struct per cell: what an expansion reads of a cell shares its cache line (A* over a
+  // large grid waits on memory, not on arithmetic).
+  PlanScratch& w = plan_;
+  w.cells.resize(nz);
+  w.parent.resize(nz);
+  w.lethal.clear();
+  PlanScratch::Cell* const cell = w.cells.data();
+  int32_t* const parent = w.parent.data();
+  for (size_t k = 0; k < nz; ++k) cell[k] = PlanScratch::Cell{};
+  double g_virtual = kInf;  // the virtual goal's (a far goal)
+  int32_t parent_virtual = -1;
+  if (driven_cell_size_ == cs) {
+    for (uint64_t key : driven_) {
+      const auto i = static_cast<int64_t>(static_cast<int32_t>(key >> 32));
+      const auto j = static_cast<int64_t>(static_cast<int32_t>(key & 0xffffffffu));
+      if (box.Contains({i, j})) cell[index(i, j)].flags |= kDriven;
+    }
+  } else if (!driven_shapes_.empty()) {
+    // No map yet: the driven shapes at the default cell size.
+    for (const DrivenShape& s : driven_shapes_) {
+      auto mark = [&](CellIndex c) {
+        if (box.Contains(c)) cell[index(c.i, c.j)].flags |= kDriven;
+      };
+      if (s.disc) {
+        const int64_t r = static_cast<int64_t>(std::ceil(s.radius / cs)) + 1;
+        const CellIndex c0 = CellOf(s.pose.x, s.pose.y, cs);
+        for (int64_t j = c0.j - r; j <= c0.j + r; ++j) {
+          for (int64_t i = c0.i - r; i <= c0.i + r; ++i) {
+            if (std::hypot(CellCenter(i, cs) - s.pose.x, CellCenter(j, cs) - s.pose.y) <=
+                s.radius) {
+              mark({i, j});
+            }
+          }
+        }
+      } else {
+        ForEachCellOverlapping(s.pose.x, s.pose.y, s.pose.yaw, footprint_.half_length,
+                               footprint_.half_width, cs, mark);
+      }
+    }
+  }
+  const double near_unknown = StoppingDistance(speed);
+  const double lethal_range = near_unknown + params_.block_horizon;
+  // No cell farther than this along x or y can lie within near_unknown of the rover: hypot is
+  // at least the larger of its arguments (the margin covers its last-bit rounding).
+  const double near_box = near_unknown * (1.0 + 1e-9) + 1e-9;
+  const float unknown_cost = static_cast<float>(1.0 / params_.unknown_speed);
+  const bool map_rows = speed_.values.size() != 0;
+  // The unknown-aware heuristic's inputs: the box of the cells cheaper than unknown ground, and
+  // the least cost (s/m) of any cell in it.
+  const bool aware = unknown_aware_heuristic_;
+  CellBox fast{box.i_max, box.j_max, box.i_min, box.j_min};  // empty
+  double fast_cost = kInf;
+  for (int64_t j = box.j_min; j < box.j_max; ++j) {
+    const double dy = CellCenter(j, cs) - pose.y;
+    // The row's speeds where it crosses the map (RasterValue without its per-cell tests).
+    const float* row = nullptr;
+    int64_t row_i0 = 0, row_i1 = 0;
+    if (map_rows && j >= speed_.box.j_min && j < speed_.box.j_max) {
+      row = &speed_.values(speed_.RowOf({speed_.box.i_min, j}), 0);
+      row_i0 = speed_.box.i_min;
+      row_i1 = speed_.box.i_max;
+    }
+    const bool near_row = std::abs(dy) <= near_box;
+    for (int64_t i = box.i_min; i < box.i_max; ++i) {
+      const auto k = static_cast<size_t>(index(i, j));
+      PlanScratch::Cell& c = cell[k];
+      double v = row != nullptr && i >= row_i0 && i < row_i1 ? row[i - row_i0] : kNaN;
+      if (std::isnan(v) && (c.flags & kDriven)) v = params_.v_max;
+      if (std::isnan(v)) {
+        c.cost = unknown_cost;
+        if (near_row) {
+          const double dx = CellCenter(i, cs) - pose.x;
+          if (std::abs(dx) <= near_box && std::hypot(dx, dy) <= near_unknown) {
+            c.flags |= kNearUnknown;
+          }
+        }
+      } else if (v <= 0.0) {
+        if (!IsObstacle({i, j})) {
+          c.cost = static_cast<float>(1.0 / params_.v_min);  // a lone noisy cell
+        } else {
+          c.cost = unknown_cost;
+          if (std::hypot(CellCenter(i, cs) - pose.x, dy) <= lethal_range) {
+            c.flags |= kLethal;
+            w.lethal.push_back(static_cast<int64_t>(k));
+          }
+        }
+      } else {
+        c.cost = static_cast<float>(1.0 / v);
+      }
+      if (aware && c.cost < unknown_cost) {
+        fast = {std::min(fast.i_min, i), std::min(fast.j_min, j), std::max(fast.i_max, i + 1),
+                std::max(fast.j_max, j + 1)};
+        fast_cost = std::min(fast_cost, static_cast<double>(c.cost));
+      }
+    }
+  }
+  // Inflation: every cell whose centre is within `inflate` of a lethal cell's square. Only the
+  // lethal cells on the region's edge need stamping (a lethal cell with a non-lethal
+  // 8-neighbour inside the grid).
+  std::vector<std::pair<int, int>> disc;
+  {
+    const auto r = static_cast<int>(std::ceil(inflate / cs + 0.5));
+    for (int dj = -r; dj <= r; ++dj) {
+      for (int di = -r; di <= r; ++di) {
+        const double ex = std::max(0.0, std::abs(di) - 0.5) * cs;
+        const double ey = std::max(0.0, std::abs(dj) - 0.5) * cs;
+        if (ex * ex + ey * ey < inflate * inflate) disc.emplace_back(di, dj);
+      }
+    }
+  }
+  for (const int64_t k : w.lethal) {
+    const int64_t x = k % nx, y = k / nx;
+    bool edge = false;
+    for (int dy = -1; dy <= 1 && !edge; ++dy) {
+      for (int dx = -1; dx <= 1 && !edge; ++dx) {
+        const int64_t xx = x + dx, yy = y + dy;
+        if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
+        if (!(cell[yy * nx + xx].flags & kLethal)) edge = true;
+      }
+    }
+    if (!edge) continue;
+    for (const auto& [di, dj] : disc) {
+      const int64_t xx = x + di, yy = y + dj;
+      if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
+      cell[yy * nx + xx].flags |= kInflated;
+    }
+  }
+  const int64_t s_idx = index(start.i, start.j);
+  // Escape: a rover that stands in an inflated zone may leave it (inflated, not lethal, cells
+  // within `inflate` of the start are passable).
+  const bool escape = (cell[s_idx].flags & kInflated) != 0;
+  auto passable = [&](int64_t k) {
+    const uint8_t f = cell[k].flags;
+    if (!(f & kMaybeImpassable) || k == s_idx) return true;
+    if (f & (kLethal | kNearUnknown)) return false;
+    return escape && (center_xy(k % nx, k / nx) - start_p).norm() <= inflate;
+  };
+
+  // Targets.
+  const int64_t virtual_goal = n;
+  double h_offset = 0;  // m subtracted from the heuristic's distance (goal radius targets)
+  Eigen::Vector2d h_point = goal_p;
+  if (goal_inside) {
+    const int64_t g_idx = index(goal.i, goal.j);
+    if (passable(g_idx)) {
+      cell[g_idx].flags |= kTarget;
+      h_point = center_xy(goal.i - box.i_min, goal.j - box.j_min);
+    } else {
+      bool any = false;
+      const auto r = static_cast<int64_t>(std::ceil(goal_radius_ / cs)) + 1;
+      for (int64_t j = goal.j - r; j <= goal.j + r; ++j) {
+        for (int64_t i = goal.i - r; i <= goal.i + r; ++i) {
+          if (!box.Contains({i, j})) continue;
+          const int64_t k = index(i, j);
+          if ((center_xy(i - box.i_min, j - box.j_min) - goal_p).norm() <= goal_radius_ &&
+              passable(k)) {
+            cell[k].flags |= kTarget;
+            any = true;
+          }
+        }
+      }
+      if (!any) return PlanStatus::kNoPath;
+      h_offset = goal_radius_ + cs;
+    }
+  }
+  const double inv_vh = 1.0 / std::max(params_.v_max, params_.unknown_speed);
+  // Unknown-aware (set_unknown_aware_heuristic): a lower bound on the time left that knows the
+  // ground outside the box F of cells cheaper than unknown costs at least unknown_cost s/m.
+  // A path of length L >= D (D: the straight distance to the targets) either stays outside F
+  // (time >= u D) or enters it, covering at least a (the cell's distance to F) before and b
+  // (the targets' distance to F) after it outside (time >= lo D + (u - lo)(a + b), lo: the
+  // least cost inside). The bound is the smaller of the two. It is consistent: a move of
+  // length l changes it by at most l u outside F and l lo inside, and a move across F's edge
+  // (half of it on each side, F being whole cells) costs at least l (lo + u) / 2.
+  const double u_h = static_cast<double>(unknown_cost);
+  const double lo = std::min(inv_vh, fast_cost);
+  const double fx0 = static_cast<double>(fast.i_min) * cs, fx1 = static_cast<double>(fast.i_max) * cs;
+  const double fy0 = static_cast<double>(fast.j_min) * cs, fy1 = static_cast<double>(fast.j_max) * cs;
+  auto to_fast = [&](const Eigen::Vector2d& q) {  // m from q to F (infinite when F is empty)
+    if (fast.empty()) return kInf;
+    return std::hypot(std::max({0.0, fx0 - q.x(), q.x() - fx1}),
+                      std::max({0.0, fy0 - q.y(), q.y() - fy1}));
+  };
+  const double b_fast = aware ? std::max(0.0, to_fast(h_point) - h_offset) : 0.0;
+  auto heuristic = [&](int64_t x, int64_t y) {
+    const Eigen::Vector2d q = center_xy(x, y);
+    const double dist = std::max(0.0, (q - h_point).norm() - h_offset);
+    if (!aware) return dist * inv_vh;
+    if (!(u_h > lo)) return dist * lo;
+    return std::min(u_h * dist, lo * dist + (u_h - lo) * (to_fast(q) + b_fast));
+  };
+
+  // A*: (f, index) pairs, ties on the smaller index (OpenList).
+  OpenList open(&w.open);
+  cell[s_idx].g = 0;
+  parent[s_idx] = -1;
+  open.Push(heuristic(start.i - box.i_min, start.j - box.j_min), s_idx);
+  constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
+  constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+  const double diag = cs * std::numbers::sqrt2;
+  int64_t reached = -1;
+  while (!open.empty()) {
+    const int64_t k = open.Pop();
+    if (k == virtual_goal) {
+      ++stats_.nodes_expanded;
+      reached = k;
+      break;
+    }
+    PlanScratch::Cell& ck_cell = cell[k];
+    if (ck_cell.flags & kClosed) continue;
+    ck_cell.flags |= kClosed;
+    ++stats_.nodes_expanded;
+    if (ck_cell.flags & kTarget) {
+      reached = k;
+      break;
+    }
+    const int64_t x = k % nx, y = k / nx;
+    const double gk = ck_cell.g;
+    const double ck = ck_cell.cost;
+    for (int d = 0; d < 8; ++d) {
+      const int64_t xx = x + kDx[d], yy = y + kDy[d];
+      if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
+      const int64_t m = yy * nx + xx;
+      PlanScratch::Cell& cm = cell[m];
+      if ((cm.flags & kClosed) || !passable(m)) continue;
+      if (d >= 4 && (!passable(y * nx + xx) || !passable(yy * nx + x))) continue;
+      const double gm = gk + (d >= 4 ? diag : cs) * 0.5 * (ck + cm.cost);
+      if (gm < cm.g) {
+        cm.g = gm;
+        parent[m] = static_cast<int32_t>(k);
+        open.Push(gm + heuristic(xx, yy), m);
+      }
+    }
+    if (!goal_inside && (x == 0 || y == 0 || x == nx - 1 || y == ny - 1)) {
+      const double gm = gk + (center_xy(x, y) - goal_p).norm() * unknown_cost;
+      if (gm < g_virtual) {
+        g_virtual = gm;
+        parent_virtual = static_cast<int32_t>(k);
+        open.Push(gm, virtual_goal);
+      }
+    }
+  }
+  if (reached < 0) return PlanStatus::kNoPath;
+
+  // The cell path, start first.
+  std::vector<int64_t> cells;
+  for (int64_t k = reached == virtual_goal ? parent_virtual : reached; k >= 0; k = parent[k]) {
+    cells.push_back(k);
+  }
+  std::reverse(cells.begin(), cells.end());
+  std::vector<double> gs;
+  gs.reserve(cells.size());
+  for (int64_t k : cells) {
+    gs.push_back(cell[k].g);
+    plan_cells_.push_back({box.i_min + k % nx, box.j_min + k / nx});
+  }
+  plan_times_ = gs;
+  auto cost_of = [&](int64_t k) { return cell[k].cost; };
+  const SearchGrid<decltype(passable), decltype(cost_of)> grid{box, nx, ny, cs, cost_of, passable};
+  path_ = SmoothedPath(grid, cells, std::move(gs), start_p, goal_p, reached == virtual_goal,
+                       reached == virtual_goal || h_offset == 0);
+  return PlanStatus::kOk;
+}
+
+// The reference planner (set_reference_planner): the straightforward A* that Search must
+// reproduce exactly, kept as written first. It allocates and fills every per-cell grid on
+// every call.
+PlanStatus Navigator::SearchReference(const Pose2& pose, double speed) {
+  ++stats_.plans;
+  plan_cells_.clear();
+  plan_times_.clear();
   const double cs = have_map_ ? speed_.cell_size : kDefaultCellSize;
   const Eigen::Vector2d start_p(pose.x, pose.y);
   const Eigen::Vector2d goal_p = waypoints_[current_];
@@ -621,81 +1102,16 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
     cells.push_back(k);
   }
   std::reverse(cells.begin(), cells.end());
-  std::vector<Eigen::Vector2d> pts;
   std::vector<double> gs;
-  pts.reserve(cells.size() + 1);
   for (int64_t k : cells) {
-    pts.push_back(center(k));
     gs.push_back(g[static_cast<size_t>(k)]);
+    plan_cells_.push_back({box.i_min + k % nx, box.j_min + k / nx});
   }
-  // The path starts at the rover and ends at the goal, not at their cells' centres: the time
-  // budgets of the shortcuts get the difference (at most half a cell's diagonal each end).
-  const double start_slack = (start_p - pts.front()).norm() * cost[static_cast<size_t>(s_idx)];
-  for (size_t k = 1; k < gs.size(); ++k) gs[k] += start_slack;
-  pts.front() = start_p;
-  const bool exact_goal = reached == virtual_goal || h_offset == 0;
-  if (reached != virtual_goal && exact_goal && pts.size() > 1) {
-    gs.back() += (goal_p - pts.back()).norm() * cost[static_cast<size_t>(cells.back())];
-    pts.back() = goal_p;
-  }
-
-  // Shortcuts: the straight segment a -> b replaces the cell path between them when every cell
-  // it crosses is passable and its time (exact lengths in each cell) is no more than the path's.
-  auto segment_ok = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b, double budget) {
-    // Amanatides-Woo traversal in grid units.
-    const double ax = a.x() / cs - static_cast<double>(box.i_min);
-    const double ay = a.y() / cs - static_cast<double>(box.j_min);
-    const double bx = b.x() / cs - static_cast<double>(box.i_min);
-    const double by = b.y() / cs - static_cast<double>(box.j_min);
-    const double len = (b - a).norm();
-    auto x = static_cast<int64_t>(std::floor(ax)), y = static_cast<int64_t>(std::floor(ay));
-    const auto x1 = static_cast<int64_t>(std::floor(bx)), y1 = static_cast<int64_t>(std::floor(by));
-    const double dx = bx - ax, dy = by - ay;
-    const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
-    const double tdx = dx != 0 ? 1.0 / std::abs(dx) : kInf;
-    const double tdy = dy != 0 ? 1.0 / std::abs(dy) : kInf;
-    double tx = dx != 0 ? (dx > 0 ? std::floor(ax) + 1 - ax : ax - std::floor(ax)) * tdx : kInf;
-    double ty = dy != 0 ? (dy > 0 ? std::floor(ay) + 1 - ay : ay - std::floor(ay)) * tdy : kInf;
-    double t = 0, total = 0;
-    for (int guard = 0; guard < 100000; ++guard) {
-      if (x < 0 || y < 0 || x >= nx || y >= ny) return false;
-      const int64_t k = y * nx + x;
-      if (!passable(k)) return false;
-      const double t_next = std::min({tx, ty, 1.0});
-      total += (t_next - t) * len * cost[static_cast<size_t>(k)];
-      if (total > budget) return false;
-      if ((x == x1 && y == y1) || t_next >= 1.0) break;
-      t = t_next;
-      if (tx < ty) {
-        x += sx;
-        tx += tdx;
-      } else if (ty < tx) {
-        y += sy;
-        ty += tdy;
-      } else {  // through a corner: both neighbours must be passable
-        if (!passable(y * nx + x + sx) || !passable((y + sy) * nx + x)) return false;
-        x += sx;
-        y += sy;
-        tx += tdx;
-        ty += tdy;
-      }
-    }
-    return true;
-  };
-  std::vector<Eigen::Vector2d> out;
-  out.push_back(pts.front());
-  for (size_t i = 0; i + 1 < pts.size();) {
-    size_t best = i + 1;
-    for (size_t j = i + 2; j < pts.size() && j <= i + kMaxShortcut; ++j) {
-      if (!segment_ok(pts[i], pts[j], (gs[j] - gs[i]) * (1.0 + 1e-9) + 1e-12)) break;
-      best = j;
-    }
-    out.push_back(pts[best]);
-    i = best;
-  }
-  if (reached == virtual_goal) out.push_back(goal_p);
-  if (out.size() == 1) out.push_back(goal_p);
-  path_ = std::move(out);
+  plan_times_ = gs;
+  auto cost_of = [&](int64_t k) { return cost[static_cast<size_t>(k)]; };
+  const SearchGrid<decltype(passable), decltype(cost_of)> grid{box, nx, ny, cs, cost_of, passable};
+  path_ = SmoothedPath(grid, cells, std::move(gs), start_p, goal_p, reached == virtual_goal,
+                       reached == virtual_goal || h_offset == 0);
   return PlanStatus::kOk;
 }
 
