@@ -36,8 +36,9 @@ uint64_t FeatureSeed(uint64_t seed, size_t index) {
 }
 
 // Rotates (x - cx, y - cy) into the feature's frame: u along yaw, v to its left.
-void ToLocal(double x, double y, double cx, double cy, double yaw, double* u, double* v) {
-  const double c = std::cos(yaw), s = std::sin(yaw), dx = x - cx, dy = y - cy;
+// (x, y) in the frame centred at (cx, cy) and turned by the yaw whose cosine and sine are c, s.
+void ToLocal(double x, double y, double cx, double cy, double c, double s, double* u, double* v) {
+  const double dx = x - cx, dy = y - cy;
   *u = c * dx + s * dy;
   *v = -s * dx + c * dy;
 }
@@ -64,9 +65,29 @@ Terrain::Terrain(TerrainSpec spec) : spec_(std::move(spec)) {
   Random base(FeatureSeed(spec_.seed, 1u << 20));
   for (double& p : hills_phase_) p = base.Uniform(0, 2 * kPi);
   noise_.resize(spec_.features.size());
+  shapes_.resize(spec_.features.size());
   for (size_t n = 0; n < spec_.features.size(); ++n) {
     const Feature& f = spec_.features[n];
     const double yaw = f.yaw_deg * kDeg;
+    // What FeatureHeight needs at every point but depends on the feature alone, computed with
+    // the same expressions (so the same values).
+    Shape& shape = shapes_[n];
+    shape.cos_yaw = std::cos(yaw);
+    shape.sin_yaw = std::sin(yaw);
+    if (f.type == FeatureType::kBumps) {  // bumps are never turned
+      shape.cos_yaw = std::cos(0.0);
+      shape.sin_yaw = std::sin(0.0);
+    }
+    shape.rise = std::tan(f.slope_deg * kDeg) * f.size_x / 1.5;
+    // Beyond this squared distance from the centre a hill or a crater adds exactly 0 (the
+    // hill's cosine ends at its radius; the crater's rim Gaussian exp(-w^2) underflows to 0 for
+    // w^2 > 746), with a relative margin of 1e-9, far above the rounding of dx^2 + dy^2.
+    shape.zero_r2 = std::numeric_limits<double>::infinity();
+    if (f.type == FeatureType::kHill) shape.zero_r2 = f.radius * f.radius * (1.0 + 1e-9);
+    if (f.type == FeatureType::kCrater) {
+      const double r = f.radius * (1.0 + 0.25 * std::sqrt(746.0));
+      shape.zero_r2 = r * r * (1.0 + 1e-9);
+    }
     FeatureExtent e{f.name, f.type};
     auto box_extent = [&](double lx, double ly, double margin) {
       const double hx = 0.5 * (std::abs(lx * std::cos(yaw)) + std::abs(ly * std::sin(yaw)));
@@ -138,6 +159,8 @@ Terrain::Terrain(TerrainSpec spec) : spec_(std::move(spec)) {
 
 double Terrain::FeatureHeight(const Feature& f, size_t index, double x, double y) const {
   const double dx = x - f.center_x, dy = y - f.center_y;
+  const Shape& shape = shapes_[index];
+  if (dx * dx + dy * dy > shape.zero_r2) return 0.0;
   switch (f.type) {
     case FeatureType::kHill: {
       // A raised cosine: flat at the summit and at the foot.
@@ -154,7 +177,7 @@ double Terrain::FeatureHeight(const Feature& f, size_t index, double x, double y
     case FeatureType::kBumps: {
       // Egg-crate bumps, peak to trough `height`, easing out over half a wavelength.
       double u, v;
-      ToLocal(x, y, f.center_x, f.center_y, 0.0, &u, &v);
+      ToLocal(x, y, f.center_x, f.center_y, shape.cos_yaw, shape.sin_yaw, &u, &v);
       const double w = Window(u, 0.5 * f.size_x - 0.5 * f.wavelength, 0.5 * f.wavelength) *
                        Window(v, 0.5 * f.size_y - 0.5 * f.wavelength, 0.5 * f.wavelength);
       if (w == 0.0) return 0.0;
@@ -167,9 +190,9 @@ double Terrain::FeatureHeight(const Feature& f, size_t index, double x, double y
       // footprint's centre line, to a terrace beyond; the sides ease down over L (about as
       // steep). Inside the footprint, roughness of `roughness` RMS.
       double u, v;
-      ToLocal(x, y, f.center_x, f.center_y, f.yaw_deg * kDeg, &u, &v);
+      ToLocal(x, y, f.center_x, f.center_y, shape.cos_yaw, shape.sin_yaw, &u, &v);
       const double t = std::clamp(u / f.size_x + 0.5, 0.0, 1.0);
-      const double rise = std::tan(f.slope_deg * kDeg) * f.size_x / 1.5;
+      const double rise = shape.rise;
       const double ramp = rise * t * t * (3.0 - 2.0 * t);
       const double side = Window(v, 0.5 * f.size_y, f.size_x);
       double noise = 0.0;
@@ -185,7 +208,7 @@ double Terrain::FeatureHeight(const Feature& f, size_t index, double x, double y
     case FeatureType::kStep: {
       // A raised platform: its edges are ledges of `height`.
       double u, v;
-      ToLocal(x, y, f.center_x, f.center_y, f.yaw_deg * kDeg, &u, &v);
+      ToLocal(x, y, f.center_x, f.center_y, shape.cos_yaw, shape.sin_yaw, &u, &v);
       return std::abs(u) < 0.5 * f.size_x && std::abs(v) < 0.5 * f.size_y ? f.height : 0.0;
     }
     case FeatureType::kRock:
@@ -212,7 +235,7 @@ double Terrain::GroundHeight(double x, double y) const {
 
 double Terrain::RockTop(const Rock& r, double x, double y) const {
   double u, v;
-  ToLocal(x, y, r.x, r.y, r.yaw, &u, &v);
+  ToLocal(x, y, r.x, r.y, std::cos(r.yaw), std::sin(r.yaw), &u, &v);
   const double a = 0.5 * r.length, b = 0.5 * r.width;
   if (std::abs(u) >= a || std::abs(v) >= b) return -std::numeric_limits<double>::infinity();
   if (r.shape == RockShape::kBox) return r.base_z + r.height;

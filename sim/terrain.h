@@ -91,6 +91,12 @@ class Terrain {
   struct Wave {
     double kx, ky, phase, amplitude;
   };
+  struct Shape {     // per feature, for FeatureHeight
+    double cos_yaw;  // of the feature's yaw (0 for bumps)
+    double sin_yaw;
+    double rise;     // m, a rough slope's rise
+    double zero_r2;  // m^2: from the centre beyond this the feature adds exactly 0
+  };
   double FeatureHeight(const Feature& f, size_t index, double x, double y) const;
   double RockTop(const Rock& r, double x, double y) const;  // -inf outside the rock
   void PlaceRockField(const Feature& f, size_t index);
@@ -99,6 +105,7 @@ class Terrain {
   std::vector<Rock> rocks_;
   std::vector<FeatureExtent> extents_;
   std::vector<std::vector<Wave>> noise_;  // per feature (rough_slope roughness)
+  std::vector<Shape> shapes_;             // per feature
   double hills_phase_[4] = {0, 0, 0, 0};
 };
 
