@@ -37,6 +37,29 @@
   nstack: MuJoCo's default grows as 5 njmax^2 (92 MB per mjData); the rover on a 1601 x 1601
   heightfield with 200 contacts peaked at 50 kB, so 1e6 numbers (8 MB) leave a wide margin.
 
+  Solver (measured for issue 9 with rover_ray_bench, benchmark BM_PhysicsOption: the rover
+  driving 12 s at 2 m/s on marscape over the 0.15 m bumps, 3 interleaved repetitions; steps/s
+  of CPU on this 2-core machine, contact field 0.1 m | 0.15 m):
+    this option line (Newton, 1e-10, 50 its, pyramidal, dense)  6,100-6,500 | 9,000-9,800
+    tolerance 1e-8 (MuJoCo's default) / 1e-6                    same        | same
+    iterations 10 / 5                                           same        | same
+    solver CG / PGS                                             4,500 / 2,300 | 6,600 / 3,900
+    cone elliptic                                               4,800       | 8,600
+    jacobian sparse (auto is dense: nv = 18 < 60)               4,500       | 8,500
+  Newton converges in 2.5-2.8 iterations per step, so the tolerance and the iteration cap
+  hardly ever bind: at 1e-8 this drive is the same to the last digit, 12 of 18 reference runs
+  (seeds 1-3) end identically, the others differ a little, and one CI run (gap in rock wall,
+  roughness) flips from goal to timeout, at no measurable speed. The solver is a quarter of a step; collision
+  (libccd's MPR on every heightfield prism under a wheel) is about 60 %, and that scales with
+  the contact field (scenario key terrain.physics_resolution, 0.1 m by default; FORMAT.md).
+  So these settings stay as they are.
+
+  Contacts: in MuJoCo 2.2.2 a wheel (cylinder) on a heightfield gets one contact per triangle
+  prism it penetrates, at most mjMAXCONPAIR = 50 per geom pair (compiled in; no setting limits
+  it further, and mjcb_contactfilter filters pairs, not contacts). Over the marscape drive the
+  four wheels make 38 contacts per step on average (89 at most) on a 0.05 m field, 23 (56) on
+  0.1 m, 16 (34) on 0.15 m and 14 (40) on 0.2 m.
+
   Open it with `mujoco-simulate rover_on_floor.xml` (this file has no ground).
 -->
 <mujoco model="rover">

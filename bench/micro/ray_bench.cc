@@ -10,7 +10,10 @@
 // BM_StepBatch casts one physics step's rays per call, as the closed loop does: threads started
 // per call (pooled = 0) against the persistent CastPool (pooled = 1). BM_Physics and
 // BM_ClosedLoop drive the rover on scenarios/marscape.yaml: physics steps per second for contact
-// heightfields of 0.05, 0.1 and 0.2 m, and the real-time factor with the full-rate LiDAR.
+// heightfields of 0.05, 0.1, 0.15 and 0.2 m (contacts, solver iterations, the chassis's
+// vibration), and the real-time factor with the full-rate LiDAR. BM_PhysicsOption changes one
+// mjOption setting at a time (tolerance, iterations, solver, cone, jacobian, MPR) and reports
+// MuJoCo's stage timers too (us_collision, us_make, us_solver, us_step per step).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -285,13 +288,45 @@ const Marscape& MarscapeWorld(int physics_mm) {
 
 constexpr int kLoopSteps = 6000;  // 12 s of simulated time at MuJoCo's 2 ms
 
+// One physics setting as BM_PhysicsOption varies it: a change to the model's mjOption.
+struct PhysicsOption {
+  const char* name;
+  void (*apply)(mjOption& o);
+};
+const PhysicsOption kPhysicsOptions[] = {
+    {"model", [](mjOption&) {}},
+    {"tolerance=1e-8", [](mjOption& o) { o.tolerance = 1e-8; }},
+    {"tolerance=1e-6", [](mjOption& o) { o.tolerance = 1e-6; }},
+    {"iterations=10", [](mjOption& o) { o.iterations = 10; }},
+    {"iterations=5", [](mjOption& o) { o.iterations = 5; }},
+    {"solver=CG", [](mjOption& o) { o.solver = mjSOL_CG; }},
+    {"solver=PGS", [](mjOption& o) { o.solver = mjSOL_PGS; }},
+    {"cone=elliptic", [](mjOption& o) { o.cone = mjCONE_ELLIPTIC; }},
+    {"jacobian=sparse", [](mjOption& o) { o.jacobian = mjJAC_SPARSE; }},
+    {"mpr_tolerance=1e-4", [](mjOption& o) { o.mpr_tolerance = 1e-4; }},
+    {"mpr_iterations=10", [](mjOption& o) { o.mpr_iterations = 10; }},
+    {"tolerance=1e-8,iterations=10", [](mjOption& o) { o.tolerance = 1e-8; o.iterations = 10; }},
+};
+constexpr int kNumPhysicsOptions = sizeof(kPhysicsOptions) / sizeof(kPhysicsOptions[0]);
+
+// MuJoCo's stage timers (mjData.timer), fed by this clock when BM_PhysicsOption sets mjcb_time.
+mjtNum SteadyMicroseconds() {
+  return std::chrono::duration<double, std::micro>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
 // The rover settled for 0.5 s, then driving at 2 m/s: one mj_step (+ contact bookkeeping) per
 // iteration, and with lidar_threads > 0 also the HDL-32E's firings of that step (Lidar::Fire
 // on a CastPool of that many threads), as the closed loop runs them. realtime_factor =
-// simulated time / wall time.
-void RunLoop(benchmark::State& state, int physics_mm, int lidar_threads) {
+// simulated time / wall time. `option` (an index into kPhysicsOptions) changes a copy of the
+// scene's model first.
+
+void RunLoop(benchmark::State& state, int physics_mm, int lidar_threads, int option = 0) {
   const Marscape& w = MarscapeWorld(physics_mm);
-  const mjModel* m = w.scene.model.get();
+  ModelPtr copy(mj_copyModel(nullptr, w.scene.model.get()));
+  kPhysicsOptions[option].apply(copy->opt);
+  const mjModel* m = copy.get();
   DataPtr d = MakeData(m);
   Rover rover(m);
   rover.SetCommand(d.get(), 0.0, 0.0);
@@ -304,8 +339,12 @@ void RunLoop(benchmark::State& state, int physics_mm, int lidar_threads) {
   }
   std::vector<LidarPoint> points;
   Eigen::Isometry3d before = rover.LidarPose(d.get());
-  int64_t steps = 0;
+  int64_t steps = 0, sum_ncon = 0, sum_nefc = 0, sum_iter = 0;
   int max_ncon = 0;
+  // The closed loop's vibration measure: the chassis's vertical velocity every 10 ms, differenced.
+  double last_vz = d->qvel[2], vib_sum = 0;
+  int64_t vib_n = 0;
+  for (mjTimerStat& t : d->timer) t = {0, 0};
   for (auto _ : state) {
     rover.SetCommand(d.get(), 2.0, 0.0);
     const double t0 = d->time;
@@ -314,6 +353,15 @@ void RunLoop(benchmark::State& state, int physics_mm, int lidar_threads) {
       break;
     }
     max_ncon = std::max(max_ncon, d->ncon);
+    sum_ncon += d->ncon;
+    sum_nefc += d->nefc;
+    sum_iter += d->solver_iter;
+    if (steps % 5 == 4) {
+      const double a = (d->qvel[2] - last_vz) / (5 * m->opt.timestep);
+      last_vz = d->qvel[2];
+      vib_sum += a * a;
+      ++vib_n;
+    }
     if (lidar) {
       const Eigen::Isometry3d after = rover.LidarPose(d.get());
       points.clear();
@@ -326,12 +374,27 @@ void RunLoop(benchmark::State& state, int physics_mm, int lidar_threads) {
       benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
   state.counters["realtime_factor"] = benchmark::Counter(
       static_cast<double>(steps) * m->opt.timestep, benchmark::Counter::kIsRate);
-  state.counters["x_end_m"] = rover.Pose(d.get()).x;
+  const ChassisPose end = rover.Pose(d.get());
+  state.counters["x_end_m"] = end.x;
+  state.counters["y_end_mm"] = 1000 * end.y;
+  state.counters["max_pitch_deg"] = rover.outcome().max_abs_pitch * 180 / std::numbers::pi;
   state.counters["max_ncon"] = max_ncon;
+  state.counters["vibration_rms"] = vib_n > 0 ? std::sqrt(vib_sum / vib_n) : 0.0;
+  const double n = std::max<int64_t>(1, steps);
+  state.counters["mean_ncon"] = sum_ncon / n;
+  state.counters["mean_nefc"] = sum_nefc / n;
+  state.counters["mean_iter"] = sum_iter / n;
   state.counters["collisions"] = rover.outcome().collisions;
   state.counters["physics_cols"] =
       w.scene.files.physics_nrow > 0 ? w.scene.files.physics_ncol : w.scene.files.ncol;
   if (lidar) state.counters["lidar_rays"] = static_cast<double>(lidar->rays_cast());
+  if (mjcb_time) {
+    // Microseconds per step in MuJoCo's stages (wall clock).
+    state.counters["us_step"] = d->timer[mjTIMER_STEP].duration / n;
+    state.counters["us_collision"] = d->timer[mjTIMER_POS_COLLISION].duration / n;
+    state.counters["us_make"] = d->timer[mjTIMER_POS_MAKE].duration / n;
+    state.counters["us_solver"] = d->timer[mjTIMER_CONSTRAINT].duration / n;
+  }
 }
 
 // Physics alone (no LiDAR): steps per second for a contact field at physics_mm.
@@ -342,7 +405,26 @@ BENCHMARK(BM_Physics)
     ->ArgName("physics_mm")
     ->Arg(50)
     ->Arg(100)
+    ->Arg(150)
     ->Arg(200)
+    ->Iterations(kLoopSteps)
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
+
+// Physics alone on the default 0.1 m contact field (and 0.15 m, 0.2 m), one mjOption setting
+// changed per run (kPhysicsOptions): what each solver setting costs. Name it with
+// --benchmark_filter=BM_PhysicsOption; with --benchmark_repetitions=N
+// --benchmark_enable_random_interleaving=true the settings share the machine's noise.
+void BM_PhysicsOption(benchmark::State& state) {
+  const int option = static_cast<int>(state.range(1));
+  state.SetLabel(kPhysicsOptions[option].name);
+  mjcb_time = SteadyMicroseconds;
+  RunLoop(state, static_cast<int>(state.range(0)), 0, option);
+  mjcb_time = nullptr;
+}
+BENCHMARK(BM_PhysicsOption)
+    ->ArgsProduct({{100, 150, 200}, benchmark::CreateDenseRange(0, kNumPhysicsOptions - 1, 1)})
+    ->ArgNames({"physics_mm", "option"})
     ->Iterations(kLoopSteps)
     ->UseRealTime()
     ->Unit(benchmark::kMicrosecond);

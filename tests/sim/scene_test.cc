@@ -469,16 +469,17 @@ TEST(SceneBuildTest, SeparateContactHeightfieldIsTheSameTerrainCoarser) {
   EXPECT_THROW(BuildScene(t, p), std::invalid_argument);
 }
 
-// The rover on scenes with a 0.1 m contact field under a 0.05 m LiDAR field, as marscape runs:
-// it touches the contact field only and still does what rover_test.cc asks on hand-made fields.
-class ContactFieldTest : public ::testing::Test {
+// The rover on scenes with a contact field of 0.1, 0.15 or 0.2 m under a 0.05 m LiDAR field, as
+// the scenarios run (terrain.physics_resolution): it touches the contact field only and still
+// does what rover_test.cc asks on hand-made fields.
+class ContactFieldTest : public ::testing::TestWithParam<double> {
  protected:
   void Load(TerrainSpec spec, double x, double y) {
     terrain_ = std::make_unique<Terrain>(spec);
     SceneParams p;
     p.start_x = x;
     p.start_y = y;
-    p.physics_resolution = 0.1;
+    p.physics_resolution = GetParam();
     scene_ = LoadScene(*terrain_, p);
     ASSERT_GT(scene_.files.physics_nrow, 0);
     d_ = MakeData(scene_.model.get());
@@ -519,7 +520,7 @@ TerrainSpec FlatSpec(double size_x, double size_y) {
   return s;
 }
 
-TEST_F(ContactFieldTest, RollsOverBumpsWithoutTipping) {
+TEST_P(ContactFieldTest, RollsOverBumpsWithoutTipping) {
   TerrainSpec s = FlatSpec(14, 8);
   Feature bumps;
   bumps.type = FeatureType::kBumps;
@@ -541,7 +542,7 @@ TEST_F(ContactFieldTest, RollsOverBumpsWithoutTipping) {
   EXPECT_EQ(o.collisions, 0);
 }
 
-TEST_F(ContactFieldTest, ClimbsATwentyDegreeHillside) {
+TEST_P(ContactFieldTest, ClimbsATwentyDegreeHillside) {
   // A 22 deg (steepest) rough_slope without roughness along +x: 20 deg or more over 2.5 m, up
   // tan(22 deg) 8 / 1.5 = 2.15 m to a terrace.
   TerrainSpec s = FlatSpec(24, 10);
@@ -562,7 +563,7 @@ TEST_F(ContactFieldTest, ClimbsATwentyDegreeHillside) {
   EXPECT_EQ(scene_.rover->outcome().collisions, 0);
 }
 
-TEST_F(ContactFieldTest, ChassisHitsA45CentimetreRock) {
+TEST_P(ContactFieldTest, ChassisHitsA45CentimetreRock) {
   TerrainSpec s = FlatSpec(12, 6);
   Feature rock;
   rock.type = FeatureType::kRock;
@@ -582,6 +583,12 @@ TEST_F(ContactFieldTest, ChassisHitsA45CentimetreRock) {
   EXPECT_STREQ(mj_id2name(scene_.model.get(), mjOBJ_GEOM, onsets_[0].rover_geom), "chassis");
   EXPECT_LT(scene_.rover->Pose(d_.get()).x, 2.0);
 }
+
+INSTANTIATE_TEST_SUITE_P(PhysicsResolution, ContactFieldTest, ::testing::Values(0.1, 0.15, 0.2),
+                         [](const ::testing::TestParamInfo<double>& param) {
+                           return std::to_string(static_cast<int>(std::lround(1000 * param.param))) +
+                                  "mm";
+                         });
 
 }  // namespace
 }  // namespace rover::sim
