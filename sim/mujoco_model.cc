@@ -28,7 +28,11 @@ struct VfsDeleter {
 
 }  // namespace
 
-ModelPtr LoadModelFromString(const std::string& xml, const std::vector<VirtualFile>& files) {
+namespace {
+
+// The MJCF text and the files in MuJoCo's virtual file system, then compiled; with `release`,
+// each file's bytes are freed once copied in (a large heightfield is not held twice).
+ModelPtr CompileInMemory(const std::string& xml, std::vector<VirtualFile>* files, bool release) {
   std::unique_ptr<mjVFS, VfsDeleter> vfs(new mjVFS);  // ~2 MB: not on the stack
   mj_defaultVFS(vfs.get());
   auto add = [&](const std::string& name, const std::string& bytes) {
@@ -39,8 +43,22 @@ ModelPtr LoadModelFromString(const std::string& xml, const std::vector<VirtualFi
     std::copy(bytes.begin(), bytes.end(), static_cast<char*>(vfs->filedata[k]));
   };
   add("model.xml", xml);
-  for (const VirtualFile& f : files) add(f.name, f.bytes);
+  for (VirtualFile& f : *files) {
+    add(f.name, f.bytes);
+    if (release) std::string().swap(f.bytes);
+  }
   return Compile("model.xml", vfs.get(), "MJCF text");
+}
+
+}  // namespace
+
+ModelPtr LoadModelFromString(const std::string& xml, const std::vector<VirtualFile>& files) {
+  std::vector<VirtualFile> copy = files;
+  return CompileInMemory(xml, &copy, true);
+}
+
+ModelPtr LoadModelFromString(const std::string& xml, std::vector<VirtualFile>&& files) {
+  return CompileInMemory(xml, &files, true);
 }
 
 ModelPtr LoadModelFromFile(const std::filesystem::path& path) {

@@ -30,6 +30,9 @@ struct VirtualFile {
 
 // Compiles MJCF text. Throws std::runtime_error with MuJoCo's message (and line) on failure.
 ModelPtr LoadModelFromString(const std::string& xml, const std::vector<VirtualFile>& files = {});
+// The same, taking the files: each one's bytes are freed once MuJoCo has its copy, so a large
+// heightfield is not held twice while the model compiles.
+ModelPtr LoadModelFromString(const std::string& xml, std::vector<VirtualFile>&& files);
 // Compiles an MJCF file (relative assets resolve against its folder).
 ModelPtr LoadModelFromFile(const std::filesystem::path& path);
 DataPtr MakeData(const mjModel* m);

@@ -172,8 +172,8 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
   out.hfield_resolution = spec.size_x / (out.ncol - 1);
   out.hfield_name = p.hfield_file;
   const double hx = 0.5 * spec.size_x, hy = 0.5 * spec.size_y;
-  const SampledField field = SampleField(terrain, out.nrow, out.ncol);
-  out.hfield_bytes = field.bytes;
+  SampledField field = SampleField(terrain, out.nrow, out.ncol);
+  out.hfield_bytes = std::move(field.bytes);
   out.z_min = field.z_min;
   out.z_max = field.z_max;
 
@@ -195,7 +195,7 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
       }
       physics = SampleField(terrain, nrow, ncol);
       out.physics_hfield_name = p.physics_hfield_file;
-      out.physics_hfield_bytes = physics->bytes;
+      out.physics_hfield_bytes = std::move(physics->bytes);
       out.physics_nrow = nrow;
       out.physics_ncol = ncol;
       out.physics_resolution_x = spec.size_x / (ncol - 1);
@@ -312,7 +312,15 @@ std::vector<VirtualFile> HeightfieldFiles(const SceneFiles& files) {
 Scene LoadScene(const Terrain& terrain, const SceneParams& params, RoverParams rover_params) {
   Scene s;
   s.files = BuildScene(terrain, params);
-  s.model = LoadModelFromString(s.files.xml, HeightfieldFiles(s.files));
+  // The heightfields' bytes go to MuJoCo rather than being copied (the model holds them).
+  std::vector<VirtualFile> heightfields;
+  heightfields.push_back({s.files.hfield_name, std::move(s.files.hfield_bytes)});
+  if (s.files.physics_nrow > 0) {
+    heightfields.push_back({s.files.physics_hfield_name, std::move(s.files.physics_hfield_bytes)});
+  }
+  s.files.hfield_bytes.clear();
+  s.files.physics_hfield_bytes.clear();
+  s.model = LoadModelFromString(s.files.xml, std::move(heightfields));
   s.rover = std::make_unique<Rover>(s.model.get(), rover_params);
   return s;
 }

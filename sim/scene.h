@@ -97,7 +97,7 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& params);
 struct Scene {
   ModelPtr model;
   std::unique_ptr<Rover> rover;
-  SceneFiles files;
+  SceneFiles files;  // BuildScene's, without the heightfields' bytes (the model holds them)
 };
 
 // The files BuildScene made, as MuJoCo's virtual files (one or two heightfields).

@@ -120,9 +120,13 @@ class SceneTest : public ::testing::Test {
 };
 
 TEST_F(SceneTest, HeightfieldFileIsMujocosCustomFormat) {
-  const SceneFiles& f = scene_.files;
+  // The loaded scene gave its heightfield bytes to MuJoCo; BuildScene's are the file.
+  EXPECT_TRUE(scene_.files.hfield_bytes.empty());
+  const SceneFiles f = BuildScene(terrain_, SmallParams());
   EXPECT_EQ(f.ncol, 121);
   EXPECT_EQ(f.nrow, 81);
+  EXPECT_EQ(scene_.files.ncol, 121);
+  EXPECT_EQ(scene_.files.nrow, 81);
   ASSERT_EQ(f.hfield_bytes.size(), 8u + 4u * 121 * 81);
   int32_t header[2];
   std::memcpy(header, f.hfield_bytes.data(), sizeof(header));
@@ -387,7 +391,7 @@ TEST(SceneBuildTest, SeparateContactHeightfieldIsTheSameTerrainCoarser) {
   EXPECT_DOUBLE_EQ(f.physics_resolution_y, 8.0 / 23);
   EXPECT_EQ(f.physics_hfield_name, "terrain_physics.bin");
   // The LiDAR's field is the one-field scene's, byte for byte.
-  EXPECT_EQ(f.hfield_bytes, one.hfield_bytes);
+  EXPECT_EQ(BuildScene(t, p).hfield_bytes, one.hfield_bytes);
   EXPECT_EQ(f.ncol, 121);
   const mjModel* m = s.model.get();
   ASSERT_EQ(m->nhfield, 2);
