@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -13,6 +14,18 @@ namespace {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr int kMaxScans = 64;
 constexpr int kMaxRecords = 9 * 2 * kMaxScans;  // of a 3 x 3 neighbourhood
+
+// Which record of a 3 x 3 neighbourhood: the position of its cell in the window,
+// (dj + 1) * 3 + (di + 1), times 64, plus the slot that holds it (< kMaxScans). A record's slot
+// keeps it until the slot is written again (PtaMap's `changed`), so the id stays valid from
+// one evaluation of the cell to the next. kNoRecord: the pair of a record with itself, which
+// every cell with points has.
+using RecordId = uint16_t;
+constexpr RecordId kNoRecord = 0xFFFF;
+RecordId MakeRecordId(int window_pos, int slot) {
+  return static_cast<RecordId>(window_pos * kMaxScans + slot);
+}
+uint32_t PackWitness(RecordId a, RecordId b) { return (uint32_t{a} << 16) | b; }
 
 double NormalCdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
 
@@ -59,26 +72,41 @@ class PairSearch {
         best_((0.0 - delta_) / sigma_min_) {  // any record with itself
     SetThresholds();
   }
+  // A search that starts from a known pair: s = best of the records of `witness`.
+  PairSearch(const PtaParams& params, double best, uint32_t witness) : PairSearch(params) {
+    best_ = best;
+    witness_ = witness;
+    SetThresholds();
+  }
 
-  // The largest s so far.
+  // The largest s so far, and the pair that gave it (PackWitness of its records).
   double best() const { return best_; }
+  uint32_t witness() const { return witness_; }
   // Phi(best) rounds to 1, the largest score: no pair can give more (the test of s > 8
   // first only spares the erfc).
   bool Saturated() const { return best_ > 8.0 && NormalCdf(best_) == 1.0; }
 
-  // best = max(best, s(a, b)), s as PairScore(|dz|, PtaSigma(dt), delta) computes it.
-  void Try(double za, double ta, double zb, double tb) {
+  // best = max(best, s(a, b)), s as PairScore(|dz|, PtaSigma(dt), delta) computes it; ia and
+  // ib name the two records.
+  void Try(double za, double ta, RecordId ia, double zb, double tb, RecordId ib) {
     const double s =
         (std::abs(za - zb) - delta_) / std::sqrt(var0_ + b_ * std::abs(ta - tb));
     if (s > best_) {
       best_ = s;
+      witness_ = PackWitness(ia, ib);
       SetThresholds();
     }
   }
   // Try, unless MayBeat rules the pair out (spares the sqrt and the division).
-  void TryIfMay(double za, double ta, double zb, double tb) {
+  void TryIfMay(double za, double ta, RecordId ia, double zb, double tb, RecordId ib) {
     const double dt = std::abs(ta - tb);
-    if (MayBeat(std::abs(za - zb), dt, dt)) Try(za, ta, zb, tb);
+    if (MayBeat(std::abs(za - zb), dt, dt)) Try(za, ta, ia, zb, tb, ib);
+  }
+  // Whether a record (z, t) can be in a pair that beats best with a record in the box
+  // [zl, zh] x [tl, th] (a cell's records): MayBeat over the box's range of |dz| and |dt|.
+  bool MayBeatBox(double z, double t, double zl, double zh, double tl, double th) const {
+    const double dt_lo = std::max({0.0, tl - t, t - th});
+    return MayBeat(std::max(zh - z, z - zl), dt_lo, std::max(std::abs(t - tl), std::abs(th - t)));
   }
 
   // The box [zl, zh] x [tl, th] of the records still in the search, for Keep.
@@ -91,9 +119,9 @@ class PairSearch {
     return MayBeat(std::max(zh_ - z_lo, z_hi - zl_), 0.0, std::max(th_ - t_lo, t_hi - tl_));
   }
 
-  // Raises best to the largest s over the pairs of the records (z[k], t[k]), k < n, every
-  // other pair being known not to beat best. Reorders and overwrites the arrays.
-  void Search(double* z, double* t, int n);
+  // Raises best to the largest s over the pairs of the records (z[k], t[k]) named id[k],
+  // k < n, every other pair being known not to beat best. Reorders and overwrites the arrays.
+  void Search(double* z, double* t, RecordId* id, int n);
 
  private:
   static constexpr int kBruteForceMax = 8;  // records tried pair by pair
@@ -103,6 +131,7 @@ class PairSearch {
 
   struct Record {
     double z, t;
+    RecordId id;
   };
 
   // Whether a pair with |dz| <= d and dt_lo <= |dt| <= dt_hi can beat best (false only if it
@@ -114,11 +143,14 @@ class PairSearch {
   }
   // best^2 (var0 + b dt) = r0 + r1 dt, raised (best < 0) or lowered (best >= 0) by the slack.
   void SetThresholds();
-  void TimeGroups(const double* z, const double* t, int n, double tl, double th);
-  void BranchAndBound(const double* z, const double* t, int n, double tl, double th);
+  void TimeGroups(const double* z, const double* t, const RecordId* id, int n, double tl,
+                  double th);
+  void BranchAndBound(const double* z, const double* t, const RecordId* id, int n, double tl,
+                      double th);
 
   double delta_, b_, var0_, sigma_min_, period_;
   double best_;
+  uint32_t witness_ = PackWitness(kNoRecord, kNoRecord);
   double zl_ = 0, zh_ = 0, tl_ = 0, th_ = 0;
   bool below_ = true;
   double r0_ = 0, r1_ = 0;
@@ -134,7 +166,7 @@ void PairSearch::SetThresholds() {
   if (below_ && !(r0_ >= kTiny)) r0_ = std::numeric_limits<double>::infinity();
 }
 
-void PairSearch::Search(double* z, double* t, int n) {
+void PairSearch::Search(double* z, double* t, RecordId* id, int n) {
   double tl = 0, th = 0;
   while (n > kBruteForceMax) {
     // The extremes (a new one is rare after the first few records: predictable branches).
@@ -148,7 +180,9 @@ void PairSearch::Search(double* z, double* t, int n) {
       if (t[k] > th) th = t[k], ext[3] = k;
     }
     for (int p = 0; p < 4; ++p) {
-      for (int q = p + 1; q < 4; ++q) Try(z[ext[p]], t[ext[p]], z[ext[q]], t[ext[q]]);
+      for (int q = p + 1; q < 4; ++q) {
+        Try(z[ext[p]], t[ext[p]], id[ext[p]], z[ext[q]], t[ext[q]], id[ext[q]]);
+      }
     }
     if (Saturated()) return;
     SetBox(zl, zh, tl, th);
@@ -157,6 +191,7 @@ void PairSearch::Search(double* z, double* t, int n) {
       const bool keep = Keep(z[k], z[k], t[k], t[k]);
       z[m] = z[k];
       t[m] = t[k];
+      id[m] = id[k];
       m += keep;
     }
     if (m == n) break;
@@ -164,19 +199,20 @@ void PairSearch::Search(double* z, double* t, int n) {
   }
   if (n <= kBruteForceMax) {
     for (int a = 0; a < n; ++a) {
-      for (int b = a + 1; b < n; ++b) Try(z[a], t[a], z[b], t[b]);
+      for (int b = a + 1; b < n; ++b) Try(z[a], t[a], id[a], z[b], t[b], id[b]);
     }
   } else if (th - tl > 2.0 * period_) {
-    TimeGroups(z, t, n, tl, th);
+    TimeGroups(z, t, id, n, tl, th);
   } else {
-    BranchAndBound(z, t, n, tl, th);
+    BranchAndBound(z, t, id, n, tl, th);
   }
 }
 
 // The records in [tl, th] grouped by time: bucket floor((t - tl) / period), fewer and wider
 // buckets over a long time span. Any grouping is exact; buckets of one scan period keep a
 // group's times close, so the bound of a pair of groups is close to its best pair.
-void PairSearch::TimeGroups(const double* z, const double* t, int n, double tl, double th) {
+void PairSearch::TimeGroups(const double* z, const double* t, const RecordId* id, int n,
+                            double tl, double th) {
   double per_bucket = 1.0 / period_;
   int buckets = kMaxGroups;
   if ((th - tl) * per_bucket < kMaxGroups - 1) {
@@ -195,7 +231,7 @@ void PairSearch::TimeGroups(const double* z, const double* t, int n, double tl, 
   std::array<int, kMaxGroups> next;
   std::copy(start.begin(), start.begin() + buckets, next.begin());
   std::array<Record, kMaxRecords> recs;
-  for (int k = 0; k < n; ++k) recs[next[bucket[k]]++] = {z[k], t[k]};
+  for (int k = 0; k < n; ++k) recs[next[bucket[k]]++] = {z[k], t[k], id[k]};
   // The groups (non-empty buckets) and their boxes.
   struct Group {
     int begin, end;
@@ -225,7 +261,7 @@ void PairSearch::TimeGroups(const double* z, const double* t, int n, double tl, 
       if (!MayBeat(d, dt_lo, dt_hi)) continue;
       for (int a = g.begin; a < g.end; ++a) {
         for (int b = i == j ? a + 1 : h.begin; b < h.end; ++b) {
-          TryIfMay(recs[a].z, recs[a].t, recs[b].z, recs[b].t);
+          TryIfMay(recs[a].z, recs[a].t, recs[a].id, recs[b].z, recs[b].t, recs[b].id);
         }
       }
     }
@@ -235,9 +271,10 @@ void PairSearch::TimeGroups(const double* z, const double* t, int n, double tl, 
 // Pairs by height difference over the records sorted by z: s grows with |dz|, and over the
 // pair's possible sigma in [sigma(0), sigma(th - tl)] it is largest at the smallest sigma
 // when |dz| >= delta and at the largest when |dz| < delta.
-void PairSearch::BranchAndBound(const double* z, const double* t, int n, double tl, double th) {
+void PairSearch::BranchAndBound(const double* z, const double* t, const RecordId* id, int n,
+                                double tl, double th) {
   std::array<Record, kMaxRecords> recs;
-  for (int k = 0; k < n; ++k) recs[k] = {z[k], t[k]};
+  for (int k = 0; k < n; ++k) recs[k] = {z[k], t[k], id[k]};
   std::sort(recs.begin(), recs.begin() + n,
             [](const Record& a, const Record& b) { return a.z < b.z; });
   const double sigma_max = std::sqrt(var0_ + b_ * (th - tl));
@@ -246,7 +283,7 @@ void PairSearch::BranchAndBound(const double* z, const double* t, int n, double 
     if (upper(recs[n - 1].z - recs[a].z) <= best_) break;
     for (int b = n - 1; b > a; --b) {
       if (upper(recs[b].z - recs[a].z) <= best_) break;
-      Try(recs[a].z, recs[a].t, recs[b].z, recs[b].t);
+      Try(recs[a].z, recs[a].t, recs[a].id, recs[b].z, recs[b].t, recs[b].id);
     }
   }
 }
@@ -324,6 +361,7 @@ inline void PtaMap::AddPointToCell(const Point& p) {
     d.newest[o] = static_cast<uint8_t>((d.newest[o] + 1) % M);
     d.used[o] = static_cast<uint8_t>(std::min(d.used[o] + 1, M));
     slots[d.newest[o]] = Extremes{scan, z, z, t, t};
+    d.changed[o] |= uint64_t{1} << d.newest[o];
   } else {
     // The newest scan, or (out-of-order input) an older one: its own slot if still kept,
     // else the newest slot. Each extreme keeps its own time, so the test stays exact.
@@ -334,6 +372,7 @@ inline void PtaMap::AddPointToCell(const Point& p) {
         break;
       }
     }
+    if (z < e->z_min || z > e->z_max) d.changed[o] |= uint64_t{1} << (e - slots);
     if (z < e->z_min) e->z_min = z, e->t_min = t;
     if (z > e->z_max) e->z_max = z, e->t_max = t;
   }
@@ -352,7 +391,7 @@ void PtaMap::Summarize(ChunkData& d, int o) const {
   const Extremes* slots = &d.slots[static_cast<size_t>(o) * params_.M];
   Corners& c = d.corners[o];
   for (int k = 0; k < d.used[o]; ++k) {  // slots 0..used-1 are the kept ones
-    const CellRecord lo{slots[k].z_min, slots[k].t_min}, hi{slots[k].z_max, slots[k].t_max};
+    const CellRecord lo{slots[k].z_min, slots[k].t_min, k}, hi{slots[k].z_max, slots[k].t_max, k};
     const CellRecord& early = lo.t <= hi.t ? lo : hi;
     const CellRecord& late = lo.t <= hi.t ? hi : lo;
     if (k == 0) {
@@ -366,33 +405,100 @@ void PtaMap::Summarize(ChunkData& d, int o) const {
   }
 }
 
-float PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o) const {
-  const ChunkData& centre = nb.at(0, 0)->data;
-  if (!centre.has_points.Test(o)) return kNaN;
+bool PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o) {
+  ChunkData& centre = nb.at(0, 0)->data;
+  if (!centre.has_points.Test(o)) {
+    centre.score[o] = kNaN;
+    return false;
+  }
   const int li = o & static_cast<int>(kChunkSide - 1);
   const int lj = o >> kChunkShift;
   // The cells with points, and their corner records in absolute terms (as records below).
   struct Cell {
     const ChunkData* d;
     int o;
+    int pos;  // in the window, as in RecordId
     std::array<double, 4> z, t;
   };
   std::array<Cell, 9> cells;
+  std::array<int, 9> at_pos;  // index into cells of window position p, -1 for none
+  at_pos.fill(-1);
   int nc = 0;
   for (int dj = -1; dj <= 1; ++dj) {
     for (int di = -1; di <= 1; ++di) {
       auto [chunk, no] = nb.Resolve(li + di, lj + dj);
       if (chunk == nullptr || !chunk->data.has_points.Test(no)) continue;
-      Cell& c = cells[nc++];
+      Cell& c = cells[nc];
       c.d = &chunk->data;
       c.o = no;
+      c.pos = (dj + 1) * 3 + (di + 1);
+      at_pos[c.pos] = nc++;
       for (int q = 0; q < 4; ++q) {
         c.z[q] = c.d->z0[no] + c.d->corners[no][q].z;
         c.t[q] = t0_ + c.d->corners[no][q].t;
       }
     }
   }
-  // The neighbourhood's corners: corner q of cell ext[q].
+  // Whether a record (of the last evaluation) is still held: its slot was not written since.
+  auto kept = [&](RecordId id) {
+    if (id == kNoRecord) return true;
+    const int c = at_pos[id / kMaxScans];
+    return c >= 0 && !((cells[c].d->changed[cells[c].o] >> (id % kMaxScans)) & 1u);
+  };
+  auto finish = [&](const PairSearch& search) {
+    centre.best[o] = search.best();
+    centre.witness[o] = search.witness();
+    centre.score[o] = static_cast<float>(NormalCdf(search.best()));
+  };
+
+  const uint32_t witness = centre.witness[o];
+  if (centre.best_valid.Test(o) && kept(static_cast<RecordId>(witness >> 16)) &&
+      kept(static_cast<RecordId>(witness & 0xFFFFu))) {
+    // The pair of the last evaluation is still here, and every other pair of records that
+    // are still here was in that search and did not beat it: only pairs with a changed
+    // record (each changed slot's min and max) can beat it. Each is tried against every cell
+    // whose box of records may hold a partner (MayBeatBox), then record by record.
+    PairSearch search(params_, centre.best[o], witness);
+    const int M = params_.M;
+    for (int a = 0; a < nc; ++a) {
+      const Cell& ca = cells[a];
+      const uint64_t changed = ca.d->changed[ca.o];
+      if (changed == 0) continue;
+      const Extremes* slots_a = &ca.d->slots[static_cast<size_t>(ca.o) * M];
+      const double z0a = ca.d->z0[ca.o];
+      for (uint64_t bits = changed; bits != 0; bits &= bits - 1) {
+        const int ka = std::countr_zero(bits);
+        const Extremes& ea = slots_a[ka];
+        const RecordId ida = MakeRecordId(ca.pos, ka);
+        const bool one = ea.z_min == ea.z_max && ea.t_min == ea.t_max;
+        for (int r = 0; r < (one ? 1 : 2); ++r) {
+          const double za = z0a + (r == 0 ? ea.z_min : ea.z_max);
+          const double ta = t0_ + (r == 0 ? ea.t_min : ea.t_max);
+          for (int b = 0; b < nc; ++b) {
+            const Cell& cb = cells[b];
+            if (!search.MayBeatBox(za, ta, cb.z[kLowest], cb.z[kHighest], cb.t[kEarliest],
+                                   cb.t[kLatest])) {
+              continue;
+            }
+            const Extremes* slots_b = &cb.d->slots[static_cast<size_t>(cb.o) * M];
+            const double z0b = cb.d->z0[cb.o];
+            for (int kb = 0; kb < cb.d->used[cb.o]; ++kb) {
+              const Extremes& eb = slots_b[kb];
+              const RecordId idb = MakeRecordId(cb.pos, kb);
+              search.TryIfMay(za, ta, ida, z0b + eb.z_min, t0_ + eb.t_min, idb);
+              search.TryIfMay(za, ta, ida, z0b + eb.z_max, t0_ + eb.t_max, idb);
+            }
+          }
+          if (search.Saturated()) break;
+        }
+      }
+    }
+    finish(search);
+    return false;
+  }
+
+  // A full search. The neighbourhood's corners: corner q of cell ext[q].
+  centre.best_valid.Set(o);
   std::array<int, 4> ext{};
   for (int c = 1; c < nc; ++c) {
     if (cells[c].z[kLowest] < cells[ext[kLowest]].z[kLowest]) ext[kLowest] = c;
@@ -402,16 +508,24 @@ float PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o) const {
   }
   auto zc = [&](int q) { return cells[ext[q]].z[q]; };
   auto tc = [&](int q) { return cells[ext[q]].t[q]; };
+  auto idc = [&](int q) {
+    const Cell& c = cells[ext[q]];
+    return MakeRecordId(c.pos, c.d->corners[c.o][q].slot);
+  };
   PairSearch search(params_);
   // A first best: the pairs of the neighbourhood's corner records.
   for (int p = 0; p < 4; ++p) {
-    for (int q = p + 1; q < 4; ++q) search.Try(zc(p), tc(p), zc(q), tc(q));
+    for (int q = p + 1; q < 4; ++q) search.Try(zc(p), tc(p), idc(p), zc(q), tc(q), idc(q));
   }
-  if (search.Saturated()) return 1.0f;  // the score: Phi(best) rounds to 1
+  if (search.Saturated()) {  // the score: Phi(best) rounds to 1
+    finish(search);
+    return true;
+  }
   // The records that can still beat it: each kept scan's min and max (one record when they
   // are the same point; a duplicate adds no pair).
   search.SetBox(zc(kLowest), zc(kHighest), tc(kEarliest), tc(kLatest));
   std::array<double, kMaxRecords> z, t;
+  std::array<RecordId, kMaxRecords> id;
   int n = 0;
   for (int c = 0; c < nc; ++c) {
     const Cell& cell = cells[c];
@@ -425,15 +539,18 @@ float PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o) const {
       const Extremes& e = slots[k];
       z[n] = z0 + e.z_min;
       t[n] = t0_ + e.t_min;
+      id[n] = MakeRecordId(cell.pos, k);
       n += search.Keep(z[n], z[n], t[n], t[n]);
       if (e.z_min == e.z_max && e.t_min == e.t_max) continue;
       z[n] = z0 + e.z_max;
       t[n] = t0_ + e.t_max;
+      id[n] = MakeRecordId(cell.pos, k);
       n += search.Keep(z[n], z[n], t[n], t[n]);
     }
   }
-  search.Search(z.data(), t.data(), n);
-  return static_cast<float>(NormalCdf(search.best()));
+  search.Search(z.data(), t.data(), id.data(), n);
+  finish(search);
+  return true;
 }
 
 PtaUpdateStats PtaMap::Update() {
@@ -447,18 +564,25 @@ PtaUpdateStats PtaMap::Update() {
   dirty_chunks_.clear();
   stats.cells_evaluated =
       grid_.VisitMarked(queue, &ChunkData::eval_mark, [&](const Grid::Neighborhood& nb, int o) {
-        nb.at(0, 0)->data.score[o] = EvaluateCell(nb, o);
+        stats.cells_searched_fully += EvaluateCell(nb, o);
       });
-  for (Grid::Chunk* c : queue) Grid::Release(*c, &ChunkData::eval_mark, &ChunkData::queued_eval);
+  // Every slot written since the last update was in a dirty cell, and every dirty cell's
+  // chunk is in the queue (a cell is in its own neighbourhood): no changed bit is left.
+  last_updated_.clear();
+  for (Grid::Chunk* c : queue) {
+    last_updated_.push_back({c->ci, c->cj, c->data.eval_mark});
+    c->data.changed.fill(0);
+    Grid::Release(*c, &ChunkData::eval_mark, &ChunkData::queued_eval);
+  }
   return stats;
 }
 
 PtaUpdateStats PtaMap::RecomputeAll() {
+  for (Grid::Chunk* c : grid_.chunks()) c->data.best_valid.Clear();
   grid_.MarkAll(&ChunkData::has_points, &ChunkData::dirty, &ChunkData::queued_dirty,
                 dirty_chunks_);
   return Update();
 }
-
 double PtaMap::Value(PtaLayer layer, CellIndex cell) const {
   const Grid::Chunk* chunk = grid_.Find(ChunkOf(cell.i), ChunkOf(cell.j));
   if (chunk == nullptr) return layer == PtaLayer::kPointCount ? 0.0 : kNaN;

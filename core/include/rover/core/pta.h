@@ -51,7 +51,10 @@ enum class PtaLayer : int {
 };
 
 struct PtaUpdateStats {
-  int64_t cells_evaluated = 0;
+  int64_t cells_evaluated = 0;  // cells whose score was brought up to date
+  // Of those, the cells searched over every pair of their neighbourhood (the rest only paired
+  // the records that changed with the others: see Update).
+  int64_t cells_searched_fully = 0;
 };
 
 class PtaMap {
@@ -67,8 +70,21 @@ class PtaMap {
   void AddPoints(std::span<const Point> points);
 
   // Re-evaluates the cells whose 3 x 3 neighbourhood received points since the last update.
+  // The result is the exact maximum over all pairs, as a full search gives it, but a cell
+  // whose best pair is still kept only pairs the records that changed (new scans, moved
+  // extremes) with the others: the other pairs were all in the last search and none beat it.
   PtaUpdateStats Update();
+  // Re-evaluates every cell with a full search (the reference Update is tested against).
   PtaUpdateStats RecomputeAll();
+
+  // The cells whose score the last Update (or RecomputeAll) re-evaluated, per chunk: the only
+  // cells whose kScore and kObstacle values can have changed since the update before it.
+  // Chunk coordinates as in ChunkedGrid: cells [ci * kChunkSide, (ci + 1) * kChunkSide).
+  struct ChunkCells {
+    int64_t ci = 0, cj = 0;
+    ChunkMask cells;
+  };
+  const std::vector<ChunkCells>& last_updated() const { return last_updated_; }
 
   double Value(PtaLayer layer, CellIndex cell) const;
   Raster Rasterize(PtaLayer layer, const CellBox& box) const;
@@ -91,6 +107,7 @@ class PtaMap {
   // kept scans: the lowest z, the highest z, the earliest t and the latest t.
   struct CellRecord {
     float z = 0, t = 0;
+    int slot = 0;  // the slot holding it
   };
   enum Corner { kLowest, kHighest, kEarliest, kLatest };
   using Corners = std::array<CellRecord, 4>;
@@ -102,6 +119,15 @@ class PtaMap {
     std::array<float, kChunkCells> count{};
     std::array<float, kChunkCells> score{};  // NaN = unknown
     std::array<Corners, kChunkCells> corners{};  // up to date at each Update (Summarize)
+    // Bit k: slot k was written (a new scan, or a new extreme of a kept one) since the last
+    // Update; its records are new and the records it held before are gone.
+    std::array<uint64_t, kChunkCells> changed{};
+    // The largest standardized pair argument s (PairSearch) of the cell's neighbourhood at its
+    // last evaluation, and the two records of the pair that gave it (RecordId, high and low
+    // 16 bits), valid where best_valid is set.
+    std::array<double, kChunkCells> best{};
+    std::array<uint32_t, kChunkCells> witness{};
+    ChunkMask best_valid;
     ChunkMask has_points;
     ChunkMask dirty;
     ChunkMask eval_mark;
@@ -114,7 +140,9 @@ class PtaMap {
   // Recomputes d.corners[offset] from the cell's kept scans.
   void Summarize(ChunkData& d, int offset) const;
   double ValueAt(PtaLayer layer, const ChunkData& d, int offset) const;
-  float EvaluateCell(const Grid::Neighborhood& nb, int offset) const;
+  // Brings score, best and witness of the centre chunk's cell `offset` up to date; returns
+  // whether it searched every pair (else only the pairs with a changed record).
+  bool EvaluateCell(const Grid::Neighborhood& nb, int offset);
 
   PtaParams params_;
   double z_ = 0;        // z_(1-alpha)
@@ -122,6 +150,7 @@ class PtaMap {
   bool have_t0_ = false;
   Grid grid_;
   std::vector<Grid::Chunk*> dirty_chunks_;
+  std::vector<ChunkCells> last_updated_;
   int64_t points_added_ = 0;
   int64_t points_dropped_ = 0;
 };
