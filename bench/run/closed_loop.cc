@@ -262,6 +262,8 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
       std::max(1, static_cast<int>(std::lround(o.lidar_batch_period / dt)));
   std::vector<LidarStep> batch, taken_steps;
   std::vector<sim::LidarPoint> taken;
+  bool speed_map_started = false;
+  std::vector<SpeedCell> speed_cells;
   auto ingest_step = [&](const LidarStep& step) {
     const Eigen::Isometry3d& error = step.pose_error;
     const double step_t1 = step.t1;
@@ -284,17 +286,27 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
     {
       StageTimer timer(&perf.map_update_s);
       if (roughness) roughness->Update();
-      if (pta) pta->Update();
+      // The navigator needs PTA's obstacles each scan; the scores wait for the end.
+      if (pta) pta->UpdateObstacles();
       ++perf.map_updates;
     }
     StageTimer timer(&perf.speed_map_s);
+    // The speed map of the whole field, kept up to date cell by cell: only the cells the map
+    // update re-evaluated can have a new speed (SpeedCellsFromRoughnessMap). Before the first
+    // update every cell is unknown, as the maps' rasters are.
+    if (!speed_map_started) {
+      nav.SetSpeedMap(Raster::Unknown(world.box, roughness ? roughness->params().cell_size
+                                                           : pta->params().cell_size));
+      speed_map_started = true;
+    }
+    speed_cells.clear();
     if (roughness) {
       // Cells with one scan line are unknown to it (see SpeedMapFromRoughnessMap).
-      nav.SetSpeedMap(SpeedMapFromRoughnessMap(*roughness, world.box, s.controller));
+      SpeedCellsFromRoughnessMap(*roughness, world.box, s.controller, &speed_cells);
     } else {
-      nav.SetSpeedMap(SpeedMapFromPta(pta->Rasterize(PtaLayer::kScore, world.box),
-                                      1.0 - s.pta.alpha, s.controller));
+      SpeedCellsFromPtaMap(*pta, world.box, s.controller, &speed_cells);
     }
+    nav.UpdateSpeedMap(speed_cells);
   };
   auto ingest_batch = [&]() {
     for (const LidarStep& step : taken_steps) ingest_step(step);
@@ -485,8 +497,9 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
       lidar_stage.Submit(std::move(batch));
       if (lidar_stage.Collect(&taken_steps, &taken)) ingest_batch();
     }
+    StageTimer timer(&perf.map_update_s);
     if (roughness) roughness->Update();
-    if (pta) pta->Update();
+    if (pta) pta->Update();  // with the scores UpdateObstacles left pending
   }
   perf.lidar_s = lidar_stage.busy_s();
   perf.lidar_wait_s = lidar_stage.wait_s();

@@ -390,69 +390,110 @@ void PtaMap::AddPoints(std::span<const Point> points) {
 void PtaMap::Summarize(ChunkData& d, int o) const {
   const Extremes* slots = &d.slots[static_cast<size_t>(o) * params_.M];
   Corners& c = d.corners[o];
-  for (int k = 0; k < d.used[o]; ++k) {  // slots 0..used-1 are the kept ones
+  // Each corner is the first slot (lowest index) with the extreme value, as a scan over the
+  // kept slots 0..used-1 in order finds it. While no corner's slot was written since the last
+  // update, the corners of the other slots stand, and only the written slots are merged in
+  // (with the same tie rule); otherwise (a corner's scan was dropped or moved) all are rescanned.
+  const uint64_t changed = d.changed[o];
+  uint64_t corner_slots = 0;
+  for (const CellRecord& r : c) corner_slots |= uint64_t{1} << r.slot;
+  const bool merge = (changed & corner_slots) == 0;
+  uint64_t todo = merge ? changed : (d.used[o] >= 64 ? ~uint64_t{0}
+                                                     : (uint64_t{1} << d.used[o]) - 1);
+  bool first = !merge;
+  for (; todo != 0; todo &= todo - 1) {
+    const int k = std::countr_zero(todo);
     const CellRecord lo{slots[k].z_min, slots[k].t_min, k}, hi{slots[k].z_max, slots[k].t_max, k};
     const CellRecord& early = lo.t <= hi.t ? lo : hi;
     const CellRecord& late = lo.t <= hi.t ? hi : lo;
-    if (k == 0) {
+    if (first) {
       c = {lo, hi, early, late};
+      first = false;
       continue;
     }
-    if (lo.z < c[kLowest].z) c[kLowest] = lo;
-    if (hi.z > c[kHighest].z) c[kHighest] = hi;
-    if (early.t < c[kEarliest].t) c[kEarliest] = early;
-    if (late.t > c[kLatest].t) c[kLatest] = late;
+    // (value, slot) in lexicographic order: ties go to the lower slot.
+    auto before = [](float a, int ka, float b, int kb) { return a < b || (a == b && ka < kb); };
+    if (before(lo.z, k, c[kLowest].z, c[kLowest].slot)) c[kLowest] = lo;
+    if (before(-hi.z, k, -c[kHighest].z, c[kHighest].slot)) c[kHighest] = hi;
+    if (before(early.t, k, c[kEarliest].t, c[kEarliest].slot)) c[kEarliest] = early;
+    if (before(-late.t, k, -c[kLatest].t, c[kLatest].slot)) c[kLatest] = late;
   }
 }
 
-bool PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o) {
+bool PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o, Goal goal) {
   ChunkData& centre = nb.at(0, 0)->data;
   if (!centre.has_points.Test(o)) {
     centre.score[o] = kNaN;
     return false;
   }
+  centre.evaluated.Set(o);
   const int li = o & static_cast<int>(kChunkSide - 1);
   const int lj = o >> kChunkShift;
-  // The cells with points, and their corner records in absolute terms (as records below).
+  // The cells with points.
   struct Cell {
     const ChunkData* d;
     int o;
     int pos;  // in the window, as in RecordId
-    std::array<double, 4> z, t;
   };
   std::array<Cell, 9> cells;
-  std::array<int, 9> at_pos;  // index into cells of window position p, -1 for none
-  at_pos.fill(-1);
   int nc = 0;
   for (int dj = -1; dj <= 1; ++dj) {
     for (int di = -1; di <= 1; ++di) {
       auto [chunk, no] = nb.Resolve(li + di, lj + dj);
       if (chunk == nullptr || !chunk->data.has_points.Test(no)) continue;
-      Cell& c = cells[nc];
-      c.d = &chunk->data;
-      c.o = no;
-      c.pos = (dj + 1) * 3 + (di + 1);
-      at_pos[c.pos] = nc++;
-      for (int q = 0; q < 4; ++q) {
-        c.z[q] = c.d->z0[no] + c.d->corners[no][q].z;
-        c.t[q] = t0_ + c.d->corners[no][q].t;
-      }
+      cells[nc++] = {&chunk->data, no, (dj + 1) * 3 + (di + 1)};
     }
   }
-  // Whether a record (of the last evaluation) is still held: its slot was not written since.
-  auto kept = [&](RecordId id) {
-    if (id == kNoRecord) return true;
-    const int c = at_pos[id / kMaxScans];
-    return c >= 0 && !((cells[c].d->changed[cells[c].o] >> (id % kMaxScans)) & 1u);
-  };
+  auto corner_z = [&](const Cell& c, int q) { return c.d->z0[c.o] + c.d->corners[c.o][q].z; };
+  auto corner_t = [&](const Cell& c, int q) { return t0_ + c.d->corners[c.o][q].t; };
+
+  if (goal == Goal::kObstacle) {
+    // Heights spanning at most delta: every pair has s <= 0, a score <= 0.5 < 1 - alpha.
+    double zl = corner_z(cells[0], kLowest), zh = corner_z(cells[0], kHighest);
+    for (int c = 1; c < nc; ++c) {
+      zl = std::min(zl, corner_z(cells[c], kLowest));
+      zh = std::max(zh, corner_z(cells[c], kHighest));
+    }
+    if ((zh - zl) - params_.delta <= 0.0) {
+      centre.obstacle.Reset(o);
+      centre.score[o] = kNaN;
+      centre.best_valid.Reset(o);
+      if (!centre.pending.Test(o)) {
+        centre.pending.Set(o);
+        if (!centre.queued_pending) {
+          centre.queued_pending = true;
+          pending_chunks_.push_back(nb.at(0, 0));
+        }
+      }
+      return false;
+    }
+  }
   auto finish = [&](const PairSearch& search) {
     centre.best[o] = search.best();
     centre.witness[o] = search.witness();
+    centre.best_valid.Set(o);
+    centre.pending.Reset(o);
     centre.score[o] = static_cast<float>(NormalCdf(search.best()));
+    if (centre.score[o] > 1.0 - params_.alpha) {
+      centre.obstacle.Set(o);
+    } else {
+      centre.obstacle.Reset(o);
+    }
   };
 
+  // Whether a record (of the last evaluation) is still held: its slot was not written since.
+  auto kept = [&](RecordId id) {
+    if (id == kNoRecord) return true;
+    for (int c = 0; c < nc; ++c) {
+      if (cells[c].pos == id / kMaxScans) {
+        return !((cells[c].d->changed[cells[c].o] >> (id % kMaxScans)) & 1u);
+      }
+    }
+    return false;
+  };
   const uint32_t witness = centre.witness[o];
-  if (centre.best_valid.Test(o) && kept(static_cast<RecordId>(witness >> 16)) &&
+  if (goal == Goal::kScore && centre.best_valid.Test(o) &&
+      kept(static_cast<RecordId>(witness >> 16)) &&
       kept(static_cast<RecordId>(witness & 0xFFFFu))) {
     // The pair of the last evaluation is still here, and every other pair of records that
     // are still here was in that search and did not beat it: only pairs with a changed
@@ -460,13 +501,11 @@ bool PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o) {
     // whose box of records may hold a partner (MayBeatBox), then record by record.
     PairSearch search(params_, centre.best[o], witness);
     const int M = params_.M;
-    for (int a = 0; a < nc; ++a) {
+    for (int a = 0; a < nc && !search.Saturated(); ++a) {
       const Cell& ca = cells[a];
-      const uint64_t changed = ca.d->changed[ca.o];
-      if (changed == 0) continue;
       const Extremes* slots_a = &ca.d->slots[static_cast<size_t>(ca.o) * M];
       const double z0a = ca.d->z0[ca.o];
-      for (uint64_t bits = changed; bits != 0; bits &= bits - 1) {
+      for (uint64_t bits = ca.d->changed[ca.o]; bits != 0; bits &= bits - 1) {
         const int ka = std::countr_zero(bits);
         const Extremes& ea = slots_a[ka];
         const RecordId ida = MakeRecordId(ca.pos, ka);
@@ -476,8 +515,8 @@ bool PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o) {
           const double ta = t0_ + (r == 0 ? ea.t_min : ea.t_max);
           for (int b = 0; b < nc; ++b) {
             const Cell& cb = cells[b];
-            if (!search.MayBeatBox(za, ta, cb.z[kLowest], cb.z[kHighest], cb.t[kEarliest],
-                                   cb.t[kLatest])) {
+            if (!search.MayBeatBox(za, ta, corner_z(cb, kLowest), corner_z(cb, kHighest),
+                                   corner_t(cb, kEarliest), corner_t(cb, kLatest))) {
               continue;
             }
             const Extremes* slots_b = &cb.d->slots[static_cast<size_t>(cb.o) * M];
@@ -489,7 +528,6 @@ bool PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o) {
               search.TryIfMay(za, ta, ida, z0b + eb.z_max, t0_ + eb.t_max, idb);
             }
           }
-          if (search.Saturated()) break;
         }
       }
     }
@@ -497,63 +535,83 @@ bool PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o) {
     return false;
   }
 
-  // A full search. The neighbourhood's corners: corner q of cell ext[q].
-  centre.best_valid.Set(o);
-  std::array<int, 4> ext{};
-  for (int c = 1; c < nc; ++c) {
-    if (cells[c].z[kLowest] < cells[ext[kLowest]].z[kLowest]) ext[kLowest] = c;
-    if (cells[c].z[kHighest] > cells[ext[kHighest]].z[kHighest]) ext[kHighest] = c;
-    if (cells[c].t[kEarliest] < cells[ext[kEarliest]].t[kEarliest]) ext[kEarliest] = c;
-    if (cells[c].t[kLatest] > cells[ext[kLatest]].t[kLatest]) ext[kLatest] = c;
+  // A full search: from a record with itself for the score; for the obstacle, only pairs with
+  // s > 0 matter (a score above 0.5), and a cell without one stays drivable and pending.
+  PairSearch search = goal == Goal::kScore
+                          ? PairSearch(params_)
+                          : PairSearch(params_, 0.0, PackWitness(kNoRecord, kNoRecord));
+  // The neighbourhood's corner records: corner q of cell ext[q].
+  std::array<double, 4> cz, ct;
+  std::array<RecordId, 4> cid;
+  for (int q = 0; q < 4; ++q) {
+    int best_c = 0;
+    for (int c = 1; c < nc; ++c) {
+      const bool better = q == kLowest    ? corner_z(cells[c], q) < corner_z(cells[best_c], q)
+                          : q == kHighest ? corner_z(cells[c], q) > corner_z(cells[best_c], q)
+                          : q == kEarliest
+                              ? corner_t(cells[c], q) < corner_t(cells[best_c], q)
+                              : corner_t(cells[c], q) > corner_t(cells[best_c], q);
+      if (better) best_c = c;
+    }
+    const Cell& c = cells[best_c];
+    cz[q] = corner_z(c, q);
+    ct[q] = corner_t(c, q);
+    cid[q] = MakeRecordId(c.pos, c.d->corners[c.o][q].slot);
   }
-  auto zc = [&](int q) { return cells[ext[q]].z[q]; };
-  auto tc = [&](int q) { return cells[ext[q]].t[q]; };
-  auto idc = [&](int q) {
-    const Cell& c = cells[ext[q]];
-    return MakeRecordId(c.pos, c.d->corners[c.o][q].slot);
-  };
-  PairSearch search(params_);
   // A first best: the pairs of the neighbourhood's corner records.
   for (int p = 0; p < 4; ++p) {
-    for (int q = p + 1; q < 4; ++q) search.Try(zc(p), tc(p), idc(p), zc(q), tc(q), idc(q));
+    for (int q = p + 1; q < 4; ++q) search.Try(cz[p], ct[p], cid[p], cz[q], ct[q], cid[q]);
   }
-  if (search.Saturated()) {  // the score: Phi(best) rounds to 1
-    finish(search);
+  if (!search.Saturated()) {
+    // The records that can still beat it: each kept scan's min and max (one record when they
+    // are the same point; a duplicate adds no pair).
+    search.SetBox(cz[kLowest], cz[kHighest], ct[kEarliest], ct[kLatest]);
+    std::array<double, kMaxRecords> z, t;
+    std::array<RecordId, kMaxRecords> id;
+    int n = 0;
+    for (int c = 0; c < nc; ++c) {
+      const Cell& cell = cells[c];
+      if (!search.Keep(corner_z(cell, kLowest), corner_z(cell, kHighest),
+                       corner_t(cell, kEarliest), corner_t(cell, kLatest))) {
+        continue;  // no record of the cell can beat best
+      }
+      const ChunkData& d = *cell.d;
+      const Extremes* slots = &d.slots[static_cast<size_t>(cell.o) * params_.M];
+      const double z0 = d.z0[cell.o];
+      for (int k = 0; k < d.used[cell.o]; ++k) {
+        const Extremes& e = slots[k];
+        z[n] = z0 + e.z_min;
+        t[n] = t0_ + e.t_min;
+        id[n] = MakeRecordId(cell.pos, k);
+        n += search.Keep(z[n], z[n], t[n], t[n]);
+        if (e.z_min == e.z_max && e.t_min == e.t_max) continue;
+        z[n] = z0 + e.z_max;
+        t[n] = t0_ + e.t_max;
+        id[n] = MakeRecordId(cell.pos, k);
+        n += search.Keep(z[n], z[n], t[n], t[n]);
+      }
+    }
+    search.Search(z.data(), t.data(), id.data(), n);
+  }
+  if (goal == Goal::kObstacle && search.witness() == PackWitness(kNoRecord, kNoRecord)) {
+    // No pair above s = 0 after all.
+    centre.obstacle.Reset(o);
+    centre.score[o] = kNaN;
+    centre.best_valid.Reset(o);
+    if (!centre.pending.Test(o)) {
+      centre.pending.Set(o);
+      if (!centre.queued_pending) {
+        centre.queued_pending = true;
+        pending_chunks_.push_back(nb.at(0, 0));
+      }
+    }
     return true;
   }
-  // The records that can still beat it: each kept scan's min and max (one record when they
-  // are the same point; a duplicate adds no pair).
-  search.SetBox(zc(kLowest), zc(kHighest), tc(kEarliest), tc(kLatest));
-  std::array<double, kMaxRecords> z, t;
-  std::array<RecordId, kMaxRecords> id;
-  int n = 0;
-  for (int c = 0; c < nc; ++c) {
-    const Cell& cell = cells[c];
-    if (!search.Keep(cell.z[kLowest], cell.z[kHighest], cell.t[kEarliest], cell.t[kLatest])) {
-      continue;  // no record of the cell can beat best
-    }
-    const ChunkData& d = *cell.d;
-    const Extremes* slots = &d.slots[static_cast<size_t>(cell.o) * params_.M];
-    const double z0 = d.z0[cell.o];
-    for (int k = 0; k < d.used[cell.o]; ++k) {
-      const Extremes& e = slots[k];
-      z[n] = z0 + e.z_min;
-      t[n] = t0_ + e.t_min;
-      id[n] = MakeRecordId(cell.pos, k);
-      n += search.Keep(z[n], z[n], t[n], t[n]);
-      if (e.z_min == e.z_max && e.t_min == e.t_max) continue;
-      z[n] = z0 + e.z_max;
-      t[n] = t0_ + e.t_max;
-      id[n] = MakeRecordId(cell.pos, k);
-      n += search.Keep(z[n], z[n], t[n], t[n]);
-    }
-  }
-  search.Search(z.data(), t.data(), id.data(), n);
   finish(search);
   return true;
 }
 
-PtaUpdateStats PtaMap::Update() {
+PtaUpdateStats PtaMap::UpdateCells(Goal goal) {
   PtaUpdateStats stats;
   std::vector<Grid::Chunk*> queue;
   for (Grid::Chunk* c : dirty_chunks_) {
@@ -562,10 +620,25 @@ PtaUpdateStats PtaMap::Update() {
     Grid::Release(*c, &ChunkData::dirty, &ChunkData::queued_dirty);
   }
   dirty_chunks_.clear();
+  if (goal == Goal::kScore) {
+    // The scores UpdateObstacles left pending.
+    for (Grid::Chunk* c : pending_chunks_) {
+      for (int r = 0; r < kChunkSide; ++r) c->data.eval_mark.rows[r] |= c->data.pending.rows[r];
+      if (!c->data.queued_eval) {
+        c->data.queued_eval = true;
+        queue.push_back(c);
+      }
+    }
+  }
   stats.cells_evaluated =
       grid_.VisitMarked(queue, &ChunkData::eval_mark, [&](const Grid::Neighborhood& nb, int o) {
-        stats.cells_searched_fully += EvaluateCell(nb, o);
+        stats.cells_searched_fully += EvaluateCell(nb, o, goal);
       });
+  if (goal == Goal::kScore) {
+    // Every pending cell was evaluated for its score: none is left.
+    for (Grid::Chunk* c : pending_chunks_) c->data.queued_pending = false;
+    pending_chunks_.clear();
+  }
   // Every slot written since the last update was in a dirty cell, and every dirty cell's
   // chunk is in the queue (a cell is in its own neighbourhood): no changed bit is left.
   last_updated_.clear();
@@ -577,12 +650,17 @@ PtaUpdateStats PtaMap::Update() {
   return stats;
 }
 
+PtaUpdateStats PtaMap::Update() { return UpdateCells(Goal::kScore); }
+
+PtaUpdateStats PtaMap::UpdateObstacles() { return UpdateCells(Goal::kObstacle); }
+
 PtaUpdateStats PtaMap::RecomputeAll() {
   for (Grid::Chunk* c : grid_.chunks()) c->data.best_valid.Clear();
   grid_.MarkAll(&ChunkData::has_points, &ChunkData::dirty, &ChunkData::queued_dirty,
                 dirty_chunks_);
   return Update();
 }
+
 double PtaMap::Value(PtaLayer layer, CellIndex cell) const {
   const Grid::Chunk* chunk = grid_.Find(ChunkOf(cell.i), ChunkOf(cell.j));
   if (chunk == nullptr) return layer == PtaLayer::kPointCount ? 0.0 : kNaN;
@@ -595,8 +673,8 @@ double PtaMap::ValueAt(PtaLayer layer, const ChunkData& d, int o) const {
   switch (layer) {
     case PtaLayer::kScore: return d.score[o];
     case PtaLayer::kObstacle:
-      if (std::isnan(d.score[o])) return kNaN;
-      return d.score[o] > 1.0 - params_.alpha ? 1.0 : 0.0;
+      if (!d.evaluated.Test(o)) return kNaN;  // points, but no update since
+      return d.obstacle.Test(o) ? 1.0 : 0.0;
     case PtaLayer::kMinZ:
     case PtaLayer::kMaxZ: {
       const int M = params_.M;

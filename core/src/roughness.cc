@@ -294,7 +294,9 @@ RoughnessUpdateStats RoughnessMap::Update() {
   stats.cells_smoothed = grid_.VisitMarked(
       smooth_queue, &ChunkData::smooth_mark,
       [&](const Grid::Neighborhood& nb, int o) { SmoothCell(nb, o); });
+  last_updated_.clear();
   for (Grid::Chunk* c : smooth_queue) {
+    last_updated_.push_back({c->ci, c->cj, c->data.smooth_mark});
     Grid::Release(*c, &ChunkData::smooth_mark, &ChunkData::queued_smooth);
   }
   return stats;

@@ -19,6 +19,7 @@ using ::rover::testing::Bumps;
 using ::rover::testing::Plane;
 using ::rover::testing::RastersNear;
 using ::rover::testing::SampleGrid;
+using ::rover::testing::ScanBatches;
 using ::testing::HasSubstr;
 
 double Phi(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
@@ -205,6 +206,128 @@ TEST(PtaMapTest, IncrementalUpdatesEqualAFullRecompute) {
   incremental.RecomputeAll();
   EXPECT_TRUE(RastersNear(batch.Rasterize(PtaLayer::kScore, box),
                           incremental.Rasterize(PtaLayer::kScore, box), 0.0));
+}
+
+// Bit for bit: equal shape and NaN positions, and identical finite values.
+::testing::AssertionResult Identical(const Raster& expected, const Raster& actual) {
+  return RastersNear(expected, actual, 0.0);
+}
+
+// A map built from scratch with the same points: every cell searched in full.
+PtaMap FreshMap(const PtaParams& p, const std::vector<std::vector<Point>>& batches,
+                size_t count) {
+  PtaMap map(p);
+  for (size_t k = 0; k < count; ++k) map.AddPoints(batches[k]);
+  map.Update();
+  return map;
+}
+
+// Scans that drop their oldest kept scans (M of them per cell), move a kept scan's extremes
+// (late points) and cross an obstacle: the update that only pairs the changed records gives
+// after every batch what a full search of every cell gives.
+TEST(PtaMapTest, IncrementalUpdateEqualsAFullSearchAfterEveryScan) {
+  for (int M : {2, 10}) {
+    PtaParams p;
+    p.M = M;
+    const auto batches = ScanBatches(11, 60, 1500);
+    PtaMap map(p);
+    int64_t partial = 0;
+    for (size_t k = 0; k < batches.size(); ++k) {
+      map.AddPoints(batches[k]);
+      const PtaUpdateStats stats = map.Update();
+      partial += stats.cells_evaluated - stats.cells_searched_fully;
+      const PtaMap fresh = FreshMap(p, batches, k + 1);
+      const CellBox box = fresh.DataBounds();
+      ASSERT_TRUE(Identical(fresh.Rasterize(PtaLayer::kScore, box),
+                            map.Rasterize(PtaLayer::kScore, box)))
+          << "M " << M << " batch " << k;
+      ASSERT_TRUE(Identical(fresh.Rasterize(PtaLayer::kObstacle, box),
+                            map.Rasterize(PtaLayer::kObstacle, box)))
+          << "M " << M << " batch " << k;
+    }
+    EXPECT_GT(partial, 0) << "the incremental path ran";
+    // The scenario has obstacles and drivable ground.
+    const Raster obstacle = map.Rasterize(PtaLayer::kObstacle, map.DataBounds());
+    EXPECT_GT((obstacle.values.array() == 1.0f).count(), 0);
+    EXPECT_GT((obstacle.values.array() == 0.0f).count(), 0);
+    // And the exact maximum over every pair, from the raw points.
+    std::vector<Point> all;
+    for (const auto& b : batches) all.insert(all.end(), b.begin(), b.end());
+    for (CellIndex c : {CellIndex{15, 5}, CellIndex{30, -3}, CellIndex{50, 0}}) {
+      ASSERT_NEAR(map.Value(PtaLayer::kScore, c), BruteForceScore(all, p, c), 1e-6)
+          << "M " << M << " cell " << c.i << "," << c.j;
+    }
+  }
+}
+
+TEST(PtaMapTest, UpdateObstaclesSetsTheObstaclesOfUpdateAndLeavesLowScoresPending) {
+  const auto batches = ScanBatches(12, 50, 1500);
+  PtaMap full({}), obstacles({});
+  int64_t pending = 0;
+  for (size_t k = 0; k < batches.size(); ++k) {
+    full.AddPoints(batches[k]);
+    obstacles.AddPoints(batches[k]);
+    full.Update();
+    obstacles.UpdateObstacles();
+    const CellBox box = full.DataBounds();
+    ASSERT_TRUE(Identical(full.Rasterize(PtaLayer::kObstacle, box),
+                          obstacles.Rasterize(PtaLayer::kObstacle, box)))
+        << "batch " << k;
+    // A score is exact, or pending (NaN) where it is at most 0.5.
+    const Raster a = full.Rasterize(PtaLayer::kScore, box);
+    const Raster b = obstacles.Rasterize(PtaLayer::kScore, box);
+    for (Eigen::Index q = 0; q < a.values.size(); ++q) {
+      const float fa = a.values.data()[q], fb = b.values.data()[q];
+      if (std::isnan(fb) && !std::isnan(fa)) {
+        ASSERT_LE(fa, 0.5f) << "batch " << k;
+        ++pending;
+      } else {
+        ASSERT_TRUE(fa == fb || (std::isnan(fa) && std::isnan(fb))) << "batch " << k;
+      }
+    }
+  }
+  EXPECT_GT(pending, 0);
+  // Update computes the pending scores: the same map as updating every scan.
+  obstacles.Update();
+  const CellBox box = full.DataBounds();
+  EXPECT_TRUE(Identical(full.Rasterize(PtaLayer::kScore, box),
+                        obstacles.Rasterize(PtaLayer::kScore, box)));
+}
+
+// What changed between two updates lies in last_updated().
+TEST(PtaMapTest, LastUpdatedHoldsEveryCellThatChanged) {
+  const auto batches = ScanBatches(13, 40, 1500);
+  for (bool obstacles_only : {false, true}) {
+    PtaMap map({});
+    const CellBox box{-40, -40, 60, 40};
+    Raster score = map.Rasterize(PtaLayer::kScore, box);
+    Raster obstacle = map.Rasterize(PtaLayer::kObstacle, box);
+    for (size_t k = 0; k < batches.size(); ++k) {
+      map.AddPoints(batches[k]);
+      obstacles_only ? map.UpdateObstacles() : map.Update();
+      Raster listed = Raster::Unknown(box, 0.2);
+      for (const ChunkCells& chunk : map.last_updated()) {
+        chunk.ForEachCell([&](CellIndex c) {
+          if (box.Contains(c)) listed.at(c) = 1.0f;
+        });
+      }
+      const Raster new_score = map.Rasterize(PtaLayer::kScore, box);
+      const Raster new_obstacle = map.Rasterize(PtaLayer::kObstacle, box);
+      int changed = 0;
+      for (Eigen::Index q = 0; q < listed.values.size(); ++q) {
+        auto same = [&](const Raster& a, const Raster& b) {
+          const float x = a.values.data()[q], y = b.values.data()[q];
+          return x == y || (std::isnan(x) && std::isnan(y));
+        };
+        const bool differs = !same(score, new_score) || !same(obstacle, new_obstacle);
+        changed += differs;
+        ASSERT_TRUE(!differs || listed.values.data()[q] == 1.0f) << "batch " << k;
+      }
+      EXPECT_GT(changed, 0);
+      score = new_score;
+      obstacle = new_obstacle;
+    }
+  }
 }
 
 TEST(PtaMapTest, NonFinitePointsAreDroppedAndCounted) {

@@ -21,6 +21,7 @@ using ::rover::testing::HeightFn;
 using ::rover::testing::Plane;
 using ::rover::testing::RastersNear;
 using ::rover::testing::SampleGrid;
+using ::rover::testing::ScanBatches;
 using ::rover::testing::Step;
 using ::rover::testing::TiltedPlane;
 using ::testing::HasSubstr;
@@ -440,6 +441,51 @@ TEST(RoughnessIncrementalTest, UpdateTouchesOnlyTheNeighbourhood) {
     EXPECT_EQ(stats.cells_fitted, 1);
     EXPECT_EQ(stats.cells_scored, (2 * K + 1) * (2 * K + 1));
     EXPECT_EQ(stats.cells_smoothed, (4 * K + 1) * (4 * K + 1));
+  }
+}
+
+// What changed between two updates lies in last_updated(), for every layer but the point
+// count (which AddPoint changes).
+TEST(RoughnessIncrementalTest, LastUpdatedHoldsEveryCellThatChanged) {
+  const auto batches = ScanBatches(21, 40, 1500);
+  for (int K : {1, 2}) {
+    RoughnessParams p;
+    p.K = K;
+    RoughnessMap map(p);
+    const CellBox box{-40, -40, 60, 40};
+    auto layers = [&] {
+      std::vector<Raster> out;
+      for (int l = 0; l < kNumRoughnessLayers; ++l) {
+        if (l != static_cast<int>(RoughnessLayer::kPointCount)) {
+          out.push_back(map.Rasterize(static_cast<RoughnessLayer>(l), box));
+        }
+      }
+      return out;
+    };
+    std::vector<Raster> before = layers();
+    for (size_t k = 0; k < batches.size(); ++k) {
+      map.AddPoints(batches[k]);
+      map.Update();
+      Raster listed = Raster::Unknown(box, p.cell_size);
+      for (const ChunkCells& chunk : map.last_updated()) {
+        chunk.ForEachCell([&](CellIndex c) {
+          if (box.Contains(c)) listed.at(c) = 1.0f;
+        });
+      }
+      const std::vector<Raster> after = layers();
+      int changed = 0;
+      for (size_t l = 0; l < after.size(); ++l) {
+        for (Eigen::Index q = 0; q < listed.values.size(); ++q) {
+          const float x = before[l].values.data()[q], y = after[l].values.data()[q];
+          const bool differs = !(x == y || (std::isnan(x) && std::isnan(y)));
+          changed += differs;
+          ASSERT_TRUE(!differs || listed.values.data()[q] == 1.0f)
+              << "K " << K << " batch " << k << " layer " << l;
+        }
+      }
+      EXPECT_GT(changed, 0);
+      before = after;
+    }
   }
 }
 

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <sstream>
 
 namespace rover::testing {
@@ -56,6 +57,34 @@ std::vector<Point> LidarRing(double sx, double sy, double height, double elevati
     points.push_back({sx + range_xy * std::cos(az), sy + range_xy * std::sin(az), 0.0, 0.0});
   }
   return points;
+}
+
+std::vector<std::vector<Point>> ScanBatches(unsigned seed, int scans, int points_per_scan) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  const HeightFn bumps = Bumps(0.1, 1.3), block = Box(3.0, 1.0, 0.5, 0.7, 0.5);
+  const HeightFn step = Step(6.0, 0.0, 0.3, 0.25);
+  auto ground = [&](double x, double y) { return bumps(x, y) + block(x, y) + step(x, y); };
+  std::vector<std::vector<Point>> batches;
+  std::vector<Point> late, later;  // points of the last scan that arrive after this one's
+  for (int k = 0; k < scans; ++k) {
+    if (batches.empty() || unit(rng) > 0.2) batches.emplace_back();
+    std::vector<Point>& batch = batches.back();
+    const double sx = 0.15 * k, t0 = 0.1 * k;
+    for (int n = 0; n < points_per_scan; ++n) {
+      const double range = 5.0 * unit(rng) * unit(rng) + 0.3;
+      const double az = 2.0 * std::numbers::pi * unit(rng);
+      const double x = sx + range * std::cos(az), y = range * std::sin(az);
+      const Point p{x, y, ground(x, y) + noise(rng), t0 + 0.1 * (n + unit(rng)) / points_per_scan};
+      (unit(rng) < 0.02 ? later : batch).push_back(p);
+    }
+    batch.insert(batch.end(), late.begin(), late.end());
+    late.swap(later);
+    later.clear();
+  }
+  batches.back().insert(batches.back().end(), late.begin(), late.end());
+  return batches;
 }
 
 ::testing::AssertionResult RastersNear(const Raster& expected, const Raster& actual,

@@ -41,6 +41,13 @@ std::vector<Point> SampleGrid(const HeightFn& f, double x0, double y0, int nx, i
 std::vector<Point> LidarRing(double sx, double sy, double height, double elevation_rad,
                              int firings);
 
+// Point batches as a map receives them from a LiDAR on a rover driving east at 1.5 m/s over
+// bumps (0.1 m), a 0.5 m block and a 0.25 m step, with 2 cm height noise: scan k (t in
+// [0.1 k, 0.1 (k + 1))) holds `points_per_scan` points within 5 m of the sensor, denser near
+// it; a batch holds one scan or, now and then, two; about 1 point in 50 arrives a scan late
+// (out of order). Deterministic in `seed`. For tests of incremental updates against full ones.
+std::vector<std::vector<Point>> ScanBatches(unsigned seed, int scans, int points_per_scan);
+
 // Equal shape, equal NaN positions, and finite values within `tolerance`.
 ::testing::AssertionResult RastersNear(const Raster& expected, const Raster& actual,
                                        double tolerance);

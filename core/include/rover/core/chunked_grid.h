@@ -58,6 +58,20 @@ struct ChunkMask {
   }
 };
 
+// A set of cells of one chunk (ci, cj): cells [ci * kChunkSide, (ci + 1) * kChunkSide) x
+// [cj * kChunkSide, (cj + 1) * kChunkSide), bit LocalOffset(i - ci * kChunkSide, ...) of
+// `cells`. How the maps report the cells an update changed.
+struct ChunkCells {
+  int64_t ci = 0, cj = 0;
+  ChunkMask cells;
+  template <typename F>
+  void ForEachCell(F&& f) const {  // f(CellIndex)
+    cells.ForEach([&](int o) {
+      f(CellIndex{ci * kChunkSide + (o & (kChunkSide - 1)), cj * kChunkSide + (o >> kChunkShift)});
+    });
+  }
+};
+
 template <typename Data>
 class ChunkedGrid {
  public:

@@ -86,7 +86,10 @@
 #include <unordered_set>
 #include <vector>
 
+#include <span>
+
 #include "rover/core/grid_index.h"
+#include "rover/core/pta.h"
 #include "rover/core/raster.h"
 #include "rover/core/roughness.h"
 
@@ -183,6 +186,26 @@ Raster SpeedMapFromPta(const Raster& pta_score, double obstacle_threshold,  // s
 // its r. The map itself is untouched.
 Raster SpeedMapFromRoughnessMap(const RoughnessMap& map, const CellBox& box,
                                 const ControllerParams& p);
+// The speed map of a live PTA map over `box` from its kObstacle layer (so it needs only
+// PtaMap::UpdateObstacles): the same raster as SpeedMapFromPta of its kScore layer with the
+// map's own threshold 1 - alpha, once the scores are computed.
+Raster SpeedMapFromPtaMap(const PtaMap& map, const CellBox& box, const ControllerParams& p);
+
+// One cell of a speed map, m/s (0 blocked, NaN unknown).
+struct SpeedCell {
+  CellIndex cell;
+  float speed = 0;
+};
+// The incremental speed map: appends to *out the speed-map cells, within `box`, of the cells
+// the map's last update re-evaluated (last_updated()), each exactly as
+// SpeedMapFromRoughnessMap / SpeedMapFromPtaMap gives it. No other cell's speed can have
+// changed since the update before, so a speed raster that held the full speed map before the
+// update holds it after Navigator::UpdateSpeedMap(*out). The cost follows the cells updated,
+// not the box.
+void SpeedCellsFromRoughnessMap(const RoughnessMap& map, const CellBox& box,
+                                const ControllerParams& p, std::vector<SpeedCell>* out);
+void SpeedCellsFromPtaMap(const PtaMap& map, const CellBox& box, const ControllerParams& p,
+                          std::vector<SpeedCell>* out);
 
 // The k-th smallest of `values` with k = floor(q n) (0-based, clamped to n - 1): the robust
 // wheel statistic. `values` is reordered. Empty input gives NaN.
@@ -236,6 +259,11 @@ class Navigator {
   // The current speed map (cells outside it are unknown). Called after each map update (10 Hz).
   // Its cell size is the planner's.
   void SetSpeedMap(Raster speed);
+  // Sets the given cells of the current speed map (those outside its box are ignored): the
+  // incremental form of SetSpeedMap, after a SetSpeedMap that fixed the box and cell size
+  // (e.g. Raster::Unknown over the field before the first map update). Throws
+  // std::logic_error without a speed map.
+  void UpdateSpeedMap(std::span<const SpeedCell> cells);
   // Cells that the rover's outline at `pose` overlaps count as known and drivable
   // from now on (§9: the LiDAR cannot see the ground near its mast). Called every control step.
   void MarkDriven(const Pose2& pose);

@@ -69,21 +69,26 @@ class PtaMap {
   void AddPoint(const Point& p);
   void AddPoints(std::span<const Point> points);
 
-  // Re-evaluates the cells whose 3 x 3 neighbourhood received points since the last update.
-  // The result is the exact maximum over all pairs, as a full search gives it, but a cell
-  // whose best pair is still kept only pairs the records that changed (new scans, moved
-  // extremes) with the others: the other pairs were all in the last search and none beat it.
+  // Re-evaluates the cells whose 3 x 3 neighbourhood received points since the last update,
+  // and the cells UpdateObstacles left pending. The result is the exact maximum over all
+  // pairs, as a full search gives it, but a cell whose best pair is still kept only pairs the
+  // records that changed (new scans, moved extremes) with the others: the other pairs were
+  // all in the last search and none beat it.
   PtaUpdateStats Update();
   // Re-evaluates every cell with a full search (the reference Update is tested against).
   PtaUpdateStats RecomputeAll();
+  // Brings only the kObstacle layer of the same cells up to date, exactly as Update would set
+  // it (score > 1 - alpha). A cell none of whose pairs differ in height by more than delta
+  // has every score below 0.5 < 1 - alpha: it is drivable whatever its score, which is left
+  // pending (kScore reads NaN) until the next Update computes it. Every other cell gets its
+  // exact score, from a search that only looks for pairs above 0.5. Most neighbourhoods
+  // span less than delta (0.3 m), so this costs a fraction of Update: a navigator needs the
+  // obstacles every scan, the scores can wait until someone reads them.
+  PtaUpdateStats UpdateObstacles();
 
-  // The cells whose score the last Update (or RecomputeAll) re-evaluated, per chunk: the only
-  // cells whose kScore and kObstacle values can have changed since the update before it.
-  // Chunk coordinates as in ChunkedGrid: cells [ci * kChunkSide, (ci + 1) * kChunkSide).
-  struct ChunkCells {
-    int64_t ci = 0, cj = 0;
-    ChunkMask cells;
-  };
+  // The cells the last Update, RecomputeAll or UpdateObstacles re-evaluated, per chunk: the
+  // only cells whose kObstacle value (and kScore, but for pending cells) can have changed
+  // since the update before it.
   const std::vector<ChunkCells>& last_updated() const { return last_updated_; }
 
   double Value(PtaLayer layer, CellIndex cell) const;
@@ -117,7 +122,7 @@ class PtaMap {
     std::array<uint8_t, kChunkCells> newest{};  // index of the newest slot
     std::array<double, kChunkCells> z0{};
     std::array<float, kChunkCells> count{};
-    std::array<float, kChunkCells> score{};  // NaN = unknown
+    std::array<float, kChunkCells> score{};  // NaN = unknown (or pending)
     std::array<Corners, kChunkCells> corners{};  // up to date at each Update (Summarize)
     // Bit k: slot k was written (a new scan, or a new extreme of a kept one) since the last
     // Update; its records are new and the records it held before are gone.
@@ -128,11 +133,15 @@ class PtaMap {
     std::array<double, kChunkCells> best{};
     std::array<uint32_t, kChunkCells> witness{};
     ChunkMask best_valid;
+    ChunkMask evaluated;  // kObstacle known (the cell was evaluated since it got points)
+    ChunkMask obstacle;   // kObstacle = 1
+    ChunkMask pending;    // kScore left for the next Update (UpdateObstacles)
     ChunkMask has_points;
     ChunkMask dirty;
     ChunkMask eval_mark;
     bool queued_dirty = false;
     bool queued_eval = false;
+    bool queued_pending = false;
   };
   using Grid = ChunkedGrid<ChunkData>;
 
@@ -140,9 +149,13 @@ class PtaMap {
   // Recomputes d.corners[offset] from the cell's kept scans.
   void Summarize(ChunkData& d, int offset) const;
   double ValueAt(PtaLayer layer, const ChunkData& d, int offset) const;
-  // Brings score, best and witness of the centre chunk's cell `offset` up to date; returns
-  // whether it searched every pair (else only the pairs with a changed record).
-  bool EvaluateCell(const Grid::Neighborhood& nb, int offset);
+  // What an evaluation brings up to date.
+  enum class Goal { kScore, kObstacle };
+  // Brings the obstacle (and for kScore the score, best and witness) of the centre chunk's
+  // cell `offset` up to date; returns whether it searched every pair (else only the pairs
+  // with a changed record, or bounds decided).
+  bool EvaluateCell(const Grid::Neighborhood& nb, int offset, Goal goal);
+  PtaUpdateStats UpdateCells(Goal goal);
 
   PtaParams params_;
   double z_ = 0;        // z_(1-alpha)
@@ -150,6 +163,7 @@ class PtaMap {
   bool have_t0_ = false;
   Grid grid_;
   std::vector<Grid::Chunk*> dirty_chunks_;
+  std::vector<Grid::Chunk*> pending_chunks_;
   std::vector<ChunkCells> last_updated_;
   int64_t points_added_ = 0;
   int64_t points_dropped_ = 0;

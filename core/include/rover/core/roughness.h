@@ -104,6 +104,10 @@ class RoughnessMap {
   // Recomputes every cell, as if every cell were dirty.
   RoughnessUpdateStats RecomputeAll();
 
+  // The cells the last Update (or RecomputeAll) smoothed, per chunk: the only cells whose
+  // layers can have changed since the update before it (a refitted cell is smoothed too).
+  const std::vector<ChunkCells>& last_updated() const { return last_updated_; }
+
   // One layer's value at one cell (NaN, or 0 for kPointCount, where the cell has no data).
   // The value is as of the last Update().
   double Value(RoughnessLayer layer, CellIndex cell) const;
@@ -182,6 +186,7 @@ class RoughnessMap {
   double well_fit_residual_ = 0;  // m^2, residuals up to this have quality 1 (Eq. 6-7)
   Grid grid_;
   std::vector<Grid::Chunk*> dirty_chunks_;
+  std::vector<ChunkCells> last_updated_;
   int64_t points_added_ = 0;
   int64_t points_dropped_ = 0;
   int64_t cells_with_points_ = 0;
