@@ -31,7 +31,11 @@ double Ground(double x, double y) {
 // Downward lasers hit the rolling ground within 70 m (17 lasers: 36,890 points). With
 // `hills`, the lasers that would reach beyond 70 m or point up return from a hillside 40-60 m
 // away instead of nothing, so every firing gives a point (69,440), as on a hilly site.
-std::vector<Point> Revolution(double sx, double sy, double t0, bool hills = true) {
+// `noise` (m) adds Gaussian height noise, as range noise of 2 cm does at these elevations.
+std::vector<Point> Revolution(double sx, double sy, double t0, bool hills = true,
+                              double noise = 0.0) {
+  std::mt19937 rng(static_cast<unsigned>(1000 * t0) + 1);
+  std::normal_distribution<double> dz(0.0, noise > 0.0 ? noise : 1.0);
   std::vector<Point> pts;
   pts.reserve(kLasers * kFirings);
   for (int f = 0; f < kFirings; ++f) {
@@ -48,6 +52,7 @@ std::vector<Point> Revolution(double sx, double sy, double t0, bool hills = true
       } else {
         z = Ground(sx + range_xy * std::cos(az), sy + range_xy * std::sin(az));
       }
+      if (noise > 0.0) z += dz(rng);
       pts.push_back({sx + range_xy * std::cos(az), sy + range_xy * std::sin(az), z, t});
     }
   }
@@ -85,18 +90,20 @@ BENCHMARK(BM_RoughnessIngest)->Arg(0)->Arg(1);
 
 // The steady state of a rover at 2 m/s: each revolution is taken 0.2 m further along x; the
 // timed part is the Update() after AddPoints() of one revolution.
-// Arg 0: flat ground (17 lasers return); arg 1: hills (all 32 lasers return).
-template <typename Map>
-void UpdateAfterRevolution(benchmark::State& state) {
-  const bool hills = state.range(0) == 1;
+// Arg 0: flat ground (17 lasers return); arg 1: hills (all 32 lasers return); arg 2: hills
+// with 2 cm height noise (marscape's range noise: every scan moves the cells' extremes).
+template <typename Map, typename UpdateFn>
+void UpdateAfterRevolution(benchmark::State& state, UpdateFn update) {
+  const bool hills = state.range(0) >= 1;
+  const double noise = state.range(0) == 2 ? 0.02 : 0.0;
   typename std::conditional_t<std::is_same_v<Map, RoughnessMap>, RoughnessParams, PtaParams>
       params;
   Map map(params);
   std::vector<std::vector<Point>> revs;
-  for (int k = 0; k < 20; ++k) revs.push_back(Revolution(0.2 * k, 0.0, 0.1 * k, hills));
+  for (int k = 0; k < 20; ++k) revs.push_back(Revolution(0.2 * k, 0.0, 0.1 * k, hills, noise));
   for (int k = 0; k < 20; ++k) {  // warm the map up with 2 s of driving
     map.AddPoints(revs[k]);
-    map.Update();
+    update(map);
   }
   int k = 0;
   int64_t touched = 0;
@@ -107,7 +114,7 @@ void UpdateAfterRevolution(benchmark::State& state) {
     map.AddPoints(rev);
     ++k;
     state.ResumeTiming();
-    const auto stats = map.Update();
+    const auto stats = update(map);
     if constexpr (std::is_same_v<Map, RoughnessMap>) {
       touched += stats.cells_fitted;
     } else {
@@ -117,16 +124,26 @@ void UpdateAfterRevolution(benchmark::State& state) {
   state.counters["cells_touched"] =
       benchmark::Counter(static_cast<double>(touched) / state.iterations());
   state.counters["points"] = static_cast<double>(revs[0].size());
-  state.SetLabel(hills ? "hills: all lasers return" : "flat: ground lasers only");
+  state.SetLabel(noise > 0.0 ? "hills, 2 cm noise"
+                 : hills     ? "hills: all lasers return"
+                             : "flat: ground lasers only");
 }
 void BM_RoughnessUpdateAfterRevolution(benchmark::State& state) {
-  UpdateAfterRevolution<RoughnessMap>(state);
+  UpdateAfterRevolution<RoughnessMap>(state, [](RoughnessMap& m) { return m.Update(); });
 }
 void BM_PtaUpdateAfterRevolution(benchmark::State& state) {
-  UpdateAfterRevolution<PtaMap>(state);
+  UpdateAfterRevolution<PtaMap>(state, [](PtaMap& m) { return m.Update(); });
 }
-BENCHMARK(BM_RoughnessUpdateAfterRevolution)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_PtaUpdateAfterRevolution)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+// What the closed loop runs every scan: the obstacles only (scores pending, computed once at
+// the end).
+void BM_PtaUpdateObstaclesAfterRevolution(benchmark::State& state) {
+  UpdateAfterRevolution<PtaMap>(state, [](PtaMap& m) { return m.UpdateObstacles(); });
+}
+BENCHMARK(BM_RoughnessUpdateAfterRevolution)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PtaUpdateAfterRevolution)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PtaUpdateObstaclesAfterRevolution)
+    ->DenseRange(0, 2)
+    ->Unit(benchmark::kMillisecond);
 
 // Full recompute of a side x side m map at 0.2 m cells (side 100: 250,000 cells). Cost per
 // cell should stay flat across sizes: linear in the number of cells.
@@ -197,6 +214,78 @@ void BM_PtaRecomputeAll(benchmark::State& state) {
   for (auto _ : state) map.RecomputeAll();
 }
 BENCHMARK(BM_PtaRecomputeAll)->Arg(25)->Arg(100)->Unit(benchmark::kMillisecond);
+
+// The speed map after one revolution (hills, 2 cm noise) on an 80 m x 80 m field (400 x 400
+// cells), as the loop hands it to the navigator: Arg 0 rebuilds the whole field's map
+// (SpeedMapFromRoughnessMap or SpeedMapFromPtaMap, SetSpeedMap), arg 1 only the cells the map
+// update re-evaluated (SpeedCellsFrom*, UpdateSpeedMap). The map update is not timed.
+template <typename Map>
+void SpeedMapAfterRevolution(benchmark::State& state) {
+  const bool incremental = state.range(0) == 1;
+  typename std::conditional_t<std::is_same_v<Map, RoughnessMap>, RoughnessParams, PtaParams>
+      params;
+  Map map(params);
+  const ControllerParams p;
+  const CellBox field{-200, -200, 200, 200};
+  Navigator nav(p, RoverFootprint(), {{38, 0}}, 1.5);
+  nav.SetSpeedMap(Raster::Unknown(field, 0.2));
+  std::vector<SpeedCell> cells;
+  auto update = [&] {
+    if constexpr (std::is_same_v<Map, RoughnessMap>) {
+      map.Update();
+    } else {
+      map.UpdateObstacles();
+    }
+  };
+  std::vector<std::vector<Point>> revs;
+  for (int k = 0; k < 20; ++k) revs.push_back(Revolution(0.2 * k, 0.0, 0.1 * k, true, 0.02));
+  for (int k = 0; k < 20; ++k) {
+    map.AddPoints(revs[k]);
+    update();
+  }
+  int k = 0;
+  int64_t handed = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    std::vector<Point> rev = revs[k % 20];
+    for (Point& pt : rev) pt.x += 4.0 + 0.2 * k, pt.t += 2.0 + 0.1 * k;
+    map.AddPoints(rev);
+    ++k;
+    update();
+    state.ResumeTiming();
+    if (incremental) {
+      cells.clear();
+      if constexpr (std::is_same_v<Map, RoughnessMap>) {
+        SpeedCellsFromRoughnessMap(map, field, p, &cells);
+      } else {
+        SpeedCellsFromPtaMap(map, field, p, &cells);
+      }
+      nav.UpdateSpeedMap(cells);
+      handed += static_cast<int64_t>(cells.size());
+    } else {
+      if constexpr (std::is_same_v<Map, RoughnessMap>) {
+        nav.SetSpeedMap(SpeedMapFromRoughnessMap(map, field, p));
+      } else {
+        nav.SetSpeedMap(SpeedMapFromPtaMap(map, field, p));
+      }
+      handed += field.rows() * field.cols();
+    }
+  }
+  state.counters["cells_handed"] =
+      benchmark::Counter(static_cast<double>(handed) / state.iterations());
+  state.SetLabel(incremental ? "incremental" : "whole field");
+}
+void BM_RoughnessSpeedMapAfterRevolution(benchmark::State& state) {
+  SpeedMapAfterRevolution<RoughnessMap>(state);
+}
+void BM_PtaSpeedMapAfterRevolution(benchmark::State& state) {
+  SpeedMapAfterRevolution<PtaMap>(state);
+}
+// A fixed count: each iteration has a map update untimed, much longer than the timed part.
+BENCHMARK(BM_RoughnessSpeedMapAfterRevolution)
+    ->Arg(0)->Arg(1)->Iterations(60)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PtaSpeedMapAfterRevolution)
+    ->Arg(0)->Arg(1)->Iterations(60)->Unit(benchmark::kMillisecond);
 
 // ---- Navigation (rover/core/navigation.h) ----------------------------------------------------
 
