@@ -90,17 +90,23 @@ BENCHMARK(BM_RoughnessIngest)->Arg(0)->Arg(1);
 
 // The steady state of a rover at 2 m/s: each revolution is taken 0.2 m further along x; the
 // timed part is the Update() after AddPoints() of one revolution.
-// Arg 0: flat ground (17 lasers return); arg 1: hills (all 32 lasers return); arg 2: hills
-// with 2 cm height noise (marscape's range noise: every scan moves the cells' extremes).
+// Arg 0: flat ground (17 lasers return); arg 1: hills (all 32 lasers return). These reuse 20
+// revolutions shifted along x, so a cell's heights change from scan to scan (the ground moves
+// with the rover), which makes PTA see steps everywhere. Arg 2 is marscape-like: every
+// revolution is cast from where the rover is (3 m/s) onto the same ground, the ground lasers
+// only, with 2 cm height noise (the range noise).
 template <typename Map, typename UpdateFn>
 void UpdateAfterRevolution(benchmark::State& state, UpdateFn update) {
-  const bool hills = state.range(0) >= 1;
-  const double noise = state.range(0) == 2 ? 0.02 : 0.0;
+  const bool marscape = state.range(0) == 2;
+  const bool hills = state.range(0) == 1;
   typename std::conditional_t<std::is_same_v<Map, RoughnessMap>, RoughnessParams, PtaParams>
       params;
   Map map(params);
   std::vector<std::vector<Point>> revs;
-  for (int k = 0; k < 20; ++k) revs.push_back(Revolution(0.2 * k, 0.0, 0.1 * k, hills, noise));
+  for (int k = 0; k < 20; ++k) {
+    revs.push_back(marscape ? Revolution(0.3 * k, 0.0, 0.1 * k, false, 0.02)
+                            : Revolution(0.2 * k, 0.0, 0.1 * k, hills));
+  }
   for (int k = 0; k < 20; ++k) {  // warm the map up with 2 s of driving
     map.AddPoints(revs[k]);
     update(map);
@@ -109,8 +115,13 @@ void UpdateAfterRevolution(benchmark::State& state, UpdateFn update) {
   int64_t touched = 0;
   for (auto _ : state) {
     state.PauseTiming();
-    std::vector<Point> rev = revs[k % 20];
-    for (Point& p : rev) p.x += 4.0 + 0.2 * k, p.t += 2.0 + 0.1 * k;
+    std::vector<Point> rev;
+    if (marscape) {
+      rev = Revolution(0.3 * (20 + k), 0.0, 0.1 * (20 + k), false, 0.02);
+    } else {
+      rev = revs[k % 20];
+      for (Point& p : rev) p.x += 4.0 + 0.2 * k, p.t += 2.0 + 0.1 * k;
+    }
     map.AddPoints(rev);
     ++k;
     state.ResumeTiming();
@@ -124,9 +135,9 @@ void UpdateAfterRevolution(benchmark::State& state, UpdateFn update) {
   state.counters["cells_touched"] =
       benchmark::Counter(static_cast<double>(touched) / state.iterations());
   state.counters["points"] = static_cast<double>(revs[0].size());
-  state.SetLabel(noise > 0.0 ? "hills, 2 cm noise"
-                 : hills     ? "hills: all lasers return"
-                             : "flat: ground lasers only");
+  state.SetLabel(marscape ? "marscape-like: ground lasers, 3 m/s, 2 cm noise"
+                 : hills  ? "hills: all lasers return"
+                          : "flat: ground lasers only");
 }
 void BM_RoughnessUpdateAfterRevolution(benchmark::State& state) {
   UpdateAfterRevolution<RoughnessMap>(state, [](RoughnessMap& m) { return m.Update(); });
@@ -215,8 +226,8 @@ void BM_PtaRecomputeAll(benchmark::State& state) {
 }
 BENCHMARK(BM_PtaRecomputeAll)->Arg(25)->Arg(100)->Unit(benchmark::kMillisecond);
 
-// The speed map after one revolution (hills, 2 cm noise) on an 80 m x 80 m field (400 x 400
-// cells), as the loop hands it to the navigator: Arg 0 rebuilds the whole field's map
+// The speed map after one marscape-like revolution (as UpdateAfterRevolution's arg 2) on an
+// 80 m x 80 m field (400 x 400 cells), as the loop hands it to the navigator: Arg 0 rebuilds the whole field's map
 // (SpeedMapFromRoughnessMap or SpeedMapFromPtaMap, SetSpeedMap), arg 1 only the cells the map
 // update re-evaluated (SpeedCellsFrom*, UpdateSpeedMap). The map update is not timed.
 template <typename Map>
@@ -237,19 +248,15 @@ void SpeedMapAfterRevolution(benchmark::State& state) {
       map.UpdateObstacles();
     }
   };
-  std::vector<std::vector<Point>> revs;
-  for (int k = 0; k < 20; ++k) revs.push_back(Revolution(0.2 * k, 0.0, 0.1 * k, true, 0.02));
   for (int k = 0; k < 20; ++k) {
-    map.AddPoints(revs[k]);
+    map.AddPoints(Revolution(0.3 * k, 0.0, 0.1 * k, false, 0.02));
     update();
   }
   int k = 0;
   int64_t handed = 0;
   for (auto _ : state) {
     state.PauseTiming();
-    std::vector<Point> rev = revs[k % 20];
-    for (Point& pt : rev) pt.x += 4.0 + 0.2 * k, pt.t += 2.0 + 0.1 * k;
-    map.AddPoints(rev);
+    map.AddPoints(Revolution(0.3 * (20 + k), 0.0, 0.1 * (20 + k), false, 0.02));
     ++k;
     update();
     state.ResumeTiming();

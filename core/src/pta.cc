@@ -325,6 +325,8 @@ PtaMap::PtaMap(const PtaParams& params) : params_(params) {
   ChunkData prototype;
   prototype.slots.resize(static_cast<size_t>(kChunkCells) * params_.M);
   prototype.score.fill(kNaN);
+  prototype.z_range.fill({std::numeric_limits<double>::infinity(),
+                          -std::numeric_limits<double>::infinity()});
   grid_ = Grid(std::move(prototype));
 }
 
@@ -418,6 +420,7 @@ void PtaMap::Summarize(ChunkData& d, int o) const {
     if (before(early.t, k, c[kEarliest].t, c[kEarliest].slot)) c[kEarliest] = early;
     if (before(-late.t, k, -c[kLatest].t, c[kLatest].slot)) c[kLatest] = late;
   }
+  d.z_range[o] = {d.z0[o] + c[kLowest].z, d.z0[o] + c[kHighest].z};
 }
 
 bool PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o, Goal goal) {
@@ -429,6 +432,45 @@ bool PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o, Goal goal) {
   centre.evaluated.Set(o);
   const int li = o & static_cast<int>(kChunkSide - 1);
   const int lj = o >> kChunkShift;
+  auto leave_pending = [&] {
+    centre.obstacle.Reset(o);
+    centre.score[o] = kNaN;
+    centre.best_valid.Reset(o);
+    if (!centre.pending.Test(o)) {
+      centre.pending.Set(o);
+      if (!centre.queued_pending) {
+        centre.queued_pending = true;
+        pending_chunks_.push_back(nb.at(0, 0));
+      }
+    }
+  };
+  if (goal == Goal::kObstacle) {
+    // Heights spanning at most delta: every pair has s <= 0, a score <= 0.5 < 1 - alpha.
+    // (Cells without points span [+inf, -inf], which changes neither bound.)
+    double zl = centre.z_range[o][0], zh = centre.z_range[o][1];
+    const int side = static_cast<int>(kChunkSide);
+    if (li >= 1 && li < side - 1 && lj >= 1 && lj < side - 1) {
+      for (int dj = -side; dj <= side; dj += side) {
+        for (int di = -1; di <= 1; ++di) {
+          zl = std::min(zl, centre.z_range[o + dj + di][0]);
+          zh = std::max(zh, centre.z_range[o + dj + di][1]);
+        }
+      }
+    } else {
+      for (int dj = -1; dj <= 1; ++dj) {
+        for (int di = -1; di <= 1; ++di) {
+          auto [chunk, no] = nb.Resolve(li + di, lj + dj);
+          if (chunk == nullptr) continue;
+          zl = std::min(zl, chunk->data.z_range[no][0]);
+          zh = std::max(zh, chunk->data.z_range[no][1]);
+        }
+      }
+    }
+    if ((zh - zl) - params_.delta <= 0.0) {
+      leave_pending();
+      return false;
+    }
+  }
   // The cells with points.
   struct Cell {
     const ChunkData* d;
@@ -446,28 +488,6 @@ bool PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o, Goal goal) {
   }
   auto corner_z = [&](const Cell& c, int q) { return c.d->z0[c.o] + c.d->corners[c.o][q].z; };
   auto corner_t = [&](const Cell& c, int q) { return t0_ + c.d->corners[c.o][q].t; };
-
-  if (goal == Goal::kObstacle) {
-    // Heights spanning at most delta: every pair has s <= 0, a score <= 0.5 < 1 - alpha.
-    double zl = corner_z(cells[0], kLowest), zh = corner_z(cells[0], kHighest);
-    for (int c = 1; c < nc; ++c) {
-      zl = std::min(zl, corner_z(cells[c], kLowest));
-      zh = std::max(zh, corner_z(cells[c], kHighest));
-    }
-    if ((zh - zl) - params_.delta <= 0.0) {
-      centre.obstacle.Reset(o);
-      centre.score[o] = kNaN;
-      centre.best_valid.Reset(o);
-      if (!centre.pending.Test(o)) {
-        centre.pending.Set(o);
-        if (!centre.queued_pending) {
-          centre.queued_pending = true;
-          pending_chunks_.push_back(nb.at(0, 0));
-        }
-      }
-      return false;
-    }
-  }
   auto finish = [&](const PairSearch& search) {
     centre.best[o] = search.best();
     centre.witness[o] = search.witness();
@@ -594,17 +614,7 @@ bool PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o, Goal goal) {
     search.Search(z.data(), t.data(), id.data(), n);
   }
   if (goal == Goal::kObstacle && search.witness() == PackWitness(kNoRecord, kNoRecord)) {
-    // No pair above s = 0 after all.
-    centre.obstacle.Reset(o);
-    centre.score[o] = kNaN;
-    centre.best_valid.Reset(o);
-    if (!centre.pending.Test(o)) {
-      centre.pending.Set(o);
-      if (!centre.queued_pending) {
-        centre.queued_pending = true;
-        pending_chunks_.push_back(nb.at(0, 0));
-      }
-    }
+    leave_pending();  // no pair above s = 0 after all
     return true;
   }
   finish(search);

@@ -124,6 +124,9 @@ class PtaMap {
     std::array<float, kChunkCells> count{};
     std::array<float, kChunkCells> score{};  // NaN = unknown (or pending)
     std::array<Corners, kChunkCells> corners{};  // up to date at each Update (Summarize)
+    // m, the lowest and highest z of the kept records (the corners' z, absolute), +inf and
+    // -inf for a cell without points: the compact form UpdateObstacles' height test reads.
+    std::array<std::array<double, 2>, kChunkCells> z_range{};
     // Bit k: slot k was written (a new scan, or a new extreme of a kept one) since the last
     // Update; its records are new and the records it held before are gone.
     std::array<uint64_t, kChunkCells> changed{};
