@@ -51,7 +51,7 @@ enum class PtaLayer : int {
 };
 
 struct PtaUpdateStats {
-  int64_t cells_evaluated = 0;  // cells whose score was brought up to date
+  int64_t cells_evaluated = 0;  // cells re-evaluated (score, or for UpdateObstacles obstacle)
   // Of those, the cells searched over every pair of their neighbourhood (the rest only paired
   // the records that changed with the others: see Update).
   int64_t cells_searched_fully = 0;
@@ -78,16 +78,17 @@ class PtaMap {
   // Re-evaluates every cell with a full search (the reference Update is tested against).
   PtaUpdateStats RecomputeAll();
   // Brings only the kObstacle layer of the same cells up to date, exactly as Update would set
-  // it (score > 1 - alpha). A cell none of whose pairs differ in height by more than delta
-  // has every score below 0.5 < 1 - alpha: it is drivable whatever its score, which is left
-  // pending (kScore reads NaN) until the next Update computes it. Every other cell gets its
-  // exact score, from a search that only looks for pairs above 0.5. Most neighbourhoods
-  // span less than delta (0.3 m), so this costs a fraction of Update: a navigator needs the
-  // obstacles every scan, the scores can wait until someone reads them.
+  // it (score > 1 - alpha). A cell whose neighbourhood's kept heights span at most delta has
+  // every score at most 0.5 < 1 - alpha: it is drivable whatever its score, which is left
+  // pending (kScore reads NaN) until the next Update computes it. Every other cell is
+  // searched for pairs above 0.5 only: it gets its exact score if it has one, else it is
+  // pending too. Most neighbourhoods span less than delta (0.3 m), so this costs a fraction
+  // of Update: a navigator needs the obstacles every scan, the scores can wait until someone
+  // reads them.
   PtaUpdateStats UpdateObstacles();
 
   // The cells the last Update, RecomputeAll or UpdateObstacles re-evaluated, per chunk: the
-  // only cells whose kObstacle value (and kScore, but for pending cells) can have changed
+  // only cells whose kObstacle and kScore values (NaN for a pending cell) can have changed
   // since the update before it.
   const std::vector<ChunkCells>& last_updated() const { return last_updated_; }
 
@@ -149,7 +150,7 @@ class PtaMap {
   using Grid = ChunkedGrid<ChunkData>;
 
   void AddPointToCell(const Point& p);
-  // Recomputes d.corners[offset] from the cell's kept scans.
+  // Brings d.corners[offset] and d.z_range[offset] up to date with the cell's kept scans.
   void Summarize(ChunkData& d, int offset) const;
   double ValueAt(PtaLayer layer, const ChunkData& d, int offset) const;
   // What an evaluation brings up to date.
