@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -13,6 +14,18 @@ namespace {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr int kMaxScans = 64;
 constexpr int kMaxRecords = 9 * 2 * kMaxScans;  // of a 3 x 3 neighbourhood
+
+// Which record of a 3 x 3 neighbourhood: the position of its cell in the window,
+// (dj + 1) * 3 + (di + 1), times 64, plus the slot that holds it (< kMaxScans). A record's slot
+// keeps it until the slot is written again (PtaMap's `changed`), so the id stays valid from
+// one evaluation of the cell to the next. kNoRecord: the pair of a record with itself, which
+// every cell with points has.
+using RecordId = uint16_t;
+constexpr RecordId kNoRecord = 0xFFFF;
+RecordId MakeRecordId(int window_pos, int slot) {
+  return static_cast<RecordId>(window_pos * kMaxScans + slot);
+}
+uint32_t PackWitness(RecordId a, RecordId b) { return (uint32_t{a} << 16) | b; }
 
 double NormalCdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
 
@@ -59,26 +72,41 @@ class PairSearch {
         best_((0.0 - delta_) / sigma_min_) {  // any record with itself
     SetThresholds();
   }
+  // A search that starts from a known pair: s = best of the records of `witness`.
+  PairSearch(const PtaParams& params, double best, uint32_t witness) : PairSearch(params) {
+    best_ = best;
+    witness_ = witness;
+    SetThresholds();
+  }
 
-  // The largest s so far.
+  // The largest s so far, and the pair that gave it (PackWitness of its records).
   double best() const { return best_; }
+  uint32_t witness() const { return witness_; }
   // Phi(best) rounds to 1, the largest score: no pair can give more (the test of s > 8
   // first only spares the erfc).
   bool Saturated() const { return best_ > 8.0 && NormalCdf(best_) == 1.0; }
 
-  // best = max(best, s(a, b)), s as PairScore(|dz|, PtaSigma(dt), delta) computes it.
-  void Try(double za, double ta, double zb, double tb) {
+  // best = max(best, s(a, b)), s as PairScore(|dz|, PtaSigma(dt), delta) computes it; ia and
+  // ib name the two records.
+  void Try(double za, double ta, RecordId ia, double zb, double tb, RecordId ib) {
     const double s =
         (std::abs(za - zb) - delta_) / std::sqrt(var0_ + b_ * std::abs(ta - tb));
     if (s > best_) {
       best_ = s;
+      witness_ = PackWitness(ia, ib);
       SetThresholds();
     }
   }
   // Try, unless MayBeat rules the pair out (spares the sqrt and the division).
-  void TryIfMay(double za, double ta, double zb, double tb) {
+  void TryIfMay(double za, double ta, RecordId ia, double zb, double tb, RecordId ib) {
     const double dt = std::abs(ta - tb);
-    if (MayBeat(std::abs(za - zb), dt, dt)) Try(za, ta, zb, tb);
+    if (MayBeat(std::abs(za - zb), dt, dt)) Try(za, ta, ia, zb, tb, ib);
+  }
+  // Whether a record (z, t) can be in a pair that beats best with a record in the box
+  // [zl, zh] x [tl, th] (a cell's records): MayBeat over the box's range of |dz| and |dt|.
+  bool MayBeatBox(double z, double t, double zl, double zh, double tl, double th) const {
+    const double dt_lo = std::max({0.0, tl - t, t - th});
+    return MayBeat(std::max(zh - z, z - zl), dt_lo, std::max(std::abs(t - tl), std::abs(th - t)));
   }
 
   // The box [zl, zh] x [tl, th] of the records still in the search, for Keep.
@@ -91,9 +119,9 @@ class PairSearch {
     return MayBeat(std::max(zh_ - z_lo, z_hi - zl_), 0.0, std::max(th_ - t_lo, t_hi - tl_));
   }
 
-  // Raises best to the largest s over the pairs of the records (z[k], t[k]), k < n, every
-  // other pair being known not to beat best. Reorders and overwrites the arrays.
-  void Search(double* z, double* t, int n);
+  // Raises best to the largest s over the pairs of the records (z[k], t[k]) named id[k],
+  // k < n, every other pair being known not to beat best. Reorders and overwrites the arrays.
+  void Search(double* z, double* t, RecordId* id, int n);
 
  private:
   static constexpr int kBruteForceMax = 8;  // records tried pair by pair
@@ -103,6 +131,7 @@ class PairSearch {
 
   struct Record {
     double z, t;
+    RecordId id;
   };
 
   // Whether a pair with |dz| <= d and dt_lo <= |dt| <= dt_hi can beat best (false only if it
@@ -114,11 +143,14 @@ class PairSearch {
   }
   // best^2 (var0 + b dt) = r0 + r1 dt, raised (best < 0) or lowered (best >= 0) by the slack.
   void SetThresholds();
-  void TimeGroups(const double* z, const double* t, int n, double tl, double th);
-  void BranchAndBound(const double* z, const double* t, int n, double tl, double th);
+  void TimeGroups(const double* z, const double* t, const RecordId* id, int n, double tl,
+                  double th);
+  void BranchAndBound(const double* z, const double* t, const RecordId* id, int n, double tl,
+                      double th);
 
   double delta_, b_, var0_, sigma_min_, period_;
   double best_;
+  uint32_t witness_ = PackWitness(kNoRecord, kNoRecord);
   double zl_ = 0, zh_ = 0, tl_ = 0, th_ = 0;
   bool below_ = true;
   double r0_ = 0, r1_ = 0;
@@ -134,7 +166,7 @@ void PairSearch::SetThresholds() {
   if (below_ && !(r0_ >= kTiny)) r0_ = std::numeric_limits<double>::infinity();
 }
 
-void PairSearch::Search(double* z, double* t, int n) {
+void PairSearch::Search(double* z, double* t, RecordId* id, int n) {
   double tl = 0, th = 0;
   while (n > kBruteForceMax) {
     // The extremes (a new one is rare after the first few records: predictable branches).
@@ -148,7 +180,9 @@ void PairSearch::Search(double* z, double* t, int n) {
       if (t[k] > th) th = t[k], ext[3] = k;
     }
     for (int p = 0; p < 4; ++p) {
-      for (int q = p + 1; q < 4; ++q) Try(z[ext[p]], t[ext[p]], z[ext[q]], t[ext[q]]);
+      for (int q = p + 1; q < 4; ++q) {
+        Try(z[ext[p]], t[ext[p]], id[ext[p]], z[ext[q]], t[ext[q]], id[ext[q]]);
+      }
     }
     if (Saturated()) return;
     SetBox(zl, zh, tl, th);
@@ -157,6 +191,7 @@ void PairSearch::Search(double* z, double* t, int n) {
       const bool keep = Keep(z[k], z[k], t[k], t[k]);
       z[m] = z[k];
       t[m] = t[k];
+      id[m] = id[k];
       m += keep;
     }
     if (m == n) break;
@@ -164,19 +199,20 @@ void PairSearch::Search(double* z, double* t, int n) {
   }
   if (n <= kBruteForceMax) {
     for (int a = 0; a < n; ++a) {
-      for (int b = a + 1; b < n; ++b) Try(z[a], t[a], z[b], t[b]);
+      for (int b = a + 1; b < n; ++b) Try(z[a], t[a], id[a], z[b], t[b], id[b]);
     }
   } else if (th - tl > 2.0 * period_) {
-    TimeGroups(z, t, n, tl, th);
+    TimeGroups(z, t, id, n, tl, th);
   } else {
-    BranchAndBound(z, t, n, tl, th);
+    BranchAndBound(z, t, id, n, tl, th);
   }
 }
 
 // The records in [tl, th] grouped by time: bucket floor((t - tl) / period), fewer and wider
 // buckets over a long time span. Any grouping is exact; buckets of one scan period keep a
 // group's times close, so the bound of a pair of groups is close to its best pair.
-void PairSearch::TimeGroups(const double* z, const double* t, int n, double tl, double th) {
+void PairSearch::TimeGroups(const double* z, const double* t, const RecordId* id, int n,
+                            double tl, double th) {
   double per_bucket = 1.0 / period_;
   int buckets = kMaxGroups;
   if ((th - tl) * per_bucket < kMaxGroups - 1) {
@@ -195,7 +231,7 @@ void PairSearch::TimeGroups(const double* z, const double* t, int n, double tl, 
   std::array<int, kMaxGroups> next;
   std::copy(start.begin(), start.begin() + buckets, next.begin());
   std::array<Record, kMaxRecords> recs;
-  for (int k = 0; k < n; ++k) recs[next[bucket[k]]++] = {z[k], t[k]};
+  for (int k = 0; k < n; ++k) recs[next[bucket[k]]++] = {z[k], t[k], id[k]};
   // The groups (non-empty buckets) and their boxes.
   struct Group {
     int begin, end;
@@ -225,7 +261,7 @@ void PairSearch::TimeGroups(const double* z, const double* t, int n, double tl, 
       if (!MayBeat(d, dt_lo, dt_hi)) continue;
       for (int a = g.begin; a < g.end; ++a) {
         for (int b = i == j ? a + 1 : h.begin; b < h.end; ++b) {
-          TryIfMay(recs[a].z, recs[a].t, recs[b].z, recs[b].t);
+          TryIfMay(recs[a].z, recs[a].t, recs[a].id, recs[b].z, recs[b].t, recs[b].id);
         }
       }
     }
@@ -235,9 +271,10 @@ void PairSearch::TimeGroups(const double* z, const double* t, int n, double tl, 
 // Pairs by height difference over the records sorted by z: s grows with |dz|, and over the
 // pair's possible sigma in [sigma(0), sigma(th - tl)] it is largest at the smallest sigma
 // when |dz| >= delta and at the largest when |dz| < delta.
-void PairSearch::BranchAndBound(const double* z, const double* t, int n, double tl, double th) {
+void PairSearch::BranchAndBound(const double* z, const double* t, const RecordId* id, int n,
+                                double tl, double th) {
   std::array<Record, kMaxRecords> recs;
-  for (int k = 0; k < n; ++k) recs[k] = {z[k], t[k]};
+  for (int k = 0; k < n; ++k) recs[k] = {z[k], t[k], id[k]};
   std::sort(recs.begin(), recs.begin() + n,
             [](const Record& a, const Record& b) { return a.z < b.z; });
   const double sigma_max = std::sqrt(var0_ + b_ * (th - tl));
@@ -246,7 +283,7 @@ void PairSearch::BranchAndBound(const double* z, const double* t, int n, double 
     if (upper(recs[n - 1].z - recs[a].z) <= best_) break;
     for (int b = n - 1; b > a; --b) {
       if (upper(recs[b].z - recs[a].z) <= best_) break;
-      Try(recs[a].z, recs[a].t, recs[b].z, recs[b].t);
+      Try(recs[a].z, recs[a].t, recs[a].id, recs[b].z, recs[b].t, recs[b].id);
     }
   }
 }
@@ -288,6 +325,8 @@ PtaMap::PtaMap(const PtaParams& params) : params_(params) {
   ChunkData prototype;
   prototype.slots.resize(static_cast<size_t>(kChunkCells) * params_.M);
   prototype.score.fill(kNaN);
+  prototype.z_range.fill({std::numeric_limits<double>::infinity(),
+                          -std::numeric_limits<double>::infinity()});
   grid_ = Grid(std::move(prototype));
 }
 
@@ -324,6 +363,7 @@ inline void PtaMap::AddPointToCell(const Point& p) {
     d.newest[o] = static_cast<uint8_t>((d.newest[o] + 1) % M);
     d.used[o] = static_cast<uint8_t>(std::min(d.used[o] + 1, M));
     slots[d.newest[o]] = Extremes{scan, z, z, t, t};
+    d.changed[o] |= uint64_t{1} << d.newest[o];
   } else {
     // The newest scan, or (out-of-order input) an older one: its own slot if still kept,
     // else the newest slot. Each extreme keeps its own time, so the test stays exact.
@@ -334,6 +374,7 @@ inline void PtaMap::AddPointToCell(const Point& p) {
         break;
       }
     }
+    if (z < e->z_min || z > e->z_max) d.changed[o] |= uint64_t{1} << (e - slots);
     if (z < e->z_min) e->z_min = z, e->t_min = t;
     if (z > e->z_max) e->z_max = z, e->t_max = t;
   }
@@ -351,31 +392,90 @@ void PtaMap::AddPoints(std::span<const Point> points) {
 void PtaMap::Summarize(ChunkData& d, int o) const {
   const Extremes* slots = &d.slots[static_cast<size_t>(o) * params_.M];
   Corners& c = d.corners[o];
-  for (int k = 0; k < d.used[o]; ++k) {  // slots 0..used-1 are the kept ones
-    const CellRecord lo{slots[k].z_min, slots[k].t_min}, hi{slots[k].z_max, slots[k].t_max};
+  // Each corner is the first slot (lowest index) with the extreme value, as a scan over the
+  // kept slots 0..used-1 in order finds it. While no corner's slot was written since the last
+  // update, the corners of the other slots stand, and only the written slots are merged in
+  // (with the same tie rule); otherwise (a corner's scan was dropped or moved) all are rescanned.
+  const uint64_t changed = d.changed[o];
+  uint64_t corner_slots = 0;
+  for (const CellRecord& r : c) corner_slots |= uint64_t{1} << r.slot;
+  const bool merge = (changed & corner_slots) == 0;
+  uint64_t todo = merge ? changed : (d.used[o] >= 64 ? ~uint64_t{0}
+                                                     : (uint64_t{1} << d.used[o]) - 1);
+  bool first = !merge;
+  for (; todo != 0; todo &= todo - 1) {
+    const int k = std::countr_zero(todo);
+    const CellRecord lo{slots[k].z_min, slots[k].t_min, k}, hi{slots[k].z_max, slots[k].t_max, k};
     const CellRecord& early = lo.t <= hi.t ? lo : hi;
     const CellRecord& late = lo.t <= hi.t ? hi : lo;
-    if (k == 0) {
+    if (first) {
       c = {lo, hi, early, late};
+      first = false;
       continue;
     }
-    if (lo.z < c[kLowest].z) c[kLowest] = lo;
-    if (hi.z > c[kHighest].z) c[kHighest] = hi;
-    if (early.t < c[kEarliest].t) c[kEarliest] = early;
-    if (late.t > c[kLatest].t) c[kLatest] = late;
+    // (value, slot) in lexicographic order: ties go to the lower slot.
+    auto before = [](float a, int ka, float b, int kb) { return a < b || (a == b && ka < kb); };
+    if (before(lo.z, k, c[kLowest].z, c[kLowest].slot)) c[kLowest] = lo;
+    if (before(-hi.z, k, -c[kHighest].z, c[kHighest].slot)) c[kHighest] = hi;
+    if (before(early.t, k, c[kEarliest].t, c[kEarliest].slot)) c[kEarliest] = early;
+    if (before(-late.t, k, -c[kLatest].t, c[kLatest].slot)) c[kLatest] = late;
   }
+  d.z_range[o] = {d.z0[o] + c[kLowest].z, d.z0[o] + c[kHighest].z};
 }
 
-float PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o) const {
-  const ChunkData& centre = nb.at(0, 0)->data;
-  if (!centre.has_points.Test(o)) return kNaN;
+bool PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o, Goal goal) {
+  ChunkData& centre = nb.at(0, 0)->data;
+  if (!centre.has_points.Test(o)) {
+    centre.score[o] = kNaN;
+    return false;
+  }
+  centre.evaluated.Set(o);
   const int li = o & static_cast<int>(kChunkSide - 1);
   const int lj = o >> kChunkShift;
-  // The cells with points, and their corner records in absolute terms (as records below).
+  auto leave_pending = [&] {
+    centre.obstacle.Reset(o);
+    centre.score[o] = kNaN;
+    centre.best_valid.Reset(o);
+    if (!centre.pending.Test(o)) {
+      centre.pending.Set(o);
+      if (!centre.queued_pending) {
+        centre.queued_pending = true;
+        pending_chunks_.push_back(nb.at(0, 0));
+      }
+    }
+  };
+  if (goal == Goal::kObstacle) {
+    // Heights spanning at most delta: every pair has s <= 0, a score <= 0.5 < 1 - alpha.
+    // (Cells without points span [+inf, -inf], which changes neither bound.)
+    double zl = centre.z_range[o][0], zh = centre.z_range[o][1];
+    const int side = static_cast<int>(kChunkSide);
+    if (li >= 1 && li < side - 1 && lj >= 1 && lj < side - 1) {
+      for (int dj = -side; dj <= side; dj += side) {
+        for (int di = -1; di <= 1; ++di) {
+          zl = std::min(zl, centre.z_range[o + dj + di][0]);
+          zh = std::max(zh, centre.z_range[o + dj + di][1]);
+        }
+      }
+    } else {
+      for (int dj = -1; dj <= 1; ++dj) {
+        for (int di = -1; di <= 1; ++di) {
+          auto [chunk, no] = nb.Resolve(li + di, lj + dj);
+          if (chunk == nullptr) continue;
+          zl = std::min(zl, chunk->data.z_range[no][0]);
+          zh = std::max(zh, chunk->data.z_range[no][1]);
+        }
+      }
+    }
+    if ((zh - zl) - params_.delta <= 0.0) {
+      leave_pending();
+      return false;
+    }
+  }
+  // The cells with points.
   struct Cell {
     const ChunkData* d;
     int o;
-    std::array<double, 4> z, t;
+    int pos;  // in the window, as in RecordId
   };
   std::array<Cell, 9> cells;
   int nc = 0;
@@ -383,60 +483,145 @@ float PtaMap::EvaluateCell(const Grid::Neighborhood& nb, int o) const {
     for (int di = -1; di <= 1; ++di) {
       auto [chunk, no] = nb.Resolve(li + di, lj + dj);
       if (chunk == nullptr || !chunk->data.has_points.Test(no)) continue;
-      Cell& c = cells[nc++];
-      c.d = &chunk->data;
-      c.o = no;
-      for (int q = 0; q < 4; ++q) {
-        c.z[q] = c.d->z0[no] + c.d->corners[no][q].z;
-        c.t[q] = t0_ + c.d->corners[no][q].t;
+      cells[nc++] = {&chunk->data, no, (dj + 1) * 3 + (di + 1)};
+    }
+  }
+  auto corner_z = [&](const Cell& c, int q) { return c.d->z0[c.o] + c.d->corners[c.o][q].z; };
+  auto corner_t = [&](const Cell& c, int q) { return t0_ + c.d->corners[c.o][q].t; };
+  auto finish = [&](const PairSearch& search) {
+    centre.best[o] = search.best();
+    centre.witness[o] = search.witness();
+    centre.best_valid.Set(o);
+    centre.pending.Reset(o);
+    centre.score[o] = static_cast<float>(NormalCdf(search.best()));
+    if (centre.score[o] > 1.0 - params_.alpha) {
+      centre.obstacle.Set(o);
+    } else {
+      centre.obstacle.Reset(o);
+    }
+  };
+
+  // Whether a record (of the last evaluation) is still held: its slot was not written since.
+  auto kept = [&](RecordId id) {
+    if (id == kNoRecord) return true;
+    for (int c = 0; c < nc; ++c) {
+      if (cells[c].pos == id / kMaxScans) {
+        return !((cells[c].d->changed[cells[c].o] >> (id % kMaxScans)) & 1u);
       }
     }
+    return false;
+  };
+  const uint32_t witness = centre.witness[o];
+  if (goal == Goal::kScore && centre.best_valid.Test(o) &&
+      kept(static_cast<RecordId>(witness >> 16)) &&
+      kept(static_cast<RecordId>(witness & 0xFFFFu))) {
+    // The pair of the last evaluation is still here, and every other pair of records that
+    // are still here was in that search and did not beat it: only pairs with a changed
+    // record (each changed slot's min and max) can beat it. Each is tried against every cell
+    // whose box of records may hold a partner (MayBeatBox), then record by record.
+    PairSearch search(params_, centre.best[o], witness);
+    const int M = params_.M;
+    for (int a = 0; a < nc && !search.Saturated(); ++a) {
+      const Cell& ca = cells[a];
+      const Extremes* slots_a = &ca.d->slots[static_cast<size_t>(ca.o) * M];
+      const double z0a = ca.d->z0[ca.o];
+      for (uint64_t bits = ca.d->changed[ca.o]; bits != 0; bits &= bits - 1) {
+        const int ka = std::countr_zero(bits);
+        const Extremes& ea = slots_a[ka];
+        const RecordId ida = MakeRecordId(ca.pos, ka);
+        const bool one = ea.z_min == ea.z_max && ea.t_min == ea.t_max;
+        for (int r = 0; r < (one ? 1 : 2); ++r) {
+          const double za = z0a + (r == 0 ? ea.z_min : ea.z_max);
+          const double ta = t0_ + (r == 0 ? ea.t_min : ea.t_max);
+          for (int b = 0; b < nc; ++b) {
+            const Cell& cb = cells[b];
+            if (!search.MayBeatBox(za, ta, corner_z(cb, kLowest), corner_z(cb, kHighest),
+                                   corner_t(cb, kEarliest), corner_t(cb, kLatest))) {
+              continue;
+            }
+            const Extremes* slots_b = &cb.d->slots[static_cast<size_t>(cb.o) * M];
+            const double z0b = cb.d->z0[cb.o];
+            for (int kb = 0; kb < cb.d->used[cb.o]; ++kb) {
+              const Extremes& eb = slots_b[kb];
+              const RecordId idb = MakeRecordId(cb.pos, kb);
+              search.TryIfMay(za, ta, ida, z0b + eb.z_min, t0_ + eb.t_min, idb);
+              search.TryIfMay(za, ta, ida, z0b + eb.z_max, t0_ + eb.t_max, idb);
+            }
+          }
+        }
+      }
+    }
+    finish(search);
+    return false;
   }
-  // The neighbourhood's corners: corner q of cell ext[q].
-  std::array<int, 4> ext{};
-  for (int c = 1; c < nc; ++c) {
-    if (cells[c].z[kLowest] < cells[ext[kLowest]].z[kLowest]) ext[kLowest] = c;
-    if (cells[c].z[kHighest] > cells[ext[kHighest]].z[kHighest]) ext[kHighest] = c;
-    if (cells[c].t[kEarliest] < cells[ext[kEarliest]].t[kEarliest]) ext[kEarliest] = c;
-    if (cells[c].t[kLatest] > cells[ext[kLatest]].t[kLatest]) ext[kLatest] = c;
+
+  // A full search: from a record with itself for the score; for the obstacle, only pairs with
+  // s > 0 matter (a score above 0.5), and a cell without one stays drivable and pending.
+  PairSearch search = goal == Goal::kScore
+                          ? PairSearch(params_)
+                          : PairSearch(params_, 0.0, PackWitness(kNoRecord, kNoRecord));
+  // The neighbourhood's corner records: corner q of cell ext[q].
+  std::array<double, 4> cz, ct;
+  std::array<RecordId, 4> cid;
+  for (int q = 0; q < 4; ++q) {
+    int best_c = 0;
+    for (int c = 1; c < nc; ++c) {
+      const bool better = q == kLowest    ? corner_z(cells[c], q) < corner_z(cells[best_c], q)
+                          : q == kHighest ? corner_z(cells[c], q) > corner_z(cells[best_c], q)
+                          : q == kEarliest
+                              ? corner_t(cells[c], q) < corner_t(cells[best_c], q)
+                              : corner_t(cells[c], q) > corner_t(cells[best_c], q);
+      if (better) best_c = c;
+    }
+    const Cell& c = cells[best_c];
+    cz[q] = corner_z(c, q);
+    ct[q] = corner_t(c, q);
+    cid[q] = MakeRecordId(c.pos, c.d->corners[c.o][q].slot);
   }
-  auto zc = [&](int q) { return cells[ext[q]].z[q]; };
-  auto tc = [&](int q) { return cells[ext[q]].t[q]; };
-  PairSearch search(params_);
   // A first best: the pairs of the neighbourhood's corner records.
   for (int p = 0; p < 4; ++p) {
-    for (int q = p + 1; q < 4; ++q) search.Try(zc(p), tc(p), zc(q), tc(q));
+    for (int q = p + 1; q < 4; ++q) search.Try(cz[p], ct[p], cid[p], cz[q], ct[q], cid[q]);
   }
-  if (search.Saturated()) return 1.0f;  // the score: Phi(best) rounds to 1
-  // The records that can still beat it: each kept scan's min and max (one record when they
-  // are the same point; a duplicate adds no pair).
-  search.SetBox(zc(kLowest), zc(kHighest), tc(kEarliest), tc(kLatest));
-  std::array<double, kMaxRecords> z, t;
-  int n = 0;
-  for (int c = 0; c < nc; ++c) {
-    const Cell& cell = cells[c];
-    if (!search.Keep(cell.z[kLowest], cell.z[kHighest], cell.t[kEarliest], cell.t[kLatest])) {
-      continue;  // no record of the cell can beat best
+  if (!search.Saturated()) {
+    // The records that can still beat it: each kept scan's min and max (one record when they
+    // are the same point; a duplicate adds no pair).
+    search.SetBox(cz[kLowest], cz[kHighest], ct[kEarliest], ct[kLatest]);
+    std::array<double, kMaxRecords> z, t;
+    std::array<RecordId, kMaxRecords> id;
+    int n = 0;
+    for (int c = 0; c < nc; ++c) {
+      const Cell& cell = cells[c];
+      if (!search.Keep(corner_z(cell, kLowest), corner_z(cell, kHighest),
+                       corner_t(cell, kEarliest), corner_t(cell, kLatest))) {
+        continue;  // no record of the cell can beat best
+      }
+      const ChunkData& d = *cell.d;
+      const Extremes* slots = &d.slots[static_cast<size_t>(cell.o) * params_.M];
+      const double z0 = d.z0[cell.o];
+      for (int k = 0; k < d.used[cell.o]; ++k) {
+        const Extremes& e = slots[k];
+        z[n] = z0 + e.z_min;
+        t[n] = t0_ + e.t_min;
+        id[n] = MakeRecordId(cell.pos, k);
+        n += search.Keep(z[n], z[n], t[n], t[n]);
+        if (e.z_min == e.z_max && e.t_min == e.t_max) continue;
+        z[n] = z0 + e.z_max;
+        t[n] = t0_ + e.t_max;
+        id[n] = MakeRecordId(cell.pos, k);
+        n += search.Keep(z[n], z[n], t[n], t[n]);
+      }
     }
-    const ChunkData& d = *cell.d;
-    const Extremes* slots = &d.slots[static_cast<size_t>(cell.o) * params_.M];
-    const double z0 = d.z0[cell.o];
-    for (int k = 0; k < d.used[cell.o]; ++k) {
-      const Extremes& e = slots[k];
-      z[n] = z0 + e.z_min;
-      t[n] = t0_ + e.t_min;
-      n += search.Keep(z[n], z[n], t[n], t[n]);
-      if (e.z_min == e.z_max && e.t_min == e.t_max) continue;
-      z[n] = z0 + e.z_max;
-      t[n] = t0_ + e.t_max;
-      n += search.Keep(z[n], z[n], t[n], t[n]);
-    }
+    search.Search(z.data(), t.data(), id.data(), n);
   }
-  search.Search(z.data(), t.data(), n);
-  return static_cast<float>(NormalCdf(search.best()));
+  if (goal == Goal::kObstacle && search.witness() == PackWitness(kNoRecord, kNoRecord)) {
+    leave_pending();  // no pair above s = 0 after all
+    return true;
+  }
+  finish(search);
+  return true;
 }
 
-PtaUpdateStats PtaMap::Update() {
+PtaUpdateStats PtaMap::UpdateCells(Goal goal) {
   PtaUpdateStats stats;
   std::vector<Grid::Chunk*> queue;
   for (Grid::Chunk* c : dirty_chunks_) {
@@ -445,15 +630,42 @@ PtaUpdateStats PtaMap::Update() {
     Grid::Release(*c, &ChunkData::dirty, &ChunkData::queued_dirty);
   }
   dirty_chunks_.clear();
+  if (goal == Goal::kScore) {
+    // The scores UpdateObstacles left pending.
+    for (Grid::Chunk* c : pending_chunks_) {
+      for (int r = 0; r < kChunkSide; ++r) c->data.eval_mark.rows[r] |= c->data.pending.rows[r];
+      if (!c->data.queued_eval) {
+        c->data.queued_eval = true;
+        queue.push_back(c);
+      }
+    }
+  }
   stats.cells_evaluated =
       grid_.VisitMarked(queue, &ChunkData::eval_mark, [&](const Grid::Neighborhood& nb, int o) {
-        nb.at(0, 0)->data.score[o] = EvaluateCell(nb, o);
+        stats.cells_searched_fully += EvaluateCell(nb, o, goal);
       });
-  for (Grid::Chunk* c : queue) Grid::Release(*c, &ChunkData::eval_mark, &ChunkData::queued_eval);
+  if (goal == Goal::kScore) {
+    // Every pending cell was evaluated for its score: none is left.
+    for (Grid::Chunk* c : pending_chunks_) c->data.queued_pending = false;
+    pending_chunks_.clear();
+  }
+  // Every slot written since the last update was in a dirty cell, and every dirty cell's
+  // chunk is in the queue (a cell is in its own neighbourhood): no changed bit is left.
+  last_updated_.clear();
+  for (Grid::Chunk* c : queue) {
+    last_updated_.push_back({c->ci, c->cj, c->data.eval_mark});
+    c->data.changed.fill(0);
+    Grid::Release(*c, &ChunkData::eval_mark, &ChunkData::queued_eval);
+  }
   return stats;
 }
 
+PtaUpdateStats PtaMap::Update() { return UpdateCells(Goal::kScore); }
+
+PtaUpdateStats PtaMap::UpdateObstacles() { return UpdateCells(Goal::kObstacle); }
+
 PtaUpdateStats PtaMap::RecomputeAll() {
+  for (Grid::Chunk* c : grid_.chunks()) c->data.best_valid.Clear();
   grid_.MarkAll(&ChunkData::has_points, &ChunkData::dirty, &ChunkData::queued_dirty,
                 dirty_chunks_);
   return Update();
@@ -471,8 +683,8 @@ double PtaMap::ValueAt(PtaLayer layer, const ChunkData& d, int o) const {
   switch (layer) {
     case PtaLayer::kScore: return d.score[o];
     case PtaLayer::kObstacle:
-      if (std::isnan(d.score[o])) return kNaN;
-      return d.score[o] > 1.0 - params_.alpha ? 1.0 : 0.0;
+      if (!d.evaluated.Test(o)) return kNaN;  // points, but no update since
+      return d.obstacle.Test(o) ? 1.0 : 0.0;
     case PtaLayer::kMinZ:
     case PtaLayer::kMaxZ: {
       const int M = params_.M;

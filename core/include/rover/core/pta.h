@@ -51,7 +51,10 @@ enum class PtaLayer : int {
 };
 
 struct PtaUpdateStats {
-  int64_t cells_evaluated = 0;
+  int64_t cells_evaluated = 0;  // cells re-evaluated (score, or for UpdateObstacles obstacle)
+  // Of those, the cells searched over every pair of their neighbourhood (the rest only paired
+  // the records that changed with the others: see Update).
+  int64_t cells_searched_fully = 0;
 };
 
 class PtaMap {
@@ -66,9 +69,28 @@ class PtaMap {
   void AddPoint(const Point& p);
   void AddPoints(std::span<const Point> points);
 
-  // Re-evaluates the cells whose 3 x 3 neighbourhood received points since the last update.
+  // Re-evaluates the cells whose 3 x 3 neighbourhood received points since the last update,
+  // and the cells UpdateObstacles left pending. The result is the exact maximum over all
+  // pairs, as a full search gives it, but a cell whose best pair is still kept only pairs the
+  // records that changed (new scans, moved extremes) with the others: the other pairs were
+  // all in the last search and none beat it.
   PtaUpdateStats Update();
+  // Re-evaluates every cell with a full search (the reference Update is tested against).
   PtaUpdateStats RecomputeAll();
+  // Brings only the kObstacle layer of the same cells up to date, exactly as Update would set
+  // it (score > 1 - alpha). A cell whose neighbourhood's kept heights span at most delta has
+  // every score at most 0.5 < 1 - alpha: it is drivable whatever its score, which is left
+  // pending (kScore reads NaN) until the next Update computes it. Every other cell is
+  // searched for pairs above 0.5 only: it gets its exact score if it has one, else it is
+  // pending too. Most neighbourhoods span less than delta (0.3 m), so this costs a fraction
+  // of Update: a navigator needs the obstacles every scan, the scores can wait until someone
+  // reads them.
+  PtaUpdateStats UpdateObstacles();
+
+  // The cells the last Update, RecomputeAll or UpdateObstacles re-evaluated, per chunk: the
+  // only cells whose kObstacle and kScore values (NaN for a pending cell) can have changed
+  // since the update before it.
+  const std::vector<ChunkCells>& last_updated() const { return last_updated_; }
 
   double Value(PtaLayer layer, CellIndex cell) const;
   Raster Rasterize(PtaLayer layer, const CellBox& box) const;
@@ -91,6 +113,7 @@ class PtaMap {
   // kept scans: the lowest z, the highest z, the earliest t and the latest t.
   struct CellRecord {
     float z = 0, t = 0;
+    int slot = 0;  // the slot holding it
   };
   enum Corner { kLowest, kHighest, kEarliest, kLatest };
   using Corners = std::array<CellRecord, 4>;
@@ -100,21 +123,43 @@ class PtaMap {
     std::array<uint8_t, kChunkCells> newest{};  // index of the newest slot
     std::array<double, kChunkCells> z0{};
     std::array<float, kChunkCells> count{};
-    std::array<float, kChunkCells> score{};  // NaN = unknown
+    std::array<float, kChunkCells> score{};  // NaN = unknown (or pending)
     std::array<Corners, kChunkCells> corners{};  // up to date at each Update (Summarize)
+    // m, the lowest and highest z of the kept records (the corners' z, absolute), +inf and
+    // -inf for a cell without points: the compact form UpdateObstacles' height test reads.
+    std::array<std::array<double, 2>, kChunkCells> z_range{};
+    // Bit k: slot k was written (a new scan, or a new extreme of a kept one) since the last
+    // Update; its records are new and the records it held before are gone.
+    std::array<uint64_t, kChunkCells> changed{};
+    // The largest standardized pair argument s (PairSearch) of the cell's neighbourhood at its
+    // last evaluation, and the two records of the pair that gave it (RecordId, high and low
+    // 16 bits), valid where best_valid is set.
+    std::array<double, kChunkCells> best{};
+    std::array<uint32_t, kChunkCells> witness{};
+    ChunkMask best_valid;
+    ChunkMask evaluated;  // kObstacle known (the cell was evaluated since it got points)
+    ChunkMask obstacle;   // kObstacle = 1
+    ChunkMask pending;    // kScore left for the next Update (UpdateObstacles)
     ChunkMask has_points;
     ChunkMask dirty;
     ChunkMask eval_mark;
     bool queued_dirty = false;
     bool queued_eval = false;
+    bool queued_pending = false;
   };
   using Grid = ChunkedGrid<ChunkData>;
 
   void AddPointToCell(const Point& p);
-  // Recomputes d.corners[offset] from the cell's kept scans.
+  // Brings d.corners[offset] and d.z_range[offset] up to date with the cell's kept scans.
   void Summarize(ChunkData& d, int offset) const;
   double ValueAt(PtaLayer layer, const ChunkData& d, int offset) const;
-  float EvaluateCell(const Grid::Neighborhood& nb, int offset) const;
+  // What an evaluation brings up to date.
+  enum class Goal { kScore, kObstacle };
+  // Brings the obstacle (and for kScore the score, best and witness) of the centre chunk's
+  // cell `offset` up to date; returns whether it searched every pair (else only the pairs
+  // with a changed record, or bounds decided).
+  bool EvaluateCell(const Grid::Neighborhood& nb, int offset, Goal goal);
+  PtaUpdateStats UpdateCells(Goal goal);
 
   PtaParams params_;
   double z_ = 0;        // z_(1-alpha)
@@ -122,6 +167,8 @@ class PtaMap {
   bool have_t0_ = false;
   Grid grid_;
   std::vector<Grid::Chunk*> dirty_chunks_;
+  std::vector<Grid::Chunk*> pending_chunks_;
+  std::vector<ChunkCells> last_updated_;
   int64_t points_added_ = 0;
   int64_t points_dropped_ = 0;
 };
