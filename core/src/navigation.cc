@@ -612,26 +612,56 @@ PlanStatus Navigator::Replan(const Pose2& pose, double speed) {
 
 // ---- The planner -----------------------------------------------------------------------------
 
-// The planner. The same A* as SearchReference (below), cell for cell: the same grid, costs,
-// flags, tie-breaks and arithmetic. What differs is what a call costs besides the expansions:
-// the grids live in plan_ between calls (no allocation, no page faults), the targets are a flag,
-// the distance to the rover is computed only for the cells whose flags need it, the inflation
-// visits the lethal cells found by the cost pass instead of scanning the grid for them, and the
-// expansion loop reads a cell's coordinates from the popped index once and computes its
-// neighbours' heuristics from their coordinates (no divisions).
-PlanStatus Navigator::Search(const Pose2& pose, double speed) {
+// Calls mark(cell) for the driven cells inside box: the cells driven at this cell size, or
+// with no map yet the driven shapes (discs and outlines) rasterised at it.
+template <typename Mark>
+void Navigator::ForEachDrivenCell(const CellBox& box, double cs, Mark&& mark) const {
+  if (driven_cell_size_ == cs) {
+    for (uint64_t key : driven_) {
+      const auto i = static_cast<int64_t>(static_cast<int32_t>(key >> 32));
+      const auto j = static_cast<int64_t>(static_cast<int32_t>(key & 0xffffffffu));
+      if (box.Contains({i, j})) mark(CellIndex{i, j});
+    }
+    return;
+  }
+  for (const DrivenShape& s : driven_shapes_) {
+    auto inside = [&](CellIndex c) {
+      if (box.Contains(c)) mark(c);
+    };
+    if (s.disc) {
+      const int64_t r = static_cast<int64_t>(std::ceil(s.radius / cs)) + 1;
+      const CellIndex c0 = CellOf(s.pose.x, s.pose.y, cs);
+      for (int64_t j = c0.j - r; j <= c0.j + r; ++j) {
+        for (int64_t i = c0.i - r; i <= c0.i + r; ++i) {
+          if (std::hypot(CellCenter(i, cs) - s.pose.x, CellCenter(j, cs) - s.pose.y) <= s.radius) {
+            inside({i, j});
+          }
+        }
+      }
+    } else {
+      ForEachCellOverlapping(s.pose.x, s.pose.y, s.pose.yaw, footprint_.half_length,
+                             footprint_.half_width, cs, inside);
+    }
+  }
+}
+
+// What both planners start from: the cells of the rover and the goal, and the grid (the map's
+// box and the rover, and the goal unless that makes it too large, padded for the inflation).
+Navigator::PlanFrame Navigator::BeginPlan(const Pose2& pose) {
   ++stats_.plans;
   plan_cells_.clear();
   plan_times_.clear();
-  const double cs = have_map_ ? speed_.cell_size : kDefaultCellSize;
-  const Eigen::Vector2d start_p(pose.x, pose.y);
-  const Eigen::Vector2d goal_p = waypoints_[current_];
-  const CellIndex start = CellOf(pose.x, pose.y, cs);
-  const CellIndex goal = CellOf(goal_p.x(), goal_p.y(), cs);
-  const double inflate = footprint_.half_width + params_.clearance;  // m
-  const auto pad = static_cast<int64_t>(std::ceil((inflate + 1.0) / cs)) + 1;
-
-  // The grid: the map's box and the rover, and the goal unless that makes it too large.
+  PlanFrame f;
+  f.cs = have_map_ ? speed_.cell_size : kDefaultCellSize;
+  const double cs = f.cs;
+  f.start_p = Eigen::Vector2d(pose.x, pose.y);
+  f.goal_p = waypoints_[current_];
+  f.start = CellOf(pose.x, pose.y, cs);
+  f.goal = CellOf(f.goal_p.x(), f.goal_p.y(), cs);
+  f.inflate = footprint_.half_width + params_.clearance;  // m
+  const auto pad = static_cast<int64_t>(std::ceil((f.inflate + 1.0) / cs)) + 1;
+  const CellIndex& start = f.start;
+  const CellIndex& goal = f.goal;
   CellBox box{start.i, start.j, start.i + 1, start.j + 1};
   if (have_map_ && !speed_.box.empty()) {
     box = {std::min(box.i_min, speed_.box.i_min), std::min(box.j_min, speed_.box.j_min),
@@ -643,8 +673,25 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   CellBox with_goal{std::min(box.i_min, goal.i), std::min(box.j_min, goal.j),
                     std::max(box.i_max, goal.i + 1), std::max(box.j_max, goal.j + 1)};
   with_goal = padded(with_goal);
-  const bool goal_inside = with_goal.rows() * with_goal.cols() <= kMaxGridCells;
-  box = goal_inside ? with_goal : padded(box);
+  f.goal_inside = with_goal.rows() * with_goal.cols() <= kMaxGridCells;
+  f.box = f.goal_inside ? with_goal : padded(box);
+  return f;
+}
+
+// The planner. The same A* as SearchReference (below), cell for cell: the same grid, costs,
+// flags, tie-breaks and arithmetic. What differs is what a call costs besides the expansions:
+// the grids live in plan_ between calls (no allocation, no page faults), the targets are a flag,
+// the distance to the rover is computed only for the cells whose flags need it, the inflation
+// visits the lethal cells found by the cost pass instead of scanning the grid for them, and the
+// expansion loop reads a cell's coordinates from the popped index once and computes its
+// neighbours' heuristics from their coordinates (no divisions).
+PlanStatus Navigator::Search(const Pose2& pose, double speed) {
+  const PlanFrame frame = BeginPlan(pose);
+  const double cs = frame.cs, inflate = frame.inflate;
+  const Eigen::Vector2d start_p = frame.start_p, goal_p = frame.goal_p;
+  const CellIndex start = frame.start, goal = frame.goal;
+  const CellBox box = frame.box;
+  const bool goal_inside = frame.goal_inside;
   const int64_t nx = box.cols(), ny = box.rows();
   const int64_t n = nx * ny;
   const auto nz = static_cast<size_t>(n);
@@ -674,35 +721,7 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   for (size_t k = 0; k < nz; ++k) cell[k] = PlanScratch::Cell{};
   double g_virtual = kInf;  // the virtual goal's (a far goal)
   int32_t parent_virtual = -1;
-  if (driven_cell_size_ == cs) {
-    for (uint64_t key : driven_) {
-      const auto i = static_cast<int64_t>(static_cast<int32_t>(key >> 32));
-      const auto j = static_cast<int64_t>(static_cast<int32_t>(key & 0xffffffffu));
-      if (box.Contains({i, j})) cell[index(i, j)].flags |= kDriven;
-    }
-  } else if (!driven_shapes_.empty()) {
-    // No map yet: the driven shapes at the default cell size.
-    for (const DrivenShape& s : driven_shapes_) {
-      auto mark = [&](CellIndex c) {
-        if (box.Contains(c)) cell[index(c.i, c.j)].flags |= kDriven;
-      };
-      if (s.disc) {
-        const int64_t r = static_cast<int64_t>(std::ceil(s.radius / cs)) + 1;
-        const CellIndex c0 = CellOf(s.pose.x, s.pose.y, cs);
-        for (int64_t j = c0.j - r; j <= c0.j + r; ++j) {
-          for (int64_t i = c0.i - r; i <= c0.i + r; ++i) {
-            if (std::hypot(CellCenter(i, cs) - s.pose.x, CellCenter(j, cs) - s.pose.y) <=
-                s.radius) {
-              mark({i, j});
-            }
-          }
-        }
-      } else {
-        ForEachCellOverlapping(s.pose.x, s.pose.y, s.pose.yaw, footprint_.half_length,
-                               footprint_.half_width, cs, mark);
-      }
-    }
-  }
+  ForEachDrivenCell(box, cs, [&](CellIndex c) { cell[index(c.i, c.j)].flags |= kDriven; });
   const double near_unknown = StoppingDistance(speed);
   const double lethal_range = near_unknown + params_.block_horizon;
   // No cell farther than this along x or y can lie within near_unknown of the rover: hypot is
@@ -931,31 +950,12 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
 // reproduce exactly, kept as written first. It allocates and fills every per-cell grid on
 // every call.
 PlanStatus Navigator::SearchReference(const Pose2& pose, double speed) {
-  ++stats_.plans;
-  plan_cells_.clear();
-  plan_times_.clear();
-  const double cs = have_map_ ? speed_.cell_size : kDefaultCellSize;
-  const Eigen::Vector2d start_p(pose.x, pose.y);
-  const Eigen::Vector2d goal_p = waypoints_[current_];
-  const CellIndex start = CellOf(pose.x, pose.y, cs);
-  const CellIndex goal = CellOf(goal_p.x(), goal_p.y(), cs);
-  const double inflate = footprint_.half_width + params_.clearance;  // m
-  const auto pad = static_cast<int64_t>(std::ceil((inflate + 1.0) / cs)) + 1;
-
-  // The grid: the map's box and the rover, and the goal unless that makes it too large.
-  CellBox box{start.i, start.j, start.i + 1, start.j + 1};
-  if (have_map_ && !speed_.box.empty()) {
-    box = {std::min(box.i_min, speed_.box.i_min), std::min(box.j_min, speed_.box.j_min),
-           std::max(box.i_max, speed_.box.i_max), std::max(box.j_max, speed_.box.j_max)};
-  }
-  auto padded = [&](CellBox b) {
-    return CellBox{b.i_min - pad, b.j_min - pad, b.i_max + pad, b.j_max + pad};
-  };
-  CellBox with_goal{std::min(box.i_min, goal.i), std::min(box.j_min, goal.j),
-                    std::max(box.i_max, goal.i + 1), std::max(box.j_max, goal.j + 1)};
-  with_goal = padded(with_goal);
-  const bool goal_inside = with_goal.rows() * with_goal.cols() <= kMaxGridCells;
-  box = goal_inside ? with_goal : padded(box);
+  const PlanFrame frame = BeginPlan(pose);
+  const double cs = frame.cs, inflate = frame.inflate;
+  const Eigen::Vector2d start_p = frame.start_p, goal_p = frame.goal_p;
+  const CellIndex start = frame.start, goal = frame.goal;
+  const CellBox box = frame.box;
+  const bool goal_inside = frame.goal_inside;
   const int64_t nx = box.cols(), ny = box.rows();
   const int64_t n = nx * ny;
   auto index = [&](int64_t i, int64_t j) { return (j - box.j_min) * nx + (i - box.i_min); };
@@ -968,35 +968,8 @@ PlanStatus Navigator::SearchReference(const Pose2& pose, double speed) {
   std::vector<float> cost(static_cast<size_t>(n));
   std::vector<uint8_t> flags(static_cast<size_t>(n), kFree);
   std::vector<uint8_t> driven(static_cast<size_t>(n), 0);
-  if (driven_cell_size_ == cs) {
-    for (uint64_t key : driven_) {
-      const auto i = static_cast<int64_t>(static_cast<int32_t>(key >> 32));
-      const auto j = static_cast<int64_t>(static_cast<int32_t>(key & 0xffffffffu));
-      if (box.Contains({i, j})) driven[static_cast<size_t>(index(i, j))] = 1;
-    }
-  } else if (!driven_shapes_.empty()) {
-    // No map yet: the driven shapes at the default cell size.
-    for (const DrivenShape& s : driven_shapes_) {
-      auto mark = [&](CellIndex c) {
-        if (box.Contains(c)) driven[static_cast<size_t>(index(c.i, c.j))] = 1;
-      };
-      if (s.disc) {
-        const int64_t r = static_cast<int64_t>(std::ceil(s.radius / cs)) + 1;
-        const CellIndex c0 = CellOf(s.pose.x, s.pose.y, cs);
-        for (int64_t j = c0.j - r; j <= c0.j + r; ++j) {
-          for (int64_t i = c0.i - r; i <= c0.i + r; ++i) {
-            if (std::hypot(CellCenter(i, cs) - s.pose.x, CellCenter(j, cs) - s.pose.y) <=
-                s.radius) {
-              mark({i, j});
-            }
-          }
-        }
-      } else {
-        ForEachCellOverlapping(s.pose.x, s.pose.y, s.pose.yaw, footprint_.half_length,
-                               footprint_.half_width, cs, mark);
-      }
-    }
-  }
+  ForEachDrivenCell(box, cs,
+                    [&](CellIndex c) { driven[static_cast<size_t>(index(c.i, c.j))] = 1; });
   const double near_unknown = StoppingDistance(speed);
   const double lethal_range = near_unknown + params_.block_horizon;
   const float unknown_cost = static_cast<float>(1.0 / params_.unknown_speed);

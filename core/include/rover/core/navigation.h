@@ -340,6 +340,18 @@ class Navigator {
   // A known blocked cell with at least min_blocked_neighbours blocked 8-neighbours.
   bool IsObstacle(CellIndex c) const;
   void AdvanceWaypoints(const Pose2& pose);
+  // The start of a plan, shared by Search and SearchReference.
+  struct PlanFrame {
+    double cs = 0;       // m, the grid's cell size
+    double inflate = 0;  // m, the obstacles' inflation
+    Eigen::Vector2d start_p, goal_p;
+    CellIndex start, goal;
+    CellBox box;               // the grid
+    bool goal_inside = false;  // the goal's cell is in it
+  };
+  PlanFrame BeginPlan(const Pose2& pose);
+  template <typename Mark>
+  void ForEachDrivenCell(const CellBox& box, double cs, Mark&& mark) const;
   PlanStatus Search(const Pose2& pose, double speed);
   PlanStatus SearchReference(const Pose2& pose, double speed);  // set_reference_planner
   void BuildBlindPath(const Pose2& pose);
