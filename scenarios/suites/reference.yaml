@@ -1,7 +1,7 @@
 # The reference comparison: the paper's Marscape features and the two JSC sites of its Fig. 9,
 # every method, 20 paired seeds (the seed draws the rock fields, the range noise and the
 # localization errors; a seed makes the same world for every method). The seeds are 1 to 20,
-# none chosen. Regenerate results/reference/ with (22 minutes on 2 cores here; shard it over
+# none chosen. Regenerate results/reference/ with (17 minutes on 2 cores here; shard it over
 # machines as the README shows):
 #   build/bin/rover-bench suite scenarios/suites/reference.yaml --jobs 2 --out results/reference
 version: 1
