@@ -686,12 +686,7 @@ Navigator::PlanFrame Navigator::BeginPlan(const Pose2& pose) {
 // expansion loop reads a cell's coordinates from the popped index once and computes its
 // neighbours' heuristics from their coordinates (no divisions).
 PlanStatus Navigator::Search(const Pose2& pose, double speed) {
-  const PlanFrame frame = BeginPlan(pose);
-  const double cs = frame.cs, inflate = frame.inflate;
-  const Eigen::Vector2d start_p = frame.start_p, goal_p = frame.goal_p;
-  const CellIndex start = frame.start, goal = frame.goal;
-  const CellBox box = frame.box;
-  const bool goal_inside = frame.goal_inside;
+  const auto [cs, inflate, start_p, goal_p, start, goal, box, goal_inside] = BeginPlan(pose);
   const int64_t nx = box.cols(), ny = box.rows();
   const int64_t n = nx * ny;
   const auto nz = static_cast<size_t>(n);
@@ -950,12 +945,7 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
 // reproduce exactly, kept as written first. It allocates and fills every per-cell grid on
 // every call.
 PlanStatus Navigator::SearchReference(const Pose2& pose, double speed) {
-  const PlanFrame frame = BeginPlan(pose);
-  const double cs = frame.cs, inflate = frame.inflate;
-  const Eigen::Vector2d start_p = frame.start_p, goal_p = frame.goal_p;
-  const CellIndex start = frame.start, goal = frame.goal;
-  const CellBox box = frame.box;
-  const bool goal_inside = frame.goal_inside;
+  const auto [cs, inflate, start_p, goal_p, start, goal, box, goal_inside] = BeginPlan(pose);
   const int64_t nx = box.cols(), ny = box.rows();
   const int64_t n = nx * ny;
   auto index = [&](int64_t i, int64_t j) { return (j - box.j_min) * nx + (i - box.i_min); };
