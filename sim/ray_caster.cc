@@ -424,8 +424,12 @@ double HeightfieldCaster::Cast(const mjtNum origin[3], const mjtNum unit_dir[3],
   const bool base_first = ray.p[2] < 1e-9 * (1.0 + size_[3]);
   double x =
       base_first ? mju_rayGeom(base_pos_, xmat_, base_size_, origin, unit_dir, mjGEOM_BOX) : -1;
+  // A ray from inside the top box that leaves it through its cap needs none of the exact box
+  // test (ExitsThroughCap); the others get MuJoCo's face crossings, walls and segment.
   double all[6];
-  const double top = RayBoxFaces(top_pos_, xmat_, top_size_, origin, unit_dir, all);
+  double top;
+  const bool cap = ExitsThroughCap(ray, RangeBound(range), &top);
+  if (!cap) top = RayBoxFaces(top_pos_, xmat_, top_size_, origin, unit_dir, all);
   if (top >= 0) {
     // Grid coordinates for the walk only (the triangle tests use MuJoCo's own): a reciprocal's
     // rounding is ~1e-13 cells, far inside the walk's kCellEps.
@@ -435,15 +439,16 @@ double HeightfieldCaster::Cast(const mjtNum origin[3], const mjtNum unit_dir[3],
       ray.g[k + 1] = Coarser(ray.g[0], levels_[k].span);
     }
 
-    const double wall = WallHit(ray, all);
-    if (wall >= 0 && (x < 0 || wall < x)) x = wall;
-
     // The stretch of ray inside the top box, as mj_rayHfield finds it.
     double seg[2] = {0, top};
-    for (int i = 0; i < 6; ++i) {
-      if (all[i] > seg[1]) {
-        seg[0] = top;
-        seg[1] = all[i];
+    if (!cap) {
+      const double wall = WallHit(ray, all);
+      if (wall >= 0 && (x < 0 || wall < x)) x = wall;
+      for (int i = 0; i < 6; ++i) {
+        if (all[i] > seg[1]) {
+          seg[0] = top;
+          seg[1] = all[i];
+        }
       }
     }
     const double slack = 1e-9 * (1.0 + seg[1]);
@@ -457,6 +462,26 @@ double HeightfieldCaster::Cast(const mjtNum origin[3], const mjtNum unit_dir[3],
     x = mju_rayGeom(base_pos_, xmat_, base_size_, origin, unit_dir, mjGEOM_BOX);
   }
   return x >= 0 && x <= range ? x : -1;
+}
+
+bool HeightfieldCaster::ExitsThroughCap(const Ray& ray, double bound, double* exit) const {
+  // Clearly inside the top box (a margin far above rounding, far below a cell)?
+  const double* p = ray.p;
+  const double* v = ray.v;
+  const double mx = 1e-7 * (1.0 + size_[0]), my = 1e-7 * (1.0 + size_[1]);
+  const double mz = 1e-7 * (1.0 + size_[2]);
+  if (!(std::abs(p[0]) < size_[0] - mx && std::abs(p[1]) < size_[1] - my && p[2] > mz &&
+        p[2] < size_[2] - mz)) {
+    return false;
+  }
+  if (v[2] == 0) return false;
+  const double tz = ((v[2] > 0 ? size_[2] : 0.0) - p[2]) / v[2];
+  // The side faces are reached (if at all) clearly beyond the cap and beyond the bound.
+  const double reach = std::min(tz, bound) * (1.0 + 1e-9) + 1e-9;
+  if (v[0] != 0 && ((v[0] > 0 ? size_[0] : -size_[0]) - p[0]) / v[0] <= reach) return false;
+  if (v[1] != 0 && ((v[1] > 0 ? size_[1] : -size_[1]) - p[1]) / v[1] <= reach) return false;
+  *exit = tz;
+  return true;
 }
 
 void HeightfieldCaster::Walk(int level, Ray& ray, double t0, double t1, int parent_u,

@@ -89,6 +89,11 @@ class HeightfieldCaster {
   void Walk(int level, Ray& ray, double t0, double t1, int parent_u, int parent_v, double* x,
             double* bound) const;
   static void MakeBasis(Ray& ray);
+  // For a ray starting well inside the top box that leaves it through its top or bottom face
+  // before it could reach a side face, or the bound: true, and *exit = where it leaves. Then no
+  // side wall can be hit and MuJoCo's segment is [0, *exit], so the exact box test is not
+  // needed. False otherwise (the caller does the exact test).
+  bool ExitsThroughCap(const Ray& ray, double bound, double* exit) const;
   // Cell (r, c)'s two triangles, for a stretch of ray between heights zlo and zhi.
   void TestCell(Ray& ray, int r, int c, double zlo, double zhi, double* x,
                 double* bound) const;

@@ -445,6 +445,41 @@ TEST(RayCasterTest, LargerFieldMatchesMjRayHfield) {
   EXPECT_TRUE(SameAsMujoco(s, caster, MakeRays(s, 4000, 16), /*hfield_only=*/true));
 }
 
+TEST(RayCasterTest, RaysFromInsideTheTopBoxNearItsWallsAndCornersMatchMjRayHfield) {
+  // The caster skips MuJoCo's box test for a ray from inside the top box that leaves through
+  // its cap before it could reach a side face (or its range). Rays here sit on either side of
+  // that rule: from just inside the walls and the cap, towards the walls and the corners, at
+  // every tilt from grazing to steep, with ranges that end just before, at and after a wall.
+  Scene s = MakeScene({});
+  const SceneCaster caster(s.m.get(), s.d.get());
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  auto in = [&](double a, double b) { return a + (b - a) * uni(rng); };
+  const double top = s.z0 + s.elevation;
+  std::vector<Ray> rays;
+  for (int i = 0; i < 6000; ++i) {
+    // 1e-9 .. 1 m inside a wall (or two, at a corner), and 1e-9 .. 0.5 m below the cap.
+    const double gap = std::pow(10.0, in(-9, 0));
+    const double sgx = uni(rng) < 0.5 ? -1 : 1, sgy = uni(rng) < 0.5 ? -1 : 1;
+    const bool corner = i % 3 == 0;
+    const double x = corner || i % 3 == 1 ? sgx * (s.sx - gap) : in(-1, 1) * s.sx;
+    const double y = corner || i % 3 == 2 ? sgy * (s.sy - gap * in(0.5, 2)) : in(-1, 1) * s.sy;
+    const double z = i % 4 == 0 ? top - std::pow(10.0, in(-9, -0.3)) : in(s.z0 + 0.05, top);
+    // Outwards through the nearby wall(s), or along them, tilted up or down.
+    const double az = std::atan2(sgy * (corner || i % 3 == 2 ? 1 : in(-1, 1)),
+                                 sgx * (corner || i % 3 == 1 ? 1 : in(-1, 1))) +
+                      in(-0.3, 0.3);
+    const double el = in(-1.2, 0.6) * (uni(rng) < 0.3 ? 1e-3 : 1);
+    const double range = std::pow(10.0, in(-6, 1.5));
+    rays.push_back(MakeRay(x, y, z, std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
+                           std::sin(el), range, "inside-near-wall"));
+  }
+  Seen seen;
+  EXPECT_TRUE(SameAsMujoco(s, caster, rays, /*hfield_only=*/true, &seen));
+  EXPECT_GT(seen.hits, 1500);  // walls and ground both hit
+  EXPECT_TRUE(SameAsMujoco(s, caster, rays, /*hfield_only=*/false));
+}
+
 TEST(RayCasterTest, RangeLimitsAreExact) {
   Scene s = MakeScene({});
   SceneCasterParams params;
