@@ -122,12 +122,17 @@ TEST(ClosedLoopTest, SameSeedSameRunBitForBitWhateverTheThreads) {
   LoopOptions pipelined, serial_two_threads;
   serial_two_threads.pipeline_lidar = false;
   serial_two_threads.lidar_threads = 2;
-  const RunRecord a = RunClosedLoop(world, Method::kRoughness, pipelined);
-  const RunRecord b = RunClosedLoop(world, Method::kRoughness, serial_two_threads);
-  EXPECT_EQ(a.status, RunStatus::kTimeout);
-  EXPECT_GT(a.distance_m, 1.0) << "the rover drove";
-  EXPECT_GT(a.perf.lidar_rays, 6 * 694000 * 9 / 10);
-  ExpectSameRun(a, b);
+  // Pipelined, the map stage runs on the LiDAR stage's thread; serial, on the main thread.
+  for (const Method method : {Method::kRoughness, Method::kPta}) {
+    SCOPED_TRACE(MethodName(method));
+    const RunRecord a = RunClosedLoop(world, method, pipelined);
+    const RunRecord b = RunClosedLoop(world, method, serial_two_threads);
+    EXPECT_EQ(a.status, RunStatus::kTimeout);
+    EXPECT_GT(a.distance_m, 1.0) << "the rover drove";
+    EXPECT_GT(a.perf.lidar_rays, 6 * 694000 * 9 / 10);
+    EXPECT_GT(a.perf.map_updates, 50);
+    ExpectSameRun(a, b);
+  }
 }
 
 TEST(ClosedLoopTest, ADivergenceEndsTheRunAsDivergedNotACrash) {
