@@ -730,7 +730,8 @@ void SceneCaster::BuildGrid() {
   cell_geoms_.clear();
   cell_z_.clear();
   block_z_.clear();
-  std::vector<int> bounded;
+  bounded_.clear();
+  std::vector<int>& bounded = bounded_;
   double lo[2] = {kInf, kInf}, hi[2] = {-kInf, -kInf}, extent = 0;
   for (size_t k = 0; k < geoms_.size(); ++k) {
     const Geom& g = geoms_[k];
@@ -830,7 +831,16 @@ double SceneCaster::Cast(const mjtNum origin[3], const mjtNum unit_dir[3], doubl
       const Geom& g = geoms_[static_cast<size_t>(k)];
       consider(mju_rayGeom(g.pos, g.mat, g.size, origin, unit_dir, g.type), g.id);
     }
-    if (nx_ > 0) {
+    if (!bounded_.empty() && bounded_.size() <= kFewGeoms) {
+      // A few geoms: their boxes one by one cost less than setting up the grid walk.
+      double bound = RangeBound(best >= 0 ? std::min(best, range) : range);
+      for (int k : bounded_) {
+        const Geom& g = geoms_[static_cast<size_t>(k)];
+        if (!HitsBox(origin, unit_dir, g.lo, g.hi, bound)) continue;
+        consider(mju_rayGeom(g.pos, g.mat, g.size, origin, unit_dir, g.type), g.id);
+        if (best >= 0) bound = std::min(bound, RangeBound(best));
+      }
+    } else if (nx_ > 0) {
       double bound = RangeBound(best >= 0 ? std::min(best, range) : range);
       // Grid coordinates for the walk only (rounding far inside kCellEps).
       const double inv_cell = 1.0 / cell_;

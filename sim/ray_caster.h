@@ -228,6 +228,8 @@ class SceneCaster {
   std::vector<HeightfieldCaster> heightfields_;
   std::vector<Geom> geoms_;     // primitive geoms the rays see
   std::vector<int> unbounded_;  // indices into geoms_ of infinite planes: tested by every ray
+  std::vector<int> bounded_;    // and of the others: through the grid, or one by one when few
+  static constexpr size_t kFewGeoms = 4;
   // The grid: cells of cell_ x cell_ m from (x0_, y0_), nx_ x ny_ of them; cell k's geoms are
   // cell_geoms_[cell_begin_[k] .. cell_begin_[k + 1]), its geoms' z range cell_z_[2k, 2k+1].
   double x0_ = 0, y0_ = 0, cell_ = 1;

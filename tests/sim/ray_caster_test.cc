@@ -445,6 +445,26 @@ TEST(RayCasterTest, LargerFieldMatchesMjRayHfield) {
   EXPECT_TRUE(SameAsMujoco(s, caster, MakeRays(s, 4000, 16), /*hfield_only=*/true));
 }
 
+TEST(RayCasterTest, AFewGeomsTestedOneByOneMatchMjRay) {
+  // Up to SceneCaster's kFewGeoms primitive geoms skip the grid: here the rover's box and mast
+  // and the marker sphere, seen with every group on, and the marker alone.
+  SceneSpec spec;
+  spec.rocks = false;
+  spec.seed = 23;
+  Scene s = MakeScene(spec);
+  const SceneCaster all(s.m.get(), s.d.get());
+  ASSERT_EQ(all.num_primitive_geoms(), 3);
+  Seen seen;
+  EXPECT_TRUE(SameAsMujoco(s, all, MakeRays(s, 20000, 24), /*hfield_only=*/false, &seen));
+  EXPECT_GT(seen.primitive_hits, 100);
+  SceneCasterParams no_rover;
+  no_rover.geomgroup[3] = 0;
+  const SceneCaster marker(s.m.get(), s.d.get(), no_rover);
+  ASSERT_EQ(marker.num_primitive_geoms(), 1);
+  EXPECT_TRUE(SameAsMujoco(s, marker, MakeRays(s, 20000, 25), /*hfield_only=*/false, &seen));
+  EXPECT_GT(seen.primitive_hits, 20);
+}
+
 TEST(RayCasterTest, RaysFromInsideTheTopBoxNearItsWallsAndCornersMatchMjRayHfield) {
   // The caster skips MuJoCo's box test for a ray from inside the top box that leaves through
   // its cap before it could reach a side face (or its range). Rays here sit on either side of
