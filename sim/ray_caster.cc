@@ -456,9 +456,12 @@ double HeightfieldCaster::Cast(const mjtNum origin[3], const mjtNum unit_dir[3],
     if (x >= 0) bound = std::min(bound, x);
     const double ta = std::max(0.0, seg[0] - slack);
     const double tb = std::min(seg[1] + slack, bound);
-    if (ta <= tb) Walk(static_cast<int>(levels_.size()) - 1, ray, ta, tb, -1, -1, &x, &bound);
+    if (ta <= tb) WalkFromTop(ray, ta, tb, &x, &bound);
   }
-  if (!base_first && x < 0 && ray.v[2] < 0) {
+  // The base box, below z = 0, only for a ray that gets down to z = 0 within its range (with
+  // a margin far above rounding): a miss that ends higher cannot reach it.
+  if (!base_first && x < 0 && ray.v[2] < 0 &&
+      ray.p[2] <= -ray.v[2] * range * (1.0 + 1e-6) + 1e-6 * (1.0 + size_[2])) {
     x = mju_rayGeom(base_pos_, xmat_, base_size_, origin, unit_dir, mjGEOM_BOX);
   }
   return x >= 0 && x <= range ? x : -1;
@@ -484,10 +487,11 @@ bool HeightfieldCaster::ExitsThroughCap(const Ray& ray, double bound, double* ex
   return true;
 }
 
-void HeightfieldCaster::Walk(int level, Ray& ray, double t0, double t1, int parent_u,
-                             int parent_v, double* x, double* bound) const {
+template <int kLevel>
+void HeightfieldCaster::Walk(Ray& ray, double t0, double t1, int parent_u, int parent_v,
+                             double* x, double* bound) const {
   // This level's blocks (cells at level -1) inside the parent block, or all at the top.
-  const Level* lv = level < 0 ? nullptr : &levels_[static_cast<size_t>(level)];
+  const Level* lv = kLevel < 0 ? nullptr : &levels_[static_cast<size_t>(kLevel)];
   const int nu = lv ? lv->nu : ncol_ - 1, nv = lv ? lv->nv : nrow_ - 1;
   CellRange cells{0, nu - 1, 0, nv - 1};
   if (parent_u >= 0) {
@@ -495,19 +499,34 @@ void HeightfieldCaster::Walk(int level, Ray& ray, double t0, double t1, int pare
     cells = {parent_u * k, std::min(nu - 1, parent_u * k + k - 1), parent_v * k,
              std::min(nv - 1, parent_v * k + k - 1)};
   }
-  const GridRay& g = ray.g[level + 1];
-  if (!lv) {
+  const GridRay& g = ray.g[kLevel + 1];
+  if constexpr (kLevel < 0) {
     WalkGrid(g, cells, t0, t1, bound, [&](int c, int r, double, double, double zlo, double zhi) {
       TestCell(ray, r, c, zlo, zhi, x, bound);
     });
-    return;
+  } else {
+    WalkGrid(g, cells, t0, t1, bound,
+             [&](int iu, int iv, double a, double b, double zlo, double) {
+               const double top = lv->zmax[static_cast<size_t>(iv) * lv->nu + iu] + kZEps;
+               if (zlo > top) return;  // above everything in the block
+               // Nothing in the block is hit where the ray is above its top: skip that part.
+               if (ClipToHeights(g, -kInf, top, &a, &b)) {
+                 Walk<kLevel - 1>(ray, a, b, iu, iv, x, bound);
+               }
+             });
   }
-  WalkGrid(g, cells, t0, t1, bound, [&](int iu, int iv, double a, double b, double zlo, double) {
-    const double top = lv->zmax[static_cast<size_t>(iv) * lv->nu + iu] + kZEps;
-    if (zlo > top) return;  // above everything in the block
-    // Nothing in the block is hit where the ray is above its top: skip that part.
-    if (ClipToHeights(g, -kInf, top, &a, &b)) Walk(level - 1, ray, a, b, iu, iv, x, bound);
-  });
+}
+
+void HeightfieldCaster::WalkFromTop(Ray& ray, double t0, double t1, double* x,
+                                    double* bound) const {
+  switch (levels_.size()) {
+    case 1: return Walk<0>(ray, t0, t1, -1, -1, x, bound);
+    case 2: return Walk<1>(ray, t0, t1, -1, -1, x, bound);
+    case 3: return Walk<2>(ray, t0, t1, -1, -1, x, bound);
+    case 4: return Walk<3>(ray, t0, t1, -1, -1, x, bound);
+    case 5: return Walk<4>(ray, t0, t1, -1, -1, x, bound);
+    default: return Walk<5>(ray, t0, t1, -1, -1, x, bound);
+  }
 }
 
 namespace {

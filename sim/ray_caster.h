@@ -83,11 +83,13 @@ class HeightfieldCaster {
     std::vector<double> zmax;
   };
 
-  // Walks the blocks of pyramid level `level` (-1: the cells) inside block (parent_u,
+  // Walks the blocks of pyramid level kLevel (-1: the cells) inside block (parent_u,
   // parent_v) of the level above (-1: all of them) along the ray for t in [t0, t1], lowering
   // *x (MuJoCo's nearest hit, -1 = none) and *bound (no hit beyond it matters).
-  void Walk(int level, Ray& ray, double t0, double t1, int parent_u, int parent_v, double* x,
+  template <int kLevel>
+  void Walk(Ray& ray, double t0, double t1, int parent_u, int parent_v, double* x,
             double* bound) const;
+  void WalkFromTop(Ray& ray, double t0, double t1, double* x, double* bound) const;
   static void MakeBasis(Ray& ray);
   // For a ray starting well inside the top box that leaves it through its top or bottom face
   // before it could reach a side face, or the bound: true, and *exit = where it leaves. Then no
