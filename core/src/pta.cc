@@ -27,6 +27,15 @@ RecordId MakeRecordId(int window_pos, int slot) {
 }
 uint32_t PackWitness(RecordId a, RecordId b) { return (uint32_t{a} << 16) | b; }
 
+// Asks for the cache line of `p`, to be written soon.
+inline void PrefetchForWrite(const void* p) {
+#if defined(__GNUC__) || defined(__clang__)
+  __builtin_prefetch(p, 1);
+#else
+  (void)p;
+#endif
+}
+
 double NormalCdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
 
 // P(dz > delta) for dz ~ N(d, sigma), d = |observed difference| [resolved: one-sided, so that
@@ -330,11 +339,11 @@ PtaMap::PtaMap(const PtaParams& params) : params_(params) {
   grid_ = Grid(std::move(prototype));
 }
 
-inline void PtaMap::AddPointToCell(const Point& p) {
+inline bool PtaMap::Locate(const Point& p, Target* target) {
   if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z) ||
       !std::isfinite(p.t)) {
     ++points_dropped_;
-    return;
+    return false;
   }
   if (!have_t0_) {
     t0_ = p.t;
@@ -343,10 +352,17 @@ inline void PtaMap::AddPointToCell(const Point& p) {
   const double cs = params_.cell_size;
   const int64_t i = AxisIndex(p.x, cs);
   const int64_t j = AxisIndex(p.y, cs);
-  Grid::Chunk& chunk = grid_.FindOrCreate(ChunkOf(i), ChunkOf(j));
+  target->chunk = &grid_.FindOrCreate(ChunkOf(i), ChunkOf(j));
+  target->offset = LocalOffset(LocalOf(i), LocalOf(j));
+  target->scan = static_cast<int64_t>(std::floor(p.t / params_.scan_period));
+  return true;
+}
+
+inline void PtaMap::Accumulate(const Target& target, const Point& p) {
+  Grid::Chunk& chunk = *target.chunk;
   ChunkData& d = chunk.data;
-  const int o = LocalOffset(LocalOf(i), LocalOf(j));
-  const auto scan = static_cast<int64_t>(std::floor(p.t / params_.scan_period));
+  const int o = target.offset;
+  const int64_t scan = target.scan;
   const int M = params_.M;
   Extremes* slots = &d.slots[static_cast<size_t>(o) * M];
   if (!d.has_points.Test(o)) {
@@ -360,15 +376,17 @@ inline void PtaMap::AddPointToCell(const Point& p) {
   Extremes* e = d.used[o] > 0 ? &slots[d.newest[o]] : nullptr;
   if (e == nullptr || scan > e->scan) {
     // A newer scan: it takes the oldest slot.
-    d.newest[o] = static_cast<uint8_t>((d.newest[o] + 1) % M);
+    d.newest[o] = static_cast<uint8_t>(d.newest[o] + 1 == M ? 0 : d.newest[o] + 1);
     d.used[o] = static_cast<uint8_t>(std::min(d.used[o] + 1, M));
     slots[d.newest[o]] = Extremes{scan, z, z, t, t};
     d.changed[o] |= uint64_t{1} << d.newest[o];
   } else {
     // The newest scan, or (out-of-order input) an older one: its own slot if still kept,
     // else the newest slot. Each extreme keeps its own time, so the test stays exact.
+    // Slots from the newest back: newest - k, modulo M.
     for (int k = 0; k < d.used[o]; ++k) {
-      Extremes& c = slots[(d.newest[o] + M - k) % M];
+      const int slot = d.newest[o] - k;
+      Extremes& c = slots[slot < 0 ? slot + M : slot];
       if (c.scan == scan) {
         e = &c;
         break;
@@ -383,10 +401,37 @@ inline void PtaMap::AddPointToCell(const Point& p) {
   ++points_added_;
 }
 
-void PtaMap::AddPoint(const Point& p) { AddPointToCell(p); }
+void PtaMap::AddPoint(const Point& p) {
+  Target target;
+  if (Locate(p, &target)) Accumulate(target, p);
+}
 
 void PtaMap::AddPoints(std::span<const Point> points) {
-  for (const Point& p : points) AddPointToCell(p);
+  // A block at a time, as RoughnessMap::AddPoints: every point's cell first, with a prefetch
+  // of what the point will read of it, then the points in input order.
+  constexpr size_t kBlock = 64;
+  std::array<Target, kBlock> targets;
+  std::array<uint32_t, kBlock> index;
+  const size_t slot_bytes = static_cast<size_t>(params_.M) * sizeof(Extremes);
+  for (size_t begin = 0; begin < points.size(); begin += kBlock) {
+    const size_t end = std::min(points.size(), begin + kBlock);
+    size_t n = 0;
+    for (size_t k = begin; k < end; ++k) {
+      Target& target = targets[n];
+      if (!Locate(points[k], &target)) continue;
+      const ChunkData& d = target.chunk->data;
+      const int o = target.offset;
+      PrefetchForWrite(&d.z0[o]);
+      PrefetchForWrite(&d.used[o]);
+      PrefetchForWrite(&d.newest[o]);
+      PrefetchForWrite(&d.count[o]);
+      const auto* slots =
+          reinterpret_cast<const char*>(&d.slots[static_cast<size_t>(o) * params_.M]);
+      for (size_t line = 0; line < slot_bytes; line += 64) PrefetchForWrite(slots + line);
+      index[n++] = static_cast<uint32_t>(k - begin);
+    }
+    for (size_t m = 0; m < n; ++m) Accumulate(targets[m], points[begin + index[m]]);
+  }
 }
 
 void PtaMap::Summarize(ChunkData& d, int o) const {

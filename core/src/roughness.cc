@@ -32,6 +32,17 @@ double Power(double x, double e) {
   return std::pow(x, e);
 }
 
+// Asks for the cache lines of a cell's sums (96 bytes: two lines), to be written soon.
+inline void Prefetch(const void* sums) {
+#if defined(__GNUC__) || defined(__clang__)
+  const char* p = static_cast<const char*>(sums);
+  __builtin_prefetch(p, 1);
+  __builtin_prefetch(p + 64, 1);
+#else
+  (void)sums;
+#endif
+}
+
 }  // namespace
 
 void RoughnessParams::Validate() const {
@@ -86,18 +97,26 @@ RoughnessMap::RoughnessMap(const RoughnessParams& params) : params_(params) {
   grid_ = Grid(std::move(prototype));
 }
 
-inline void RoughnessMap::AddPointToCell(const Point& p) {
+inline bool RoughnessMap::Locate(const Point& p, Target* target) {
   if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z) ||
       !std::isfinite(p.t)) {
     ++points_dropped_;
-    return;
+    return false;
   }
   const double cs = params_.cell_size;
   const int64_t i = AxisIndex(p.x, cs);
   const int64_t j = AxisIndex(p.y, cs);
-  Grid::Chunk& chunk = grid_.FindOrCreate(ChunkOf(i), ChunkOf(j));
+  target->chunk = &grid_.FindOrCreate(ChunkOf(i), ChunkOf(j));
+  target->offset = LocalOffset(LocalOf(i), LocalOf(j));
+  target->x = p.x - CellCenter(i, cs);
+  target->y = p.y - CellCenter(j, cs);
+  return true;
+}
+
+inline void RoughnessMap::Accumulate(const Target& target, const Point& p) {
+  Grid::Chunk& chunk = *target.chunk;
   ChunkData& d = chunk.data;
-  const int o = LocalOffset(LocalOf(i), LocalOf(j));
+  const int o = target.offset;
   CellSums& s = d.sums[o];
   if (s.n == 0.0) {
     s.z0 = p.z;
@@ -110,8 +129,8 @@ inline void RoughnessMap::AddPointToCell(const Point& p) {
     s.sxy *= f, s.syy *= f, s.sxz *= f, s.syz *= f, s.szz *= f;
     s.t_last = p.t;
   }
-  const double x = p.x - CellCenter(i, cs);
-  const double y = p.y - CellCenter(j, cs);
+  const double x = target.x;
+  const double y = target.y;
   const double z = p.z - s.z0;
   s.n += 1.0;
   s.sx += x, s.sy += y, s.sz += z;
@@ -121,10 +140,29 @@ inline void RoughnessMap::AddPointToCell(const Point& p) {
   ++points_added_;
 }
 
-void RoughnessMap::AddPoint(const Point& p) { AddPointToCell(p); }
+void RoughnessMap::AddPoint(const Point& p) {
+  Target target;
+  if (Locate(p, &target)) Accumulate(target, p);
+}
 
 void RoughnessMap::AddPoints(std::span<const Point> points) {
-  for (const Point& p : points) AddPointToCell(p);
+  // A block at a time: first every point's cell (and a prefetch of its sums), then the sums
+  // in input order. A revolution's points land in cells far apart, so most sums are a cache
+  // miss; found ahead, the misses overlap instead of stalling one point at a time. The points
+  // go into their sums in the same order as one by one, so every sum is the same.
+  constexpr size_t kBlock = 64;
+  std::array<Target, kBlock> targets;
+  std::array<uint32_t, kBlock> index;
+  for (size_t begin = 0; begin < points.size(); begin += kBlock) {
+    const size_t end = std::min(points.size(), begin + kBlock);
+    size_t n = 0;
+    for (size_t k = begin; k < end; ++k) {
+      if (!Locate(points[k], &targets[n])) continue;
+      Prefetch(&targets[n].chunk->data.sums[targets[n].offset]);
+      index[n++] = static_cast<uint32_t>(k - begin);
+    }
+    for (size_t m = 0; m < n; ++m) Accumulate(targets[m], points[begin + index[m]]);
+  }
 }
 
 void RoughnessMap::FitCell(ChunkData& d, int o) const {

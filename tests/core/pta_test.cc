@@ -341,6 +341,97 @@ TEST(PtaMapTest, NonFinitePointsAreDroppedAndCounted) {
   EXPECT_EQ(map.Value(PtaLayer::kObstacle, {0, 0}), 0.0f);
 }
 
+// A point of an older scan goes to that scan's slot if it is still kept, else to the newest
+// slot: the slots form a ring (the newest M scans), so "still kept" is looked up backwards
+// from the newest slot across the ring's wrap.
+TEST(PtaMapTest, OutOfOrderPointsGoToTheirKeptScanAcrossTheRingsWrap) {
+  PtaParams p;
+  p.M = 3;
+  PtaMap map(p);
+  const CellIndex cell{0, 0};
+  // Heights are kept as floats relative to the cell's first point (z0 = 0 here).
+  const double low = static_cast<float>(-0.5), lower = static_cast<float>(-0.9);
+  for (int scan = 0; scan < 4; ++scan) map.AddPoint(At(0.1, 0.1, 0.0, 0.1 * scan + 0.05));
+  // Kept: scans 1, 2, 3, and scan 3 took the first slot again.
+  map.AddPoint(At(0.1, 0.1, -0.5, 0.25));  // scan 2: kept, one slot back across the wrap
+  map.Update();
+  EXPECT_EQ(map.Value(PtaLayer::kMinZ, cell), low);
+  map.AddPoint(At(0.1, 0.1, 0.0, 0.45));  // scan 4: scans 2, 3, 4 kept
+  map.Update();
+  EXPECT_EQ(map.Value(PtaLayer::kMinZ, cell), low);
+  map.AddPoint(At(0.1, 0.1, 0.0, 0.55));  // scan 5: 3, 4, 5: scan 2's -0.5 is gone
+  map.Update();
+  EXPECT_EQ(map.Value(PtaLayer::kMinZ, cell), 0.0);
+  map.AddPoint(At(0.1, 0.1, -0.9, 0.15));  // scan 1: not kept, so into the newest (scan 5)
+  map.Update();
+  EXPECT_EQ(map.Value(PtaLayer::kMinZ, cell), lower);
+  for (int scan = 6; scan < 8; ++scan) map.AddPoint(At(0.1, 0.1, 0.0, 0.1 * scan + 0.05));
+  map.Update();
+  EXPECT_EQ(map.Value(PtaLayer::kMinZ, cell), lower);  // scans 5, 6, 7
+  map.AddPoint(At(0.1, 0.1, 0.0, 0.85));  // scan 8: 6, 7, 8: scan 5's -0.9 is gone
+  map.Update();
+  EXPECT_EQ(map.Value(PtaLayer::kMinZ, cell), 0.0);
+  EXPECT_EQ(map.Value(PtaLayer::kPointCount, cell), 11.0);
+}
+
+// AddPoints takes its points a block at a time (every point's cell first, then the scans):
+// the map must be that of one AddPoint per point in input order, bit for bit, with the time
+// origin from the first finite point. Scans crossing an obstacle, with some points out of
+// order, dropped points (the first one too) at block boundaries and spans of sizes around
+// the block's; after UpdateObstacles and after Update.
+TEST(PtaMapTest, AddPointsEqualsOnePointAtATimeBitForBit) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<Point> points;
+  for (const std::vector<Point>& scan : ScanBatches(21, 12, 1500)) {
+    points.insert(points.end(), scan.begin(), scan.end());
+  }
+  std::mt19937 rng(22);
+  for (size_t k = 1; k + 400 < points.size(); k += 97) {
+    std::swap(points[k], points[k + 1 + rng() % 399]);  // out of order, often across scans
+  }
+  for (size_t k : {size_t{0}, size_t{63}, size_t{64}, size_t{127}, size_t{1000}}) {
+    points[k].t = nan;
+  }
+  for (int M : {1, 3, 10}) {
+    SCOPED_TRACE(M);
+    PtaParams p;
+    p.M = M;
+    PtaMap blocks(p), single(p);
+    const size_t sizes[] = {1, 63, 64, 65, 129, 700};
+    for (size_t next = 0, k = 0; next < points.size(); ++k) {
+      const size_t n = std::min(points.size() - next, sizes[k % 6]);
+      blocks.AddPoints(std::span(points).subspan(next, n));
+      for (size_t q = next; q < next + n; ++q) single.AddPoint(points[q]);
+      next += n;
+      if (k % 5 == 4) {
+        const PtaUpdateStats a = blocks.UpdateObstacles(), b = single.UpdateObstacles();
+        ASSERT_EQ(a.cells_evaluated, b.cells_evaluated);
+      }
+    }
+    EXPECT_EQ(blocks.points_added(), single.points_added());
+    EXPECT_EQ(blocks.points_dropped(), 5);
+    EXPECT_EQ(single.points_dropped(), 5);
+    const CellBox box = single.DataBounds();
+    ASSERT_EQ(blocks.DataBounds(), box);
+    for (bool obstacles_only : {true, false}) {
+      if (obstacles_only) {
+        blocks.UpdateObstacles();
+        single.UpdateObstacles();
+      } else {
+        blocks.Update();
+        single.Update();
+      }
+      for (PtaLayer layer : {PtaLayer::kScore, PtaLayer::kObstacle, PtaLayer::kMinZ,
+                             PtaLayer::kMaxZ, PtaLayer::kPointCount}) {
+        SCOPED_TRACE(static_cast<int>(layer));
+        EXPECT_TRUE(Identical(single.Rasterize(layer, box), blocks.Rasterize(layer, box)));
+      }
+    }
+    const Raster obstacle = single.Rasterize(PtaLayer::kObstacle, box);
+    EXPECT_GT((obstacle.values.array() == 1.0f).count(), 0);  // the scans cross an obstacle
+  }
+}
+
 TEST(PtaParamsTest, BadValuesAreRejectedByName) {
   struct Case {
     const char* name;

@@ -372,6 +372,55 @@ TEST(RoughnessInvarianceTest, PointOrderDoesNotMatter) {
   }
 }
 
+// AddPoints takes its points a block at a time (every point's cell first, then the sums):
+// the sums must be those of one AddPoint per point in input order, bit for bit. Shuffled
+// points (every block crosses many chunks, negative cells too), forgetting on (the decay
+// depends on the order of the times), dropped points at block boundaries, and spans of sizes
+// around the block's.
+TEST(RoughnessIngestTest, AddPointsEqualsOnePointAtATimeBitForBit) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<Point> points = MixedTerrain();
+  for (Point& p : points) p.x -= 2.0;  // cells on both sides of i = 0
+  std::shuffle(points.begin(), points.end(), std::mt19937(9));
+  for (size_t k = 0; k < points.size(); ++k) points[k].t = 0.001 * static_cast<double>(k);
+  for (size_t k : {size_t{0}, size_t{63}, size_t{64}, size_t{127}, size_t{1000}}) {
+    points[k].z = nan;
+  }
+  points.back().x = std::numeric_limits<double>::infinity();
+  for (double tau : {0.0, 2.0}) {
+    SCOPED_TRACE(tau);
+    RoughnessParams params;
+    params.forget_time_constant = tau;
+    RoughnessMap blocks(params), single(params);
+    const size_t sizes[] = {1, 63, 64, 65, 129, 700};
+    for (size_t next = 0, k = 0; next < points.size(); ++k) {
+      const size_t n = std::min(points.size() - next, sizes[k % 6]);
+      blocks.AddPoints(std::span(points).subspan(next, n));
+      for (size_t q = next; q < next + n; ++q) single.AddPoint(points[q]);
+      next += n;
+      if (k % 7 == 6) {
+        const RoughnessUpdateStats a = blocks.Update(), b = single.Update();
+        ASSERT_EQ(a.cells_fitted, b.cells_fitted);
+        ASSERT_EQ(a.cells_smoothed, b.cells_smoothed);
+      }
+    }
+    blocks.Update();
+    single.Update();
+    EXPECT_EQ(blocks.points_added(), single.points_added());
+    EXPECT_EQ(blocks.points_dropped(), 6);
+    EXPECT_EQ(single.points_dropped(), 6);
+    EXPECT_EQ(blocks.cells_with_points(), single.cells_with_points());
+    const CellBox box = single.DataBounds();
+    ASSERT_EQ(blocks.DataBounds(), box);
+    ASSERT_LT(box.i_min, 0);
+    for (int l = 0; l < kNumRoughnessLayers; ++l) {
+      const auto layer = static_cast<RoughnessLayer>(l);
+      SCOPED_TRACE(LayerName(layer));
+      EXPECT_TRUE(RastersNear(LayerOf(single, layer, box), LayerOf(blocks, layer, box), 0.0));
+    }
+  }
+}
+
 TEST(RoughnessInvarianceTest, LargeOffsetsDoNotMatter) {
   const std::vector<Point> points = MixedTerrain();
   const double dx = 1e5, dy = -1e5, dz = 1e3;  // 500000 cells exactly at 0.2 m

@@ -149,7 +149,16 @@ class PtaMap {
   };
   using Grid = ChunkedGrid<ChunkData>;
 
-  void AddPointToCell(const Point& p);
+  // Where a point goes: its chunk, its cell's offset and its scan.
+  struct Target {
+    Grid::Chunk* chunk = nullptr;
+    int offset = 0;
+    int64_t scan = 0;
+  };
+  // Finds (creating its chunk) the cell of a finite point; false (and counted) for a dropped one.
+  bool Locate(const Point& p, Target* target);
+  // Adds the point to its cell's newest scans (§7).
+  void Accumulate(const Target& target, const Point& p);
   // Brings d.corners[offset] and d.z_range[offset] up to date with the cell's kept scans.
   void Summarize(ChunkData& d, int offset) const;
   double ValueAt(PtaLayer layer, const ChunkData& d, int offset) const;

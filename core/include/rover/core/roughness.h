@@ -174,7 +174,16 @@ class RoughnessMap {
     return static_cast<size_t>(static_cast<int>(layer) - kFirstStored);
   }
 
-  void AddPointToCell(const Point& p);
+  // Where a point goes: its chunk, its cell's offset and its cell-local x, y.
+  struct Target {
+    Grid::Chunk* chunk = nullptr;
+    int offset = 0;
+    double x = 0, y = 0;
+  };
+  // Finds (creating its chunk) the cell of a finite point; false (and counted) for a dropped one.
+  bool Locate(const Point& p, Target* target);
+  // Adds the point to the running sums of its cell (§1).
+  void Accumulate(const Target& target, const Point& p);
   double ValueAt(RoughnessLayer layer, const ChunkData& d, int offset) const;
   void FitCell(ChunkData& d, int offset) const;                      // §2-3
   void ScoreCell(const Grid::Neighborhood& nb, int offset) const;    // §4-5
