@@ -36,6 +36,13 @@ inline void PrefetchForWrite(const void* p) {
 #endif
 }
 
+// PrefetchForWrite of every cache line of [p, p + bytes).
+inline void PrefetchRange(const void* p, size_t bytes) {
+  const auto* first = static_cast<const char*>(p);
+  for (size_t b = 0; b < bytes; b += 64) PrefetchForWrite(first + b);
+  PrefetchForWrite(first + bytes - 1);
+}
+
 double NormalCdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
 
 // P(dz > delta) for dz ~ N(d, sigma), d = |observed difference| [resolved: one-sided, so that
@@ -425,9 +432,7 @@ void PtaMap::AddPoints(std::span<const Point> points) {
       PrefetchForWrite(&d.used[o]);
       PrefetchForWrite(&d.newest[o]);
       PrefetchForWrite(&d.count[o]);
-      const auto* slots =
-          reinterpret_cast<const char*>(&d.slots[static_cast<size_t>(o) * params_.M]);
-      for (size_t line = 0; line < slot_bytes; line += 64) PrefetchForWrite(slots + line);
+      PrefetchRange(&d.slots[static_cast<size_t>(o) * params_.M], slot_bytes);
       index[n++] = static_cast<uint32_t>(k - begin);
     }
     for (size_t m = 0; m < n; ++m) Accumulate(targets[m], points[begin + index[m]]);
