@@ -32,15 +32,30 @@ double Power(double x, double e) {
   return std::pow(x, e);
 }
 
-// Asks for the cache lines of a cell's sums (96 bytes: two lines), to be written soon.
-inline void Prefetch(const void* sums) {
+// Asks for the cache line of `p`, to be read or written soon.
+inline void Prefetch(const void* p) {
 #if defined(__GNUC__) || defined(__clang__)
-  const char* p = static_cast<const char*>(sums);
   __builtin_prefetch(p, 1);
-  __builtin_prefetch(p + 64, 1);
 #else
-  (void)sums;
+  (void)p;
 #endif
+}
+
+// The same for a cell's sums: 96 bytes, two lines.
+inline void PrefetchSums(const void* sums) {
+  Prefetch(sums);
+  Prefetch(static_cast<const char*>(sums) + 64);
+}
+
+// nb.ForEachInWindow(offset, k, f), with the window of the paper's K = 1 (the default) known
+// at compile time, so that its 8 neighbours are unrolled; the same visits in the same order.
+template <typename Neighborhood, typename F>
+inline void ForEachInWindow(const Neighborhood& nb, int offset, int k, F&& f) {
+  if (k == 1) {
+    nb.ForEachInWindow(offset, 1, f);
+  } else {
+    nb.ForEachInWindow(offset, k, f);
+  }
 }
 
 }  // namespace
@@ -92,6 +107,7 @@ RoughnessMap::RoughnessMap(const RoughnessParams& params) : params_(params) {
   const double uniform_var = params_.cell_size * params_.cell_size / 12.0;
   min_det_ = params_.singular_tolerance * uniform_var * uniform_var;
   well_fit_residual_ = std::pow(10.0, -params_.residual_scale);
+  inv_delta_ = 1.0 / params_.delta;
   ChunkData prototype;
   prototype.layers.fill(kNaN);
   grid_ = Grid(std::move(prototype));
@@ -158,7 +174,7 @@ void RoughnessMap::AddPoints(std::span<const Point> points) {
     size_t n = 0;
     for (size_t k = begin; k < end; ++k) {
       if (!Locate(points[k], &targets[n])) continue;
-      Prefetch(&targets[n].chunk->data.sums[targets[n].offset]);
+      PrefetchSums(&targets[n].chunk->data.sums[targets[n].offset]);
       index[n++] = static_cast<uint32_t>(k - begin);
     }
     for (size_t m = 0; m < n; ++m) Accumulate(targets[m], points[begin + index[m]]);
@@ -247,25 +263,31 @@ void RoughnessMap::ScoreCell(const Grid::Neighborhood& nb, int o) const {
   const double cs = params_.cell_size;
   const NeighborTerms& c = d.terms[o];
   const double a = d.a[o], b = d.b[o];
-  const double inv_delta = 1.0 / params_.delta;
+  const double inv_delta = inv_delta_;
   double weighted = 0.0, beta_star = 0.0, normal_sum = 0.0;
   int normal_count = 0;
-  nb.ForEachInWindow(o, params_.K, [&](const ChunkData& e, int no, int di, int dj) {
+  // A neighbour without a plane (zeroed terms: nz = 0) contributes nothing, nor one without
+  // weight (beta = 0) to Eq. 16 and 18. Which neighbours those are is as random as the
+  // terrain, so every neighbour's terms are combined and the nothing is an exact 0 added
+  // (selected, not branched on): the sums are of terms >= 0 from +0, so adding +0 changes
+  // none of them, and they are the same sums in the same order.
+  auto visit = [&](const ChunkData& e, int no, int di, int dj) {
     const NeighborTerms& n = e.terms[no];
-    if (!(n.nz > 0.0f)) return;  // no plane (zeroed terms): contributes nothing
+    const bool plane = n.nz > 0.0f;
+    const bool weight = plane && !(n.beta <= 0.0f);
     const double s_n = std::abs(static_cast<double>(c.nx) * n.nx +
                                 static_cast<double>(c.ny) * n.ny +
                                 static_cast<double>(c.nz) * n.nz);  // Eq. 4
-    normal_sum += s_n;
-    ++normal_count;
-    if (n.beta <= 0.0f) return;
+    normal_sum += plane ? s_n : 0.0;
+    normal_count += plane ? 1 : 0;
     // Eq. 12-15: the centre plane evaluated at the neighbour's centre against the
     // neighbour's own height there.
     const double mu_proj = a * (di * cs) + b * (dj * cs) + c.height;
     const double s_mu = 1.0 - std::min(std::abs(mu_proj - n.height) * inv_delta, 1.0);
-    weighted += s_n * s_mu * n.beta_slope;
-    beta_star += n.beta;  // Eq. 18
-  });
+    weighted += weight ? s_n * s_mu * n.beta_slope : 0.0;
+    beta_star += weight ? static_cast<double>(n.beta) : 0.0;  // Eq. 18
+  };
+  ForEachInWindow(nb, o, params_.K, visit);
   const double gamma = Stored(d, RoughnessLayer::kGamma, o);
   // Eq. 16 [resolved: no weighted neighbour (beta* = 0) leaves s_center unknown].
   Stored(d, RoughnessLayer::kSCenter, o) =
@@ -284,11 +306,12 @@ void RoughnessMap::SmoothCell(const Grid::Neighborhood& nb, int o) const {
   }
   double sum = 0.0;
   int count = 0;
-  nb.ForEachInWindow(o, params_.K, [&](const ChunkData& e, int no, int, int) {
+  // Unknown neighbours add an exact 0 (selected, as in ScoreCell: s_center >= 0).
+  ForEachInWindow(nb, o, params_.K, [&](const ChunkData& e, int no, int, int) {
     const float v = Stored(e, RoughnessLayer::kSCenter, no);
-    if (std::isnan(v)) return;
-    sum += v;
-    ++count;
+    const bool known = !std::isnan(v);
+    sum += known ? static_cast<double>(v) : 0.0;
+    count += known ? 1 : 0;
   });
   // Eq. 20-21 over the neighbours whose s_center is known. alpha is bounded below by
   // 1 / (n + 1) for the n neighbours actually present, so the centre never weighs less than
@@ -307,10 +330,12 @@ void RoughnessMap::SmoothCell(const Grid::Neighborhood& nb, int o) const {
 RoughnessUpdateStats RoughnessMap::Update() {
   RoughnessUpdateStats stats;
   // 1. Refit the cells that received points (§2-3).
-  for (Grid::Chunk* c : dirty_chunks_) {
-    c->data.dirty.ForEach([&](int o) { FitCell(c->data, o); });
-    stats.cells_fitted += c->data.dirty.Count();
-  }
+  // The sums were written at ingest, long enough ago to have left the cache: each is asked
+  // for some cells ahead of its fit.
+  stats.cells_fitted = Grid::ForEachMarkedPrefetched(
+      dirty_chunks_, &ChunkData::dirty,
+      [](const ChunkData& d, int o) { PrefetchSums(&d.sums[o]); },
+      [&](ChunkData& d, int o) { FitCell(d, o); }, &scratch_cells_);
   // 2. s_center depends on the planes within K: rescore the dirty cells' K-neighbourhoods.
   std::vector<Grid::Chunk*> score_queue;
   for (Grid::Chunk* c : dirty_chunks_) {

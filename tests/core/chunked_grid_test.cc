@@ -5,6 +5,8 @@
 #include <cmath>
 #include <random>
 #include <set>
+#include <utility>
+#include <vector>
 
 #include "rover/core/grid_index.h"
 
@@ -95,6 +97,44 @@ TEST(ChunkedGridTest, FindsCreatesAndBounds) {
   EXPECT_EQ(nb.at(1, 1), nullptr);
   EXPECT_EQ(nb.Resolve(-1, 3).first, nullptr);
   EXPECT_EQ(nb.Resolve(5, 3), std::make_pair(&a, LocalOffset(5, 3)));
+}
+
+// ForEachMarkedPrefetched visits the cells VisitMarked visits, in the same order, and asks
+// for every cell's data before visiting it, never more than 16 cells before.
+TEST(ChunkedGridTest, PrefetchedVisitsAreTheMarkedCellsInOrderEachPrefetchedFirst) {
+  struct Data {
+    ChunkMask mark;
+  };
+  using Grid = ChunkedGrid<Data>;
+  Grid grid;
+  std::vector<Grid::Chunk*> queue;
+  std::mt19937 rng(3);
+  for (int c = 0; c < 7; ++c) {
+    Grid::Chunk& chunk = grid.FindOrCreate(c % 3 - 1, c / 3);
+    const int cells = c == 4 ? 0 : 1 + static_cast<int>(rng() % 40);  // one chunk unmarked
+    for (int k = 0; k < cells; ++k) chunk.data.mark.Set(static_cast<int>(rng() % kChunkCells));
+    queue.push_back(&chunk);
+  }
+  std::vector<std::pair<const Data*, int>> expected;
+  grid.VisitMarked(queue, &Data::mark, [&](const Grid::Neighborhood& nb, int o) {
+    expected.push_back({&nb.at(0, 0)->data, o});
+  });
+  ASSERT_GT(expected.size(), 40u);
+  std::vector<std::pair<const Data*, int>> prefetched, visited;
+  std::vector<std::pair<Data*, int>> scratch;
+  const int64_t n = Grid::ForEachMarkedPrefetched(
+      queue, &Data::mark, [&](const Data& d, int o) { prefetched.push_back({&d, o}); },
+      [&](Data& d, int o) {
+        visited.push_back({&d, o});
+        // This cell was asked for, and no more than 16 cells past it.
+        ASSERT_GE(prefetched.size(), visited.size());
+        EXPECT_EQ(prefetched[visited.size() - 1], visited.back());
+        EXPECT_LE(prefetched.size(), visited.size() + 16);
+      },
+      &scratch);
+  EXPECT_EQ(n, static_cast<int64_t>(expected.size()));
+  EXPECT_EQ(visited, expected);
+  EXPECT_EQ(prefetched, expected);
 }
 
 }  // namespace

@@ -200,6 +200,28 @@ class ChunkedGrid {
     return n;
   }
 
+  // Calls f(data, offset) for every cell set in `mark` of each chunk of `queue`, in the order
+  // VisitMarked visits them, and prefetch(data, offset) for each kAhead cells before its f,
+  // across chunks; returns how many cells there were. For a pass over cells whose data was
+  // written long before (out of the cache) at addresses far apart: the misses overlap.
+  // `cells` is scratch space, kept by the caller to spare the allocation.
+  template <typename Prefetch, typename F>
+  static int64_t ForEachMarkedPrefetched(const std::vector<Chunk*>& queue, ChunkMask Data::*mark,
+                                         Prefetch&& prefetch, F&& f,
+                                         std::vector<std::pair<Data*, int>>* cells) {
+    constexpr size_t kAhead = 16;
+    std::vector<std::pair<Data*, int>>& list = *cells;
+    list.clear();
+    for (Chunk* c : queue) (c->data.*mark).ForEach([&](int o) { list.push_back({&c->data, o}); });
+    const size_t n = list.size();
+    for (size_t k = 0; k < std::min(n, kAhead); ++k) prefetch(*list[k].first, list[k].second);
+    for (size_t k = 0; k < n; ++k) {
+      if (k + kAhead < n) prefetch(*list[k + kAhead].first, list[k + kAhead].second);
+      f(*list[k].first, list[k].second);
+    }
+    return static_cast<int64_t>(n);
+  }
+
   // Copies `from` into `mark` in every chunk and queues every chunk: a full recompute.
   void MarkAll(ChunkMask Data::*from, ChunkMask Data::*mark, bool Data::*queued,
                std::vector<Chunk*>& queue) const {

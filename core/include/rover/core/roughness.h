@@ -193,8 +193,10 @@ class RoughnessMap {
   double tan_roll_limit_ = 0, tan_pitch_limit_ = 0;
   double min_det_ = 0;            // m^4, det(cov) below which a cell has no plane
   double well_fit_residual_ = 0;  // m^2, residuals up to this have quality 1 (Eq. 6-7)
+  double inv_delta_ = 0;          // 1 / delta (Eq. 15)
   Grid grid_;
   std::vector<Grid::Chunk*> dirty_chunks_;
+  std::vector<std::pair<ChunkData*, int>> scratch_cells_;  // Update's dirty cells
   std::vector<ChunkCells> last_updated_;
   int64_t points_added_ = 0;
   int64_t points_dropped_ = 0;
