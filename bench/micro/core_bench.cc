@@ -112,7 +112,7 @@ void UpdateAfterRevolution(benchmark::State& state, UpdateFn update) {
     update(map);
   }
   int k = 0;
-  int64_t touched = 0;
+  int64_t touched = 0, scored = 0, smoothed = 0;
   for (auto _ : state) {
     state.PauseTiming();
     std::vector<Point> rev;
@@ -128,12 +128,20 @@ void UpdateAfterRevolution(benchmark::State& state, UpdateFn update) {
     const auto stats = update(map);
     if constexpr (std::is_same_v<Map, RoughnessMap>) {
       touched += stats.cells_fitted;
+      scored += stats.cells_scored;
+      smoothed += stats.cells_smoothed;
     } else {
       touched += stats.cells_evaluated;
     }
   }
   state.counters["cells_touched"] =
       benchmark::Counter(static_cast<double>(touched) / state.iterations());
+  if constexpr (std::is_same_v<Map, RoughnessMap>) {
+    state.counters["cells_scored"] =
+        benchmark::Counter(static_cast<double>(scored) / state.iterations());
+    state.counters["cells_smoothed"] =
+        benchmark::Counter(static_cast<double>(smoothed) / state.iterations());
+  }
   state.counters["points"] = static_cast<double>(revs[0].size());
   state.SetLabel(marscape ? "marscape-like: ground lasers, 3 m/s, 2 cm noise"
                  : hills  ? "hills: all lasers return"
