@@ -450,8 +450,31 @@ void PtaMap::Summarize(ChunkData& d, int o) const {
   uint64_t corner_slots = 0;
   for (const CellRecord& r : c) corner_slots |= uint64_t{1} << r.slot;
   const bool merge = (changed & corner_slots) == 0;
-  uint64_t todo = merge ? changed : (d.used[o] >= 64 ? ~uint64_t{0}
-                                                     : (uint64_t{1} << d.used[o]) - 1);
+  if (!merge && d.used[o] > 0) {
+    // The rescan, which most calls are (the newest slot, which took the new points, holds the
+    // latest record): slots 0..used-1 in increasing order, so a later slot takes a corner
+    // only with a strictly more extreme value (ties stay with the lower slot, as `before`
+    // below has it), the corners kept in locals until the end.
+    const int used = d.used[o];
+    const Extremes& e0 = slots[0];
+    const bool lo_first0 = e0.t_min <= e0.t_max;
+    CellRecord low{e0.z_min, e0.t_min, 0}, high{e0.z_max, e0.t_max, 0};
+    CellRecord early = lo_first0 ? low : high, late = lo_first0 ? high : low;
+    for (int k = 1; k < used; ++k) {
+      const Extremes& e = slots[k];
+      if (e.z_min < low.z) low = {e.z_min, e.t_min, k};
+      if (e.z_max > high.z) high = {e.z_max, e.t_max, k};
+      const bool lo_first = e.t_min <= e.t_max;
+      const float t_early = lo_first ? e.t_min : e.t_max;
+      const float t_late = lo_first ? e.t_max : e.t_min;
+      if (t_early < early.t) early = {lo_first ? e.z_min : e.z_max, t_early, k};
+      if (t_late > late.t) late = {lo_first ? e.z_max : e.z_min, t_late, k};
+    }
+    c = {low, high, early, late};
+    d.z_range[o] = {d.z0[o] + c[kLowest].z, d.z0[o] + c[kHighest].z};
+    return;
+  }
+  uint64_t todo = merge ? changed : 0;  // not merge: no kept slot
   bool first = !merge;
   for (; todo != 0; todo &= todo - 1) {
     const int k = std::countr_zero(todo);
