@@ -20,6 +20,7 @@ using ::rover::testing::Plane;
 using ::rover::testing::RastersNear;
 using ::rover::testing::SampleGrid;
 using ::rover::testing::ScanBatches;
+using ::rover::testing::SpansAroundIngestBlock;
 using ::testing::HasSubstr;
 
 double Phi(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
@@ -397,12 +398,11 @@ TEST(PtaMapTest, AddPointsEqualsOnePointAtATimeBitForBit) {
     PtaParams p;
     p.M = M;
     PtaMap blocks(p), single(p);
-    const size_t sizes[] = {1, 63, 64, 65, 129, 700};
-    for (size_t next = 0, k = 0; next < points.size(); ++k) {
-      const size_t n = std::min(points.size() - next, sizes[k % 6]);
-      blocks.AddPoints(std::span(points).subspan(next, n));
-      for (size_t q = next; q < next + n; ++q) single.AddPoint(points[q]);
-      next += n;
+    const auto spans = SpansAroundIngestBlock(points.size());
+    for (size_t k = 0; k < spans.size(); ++k) {
+      const auto [begin, n] = spans[k];
+      blocks.AddPoints(std::span(points).subspan(begin, n));
+      for (size_t q = begin; q < begin + n; ++q) single.AddPoint(points[q]);
       if (k % 5 == 4) {
         const PtaUpdateStats a = blocks.UpdateObstacles(), b = single.UpdateObstacles();
         ASSERT_EQ(a.cells_evaluated, b.cells_evaluated);

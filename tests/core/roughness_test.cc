@@ -22,6 +22,7 @@ using ::rover::testing::Plane;
 using ::rover::testing::RastersNear;
 using ::rover::testing::SampleGrid;
 using ::rover::testing::ScanBatches;
+using ::rover::testing::SpansAroundIngestBlock;
 using ::rover::testing::Step;
 using ::rover::testing::TiltedPlane;
 using ::testing::HasSubstr;
@@ -392,12 +393,11 @@ TEST(RoughnessIngestTest, AddPointsEqualsOnePointAtATimeBitForBit) {
     RoughnessParams params;
     params.forget_time_constant = tau;
     RoughnessMap blocks(params), single(params);
-    const size_t sizes[] = {1, 63, 64, 65, 129, 700};
-    for (size_t next = 0, k = 0; next < points.size(); ++k) {
-      const size_t n = std::min(points.size() - next, sizes[k % 6]);
-      blocks.AddPoints(std::span(points).subspan(next, n));
-      for (size_t q = next; q < next + n; ++q) single.AddPoint(points[q]);
-      next += n;
+    const auto spans = SpansAroundIngestBlock(points.size());
+    for (size_t k = 0; k < spans.size(); ++k) {
+      const auto [begin, n] = spans[k];
+      blocks.AddPoints(std::span(points).subspan(begin, n));
+      for (size_t q = begin; q < begin + n; ++q) single.AddPoint(points[q]);
       if (k % 7 == 6) {
         const RoughnessUpdateStats a = blocks.Update(), b = single.Update();
         ASSERT_EQ(a.cells_fitted, b.cells_fitted);

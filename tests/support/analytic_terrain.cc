@@ -1,6 +1,8 @@
 #include "tests/support/analytic_terrain.h"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <numbers>
 #include <random>
 #include <sstream>
@@ -85,6 +87,17 @@ std::vector<std::vector<Point>> ScanBatches(unsigned seed, int scans, int points
   }
   batches.back().insert(batches.back().end(), late.begin(), late.end());
   return batches;
+}
+
+std::vector<std::pair<size_t, size_t>> SpansAroundIngestBlock(size_t n) {
+  constexpr size_t kSizes[] = {1, 63, 64, 65, 129, 700};
+  std::vector<std::pair<size_t, size_t>> spans;
+  for (size_t begin = 0, k = 0; begin < n; ++k) {
+    const size_t count = std::min(n - begin, kSizes[k % std::size(kSizes)]);
+    spans.push_back({begin, count});
+    begin += count;
+  }
+  return spans;
 }
 
 ::testing::AssertionResult RastersNear(const Raster& expected, const Raster& actual,

@@ -5,8 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cstddef>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "rover/core/point.h"
@@ -47,6 +49,10 @@ std::vector<Point> LidarRing(double sx, double sy, double height, double elevati
 // it; a batch holds one scan or, now and then, two; about 1 point in 50 arrives a scan late
 // (out of order). Deterministic in `seed`. For tests of incremental updates against full ones.
 std::vector<std::vector<Point>> ScanBatches(unsigned seed, int scans, int points_per_scan);
+
+// [0, n) cut into consecutive spans of 1, 63, 64, 65, 129 and 700 points, over and over (the
+// last one shorter): sizes on both sides of the maps' 64-point ingest block. {begin, count}.
+std::vector<std::pair<size_t, size_t>> SpansAroundIngestBlock(size_t n);
 
 // Equal shape, equal NaN positions, and finite values within `tolerance`.
 ::testing::AssertionResult RastersNear(const Raster& expected, const Raster& actual,
