@@ -27,6 +27,22 @@ RecordId MakeRecordId(int window_pos, int slot) {
 }
 uint32_t PackWitness(RecordId a, RecordId b) { return (uint32_t{a} << 16) | b; }
 
+// Asks for the cache line of `p`, to be written soon.
+inline void PrefetchForWrite(const void* p) {
+#if defined(__GNUC__) || defined(__clang__)
+  __builtin_prefetch(p, 1);
+#else
+  (void)p;
+#endif
+}
+
+// PrefetchForWrite of every cache line of [p, p + bytes).
+inline void PrefetchRange(const void* p, size_t bytes) {
+  const auto* first = static_cast<const char*>(p);
+  for (size_t b = 0; b < bytes; b += 64) PrefetchForWrite(first + b);
+  PrefetchForWrite(first + bytes - 1);
+}
+
 double NormalCdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
 
 // P(dz > delta) for dz ~ N(d, sigma), d = |observed difference| [resolved: one-sided, so that
@@ -330,11 +346,11 @@ PtaMap::PtaMap(const PtaParams& params) : params_(params) {
   grid_ = Grid(std::move(prototype));
 }
 
-inline void PtaMap::AddPointToCell(const Point& p) {
+inline bool PtaMap::Locate(const Point& p, Target* target) {
   if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z) ||
       !std::isfinite(p.t)) {
     ++points_dropped_;
-    return;
+    return false;
   }
   if (!have_t0_) {
     t0_ = p.t;
@@ -343,10 +359,17 @@ inline void PtaMap::AddPointToCell(const Point& p) {
   const double cs = params_.cell_size;
   const int64_t i = AxisIndex(p.x, cs);
   const int64_t j = AxisIndex(p.y, cs);
-  Grid::Chunk& chunk = grid_.FindOrCreate(ChunkOf(i), ChunkOf(j));
+  target->chunk = &grid_.FindOrCreate(ChunkOf(i), ChunkOf(j));
+  target->offset = LocalOffset(LocalOf(i), LocalOf(j));
+  target->scan = static_cast<int64_t>(std::floor(p.t / params_.scan_period));
+  return true;
+}
+
+inline void PtaMap::Accumulate(const Target& target, const Point& p) {
+  Grid::Chunk& chunk = *target.chunk;
   ChunkData& d = chunk.data;
-  const int o = LocalOffset(LocalOf(i), LocalOf(j));
-  const auto scan = static_cast<int64_t>(std::floor(p.t / params_.scan_period));
+  const int o = target.offset;
+  const int64_t scan = target.scan;
   const int M = params_.M;
   Extremes* slots = &d.slots[static_cast<size_t>(o) * M];
   if (!d.has_points.Test(o)) {
@@ -360,15 +383,17 @@ inline void PtaMap::AddPointToCell(const Point& p) {
   Extremes* e = d.used[o] > 0 ? &slots[d.newest[o]] : nullptr;
   if (e == nullptr || scan > e->scan) {
     // A newer scan: it takes the oldest slot.
-    d.newest[o] = static_cast<uint8_t>((d.newest[o] + 1) % M);
+    d.newest[o] = static_cast<uint8_t>(d.newest[o] + 1 == M ? 0 : d.newest[o] + 1);
     d.used[o] = static_cast<uint8_t>(std::min(d.used[o] + 1, M));
     slots[d.newest[o]] = Extremes{scan, z, z, t, t};
     d.changed[o] |= uint64_t{1} << d.newest[o];
   } else {
     // The newest scan, or (out-of-order input) an older one: its own slot if still kept,
     // else the newest slot. Each extreme keeps its own time, so the test stays exact.
+    // Slots from the newest back: newest - k, modulo M.
     for (int k = 0; k < d.used[o]; ++k) {
-      Extremes& c = slots[(d.newest[o] + M - k) % M];
+      const int slot = d.newest[o] - k;
+      Extremes& c = slots[slot < 0 ? slot + M : slot];
       if (c.scan == scan) {
         e = &c;
         break;
@@ -383,10 +408,35 @@ inline void PtaMap::AddPointToCell(const Point& p) {
   ++points_added_;
 }
 
-void PtaMap::AddPoint(const Point& p) { AddPointToCell(p); }
+void PtaMap::AddPoint(const Point& p) {
+  Target target;
+  if (Locate(p, &target)) Accumulate(target, p);
+}
 
 void PtaMap::AddPoints(std::span<const Point> points) {
-  for (const Point& p : points) AddPointToCell(p);
+  // A block at a time, as RoughnessMap::AddPoints: every point's cell first, with a prefetch
+  // of what the point will read of it, then the points in input order.
+  constexpr size_t kBlock = 64;
+  std::array<Target, kBlock> targets;
+  std::array<uint32_t, kBlock> index;
+  const size_t slot_bytes = static_cast<size_t>(params_.M) * sizeof(Extremes);
+  for (size_t begin = 0; begin < points.size(); begin += kBlock) {
+    const size_t end = std::min(points.size(), begin + kBlock);
+    size_t n = 0;
+    for (size_t k = begin; k < end; ++k) {
+      Target& target = targets[n];
+      if (!Locate(points[k], &target)) continue;
+      const ChunkData& d = target.chunk->data;
+      const int o = target.offset;
+      PrefetchForWrite(&d.z0[o]);
+      PrefetchForWrite(&d.used[o]);
+      PrefetchForWrite(&d.newest[o]);
+      PrefetchForWrite(&d.count[o]);
+      PrefetchRange(&d.slots[static_cast<size_t>(o) * params_.M], slot_bytes);
+      index[n++] = static_cast<uint32_t>(k - begin);
+    }
+    for (size_t m = 0; m < n; ++m) Accumulate(targets[m], points[begin + index[m]]);
+  }
 }
 
 void PtaMap::Summarize(ChunkData& d, int o) const {
@@ -400,8 +450,31 @@ void PtaMap::Summarize(ChunkData& d, int o) const {
   uint64_t corner_slots = 0;
   for (const CellRecord& r : c) corner_slots |= uint64_t{1} << r.slot;
   const bool merge = (changed & corner_slots) == 0;
-  uint64_t todo = merge ? changed : (d.used[o] >= 64 ? ~uint64_t{0}
-                                                     : (uint64_t{1} << d.used[o]) - 1);
+  if (!merge && d.used[o] > 0) {
+    // The rescan, which most calls are (the newest slot, which took the new points, holds the
+    // latest record): slots 0..used-1 in increasing order, so a later slot takes a corner
+    // only with a strictly more extreme value (ties stay with the lower slot, as `before`
+    // below has it), the corners kept in locals until the end.
+    const int used = d.used[o];
+    const Extremes& e0 = slots[0];
+    const bool lo_first0 = e0.t_min <= e0.t_max;
+    CellRecord low{e0.z_min, e0.t_min, 0}, high{e0.z_max, e0.t_max, 0};
+    CellRecord early = lo_first0 ? low : high, late = lo_first0 ? high : low;
+    for (int k = 1; k < used; ++k) {
+      const Extremes& e = slots[k];
+      if (e.z_min < low.z) low = {e.z_min, e.t_min, k};
+      if (e.z_max > high.z) high = {e.z_max, e.t_max, k};
+      const bool lo_first = e.t_min <= e.t_max;
+      const float t_early = lo_first ? e.t_min : e.t_max;
+      const float t_late = lo_first ? e.t_max : e.t_min;
+      if (t_early < early.t) early = {lo_first ? e.z_min : e.z_max, t_early, k};
+      if (t_late > late.t) late = {lo_first ? e.z_max : e.z_min, t_late, k};
+    }
+    c = {low, high, early, late};
+    d.z_range[o] = {d.z0[o] + c[kLowest].z, d.z0[o] + c[kHighest].z};
+    return;
+  }
+  uint64_t todo = merge ? changed : 0;  // not merge: no kept slot
   bool first = !merge;
   for (; todo != 0; todo &= todo - 1) {
     const int k = std::countr_zero(todo);

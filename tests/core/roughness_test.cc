@@ -22,6 +22,7 @@ using ::rover::testing::Plane;
 using ::rover::testing::RastersNear;
 using ::rover::testing::SampleGrid;
 using ::rover::testing::ScanBatches;
+using ::rover::testing::SpansAroundIngestBlock;
 using ::rover::testing::Step;
 using ::rover::testing::TiltedPlane;
 using ::testing::HasSubstr;
@@ -369,6 +370,54 @@ TEST(RoughnessInvarianceTest, PointOrderDoesNotMatter) {
     SCOPED_TRACE(LayerName(layer));
     EXPECT_TRUE(RastersNear(LayerOf(in_order, layer, box), LayerOf(shuffled, layer, box),
                             layer == RoughnessLayer::kResidual ? 1e-9 : 2e-5));
+  }
+}
+
+// AddPoints takes its points a block at a time (every point's cell first, then the sums):
+// the sums must be those of one AddPoint per point in input order, bit for bit. Shuffled
+// points (every block crosses many chunks, negative cells too), forgetting on (the decay
+// depends on the order of the times), dropped points at block boundaries, and spans of sizes
+// around the block's.
+TEST(RoughnessIngestTest, AddPointsEqualsOnePointAtATimeBitForBit) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<Point> points = MixedTerrain();
+  for (Point& p : points) p.x -= 2.0;  // cells on both sides of i = 0
+  std::shuffle(points.begin(), points.end(), std::mt19937(9));
+  for (size_t k = 0; k < points.size(); ++k) points[k].t = 0.001 * static_cast<double>(k);
+  for (size_t k : {size_t{0}, size_t{63}, size_t{64}, size_t{127}, size_t{1000}}) {
+    points[k].z = nan;
+  }
+  points.back().x = std::numeric_limits<double>::infinity();
+  for (double tau : {0.0, 2.0}) {
+    SCOPED_TRACE(tau);
+    RoughnessParams params;
+    params.forget_time_constant = tau;
+    RoughnessMap blocks(params), single(params);
+    const auto spans = SpansAroundIngestBlock(points.size());
+    for (size_t k = 0; k < spans.size(); ++k) {
+      const auto [begin, n] = spans[k];
+      blocks.AddPoints(std::span(points).subspan(begin, n));
+      for (size_t q = begin; q < begin + n; ++q) single.AddPoint(points[q]);
+      if (k % 7 == 6) {
+        const RoughnessUpdateStats a = blocks.Update(), b = single.Update();
+        ASSERT_EQ(a.cells_fitted, b.cells_fitted);
+        ASSERT_EQ(a.cells_smoothed, b.cells_smoothed);
+      }
+    }
+    blocks.Update();
+    single.Update();
+    EXPECT_EQ(blocks.points_added(), single.points_added());
+    EXPECT_EQ(blocks.points_dropped(), 6);
+    EXPECT_EQ(single.points_dropped(), 6);
+    EXPECT_EQ(blocks.cells_with_points(), single.cells_with_points());
+    const CellBox box = single.DataBounds();
+    ASSERT_EQ(blocks.DataBounds(), box);
+    ASSERT_LT(box.i_min, 0);
+    for (int l = 0; l < kNumRoughnessLayers; ++l) {
+      const auto layer = static_cast<RoughnessLayer>(l);
+      SCOPED_TRACE(LayerName(layer));
+      EXPECT_TRUE(RastersNear(LayerOf(single, layer, box), LayerOf(blocks, layer, box), 0.0));
+    }
   }
 }
 

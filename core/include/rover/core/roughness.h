@@ -174,7 +174,16 @@ class RoughnessMap {
     return static_cast<size_t>(static_cast<int>(layer) - kFirstStored);
   }
 
-  void AddPointToCell(const Point& p);
+  // Where a point goes: its chunk, its cell's offset and its cell-local x, y.
+  struct Target {
+    Grid::Chunk* chunk = nullptr;
+    int offset = 0;
+    double x = 0, y = 0;
+  };
+  // Finds (creating its chunk) the cell of a finite point; false (and counted) for a dropped one.
+  bool Locate(const Point& p, Target* target);
+  // Adds the point to the running sums of its cell (§1).
+  void Accumulate(const Target& target, const Point& p);
   double ValueAt(RoughnessLayer layer, const ChunkData& d, int offset) const;
   void FitCell(ChunkData& d, int offset) const;                      // §2-3
   void ScoreCell(const Grid::Neighborhood& nb, int offset) const;    // §4-5
@@ -184,8 +193,10 @@ class RoughnessMap {
   double tan_roll_limit_ = 0, tan_pitch_limit_ = 0;
   double min_det_ = 0;            // m^4, det(cov) below which a cell has no plane
   double well_fit_residual_ = 0;  // m^2, residuals up to this have quality 1 (Eq. 6-7)
+  double inv_delta_ = 0;          // 1 / delta (Eq. 15)
   Grid grid_;
   std::vector<Grid::Chunk*> dirty_chunks_;
+  std::vector<std::pair<ChunkData*, int>> scratch_cells_;  // Update's dirty cells
   std::vector<ChunkCells> last_updated_;
   int64_t points_added_ = 0;
   int64_t points_dropped_ = 0;
