@@ -20,6 +20,7 @@ add_library(rover_sim
   ray_caster.cc
   rover.cc
   scene.cc
+  wheel_contact.cc
 )
 target_link_libraries(rover_sim PUBLIC rover_terrain mujoco::mujoco Threads::Threads)
 # scene.cc inlines models/rover.xml into every scene it builds: the file's text is compiled in
@@ -31,4 +32,9 @@ file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/sim/rover_xml.inc
      CONTENT "R\"rover_xml(@ROVER_XML_TEXT@)rover_xml\"\n" @ONLY)
 set_source_files_properties(scene.cc PROPERTIES
                             INCLUDE_DIRECTORIES ${CMAKE_CURRENT_BINARY_DIR}/generated)
+# The wheels' analytic heightfield collider (sim/wheel_contact.h) for models that do not say:
+# OFF = MuJoCo's own.
+option(ROVER_WHEEL_CONTACT_DEFAULT "Wheel-heightfield contacts by sim/wheel_contact.h unless a model says otherwise" OFF)
+set_source_files_properties(wheel_contact.cc PROPERTIES COMPILE_DEFINITIONS
+                            ROVER_WHEEL_CONTACT_DEFAULT=$<BOOL:${ROVER_WHEEL_CONTACT_DEFAULT}>)
 rover_warnings(rover_sim)

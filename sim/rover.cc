@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "sim/mujoco_model.h"
+#include "sim/wheel_contact.h"
 
 namespace rover::sim {
 namespace {
@@ -37,6 +38,11 @@ const char* ToString(SimHealth h) {
 
 Rover::Rover(const mjModel* m, RoverParams params) : m_(m), params_(params) {
   if (m == nullptr) throw std::invalid_argument("Rover: no model");
+  // The wheel collider's dispatcher is in MuJoCo's table (and this links it into every program
+  // that simulates the rover).
+  if (!WheelContactInstalled()) {
+    throw std::logic_error("Rover: MuJoCo's cylinder-heightfield entry is not sim/wheel_contact's");
+  }
   if (!(params.contact_release_s >= 0)) {
     throw std::invalid_argument("RoverParams.contact_release_s must be >= 0, got " +
                                 std::to_string(params.contact_release_s));
