@@ -617,9 +617,13 @@ sim::Feature ReadFeature(const Item& it, size_t index, const Extent& extent) {
   return f;
 }
 
-void ReadTerrain(const MapView& root, sim::TerrainSpec& t, double& physics_resolution) {
-  const MapView m(root.Get("terrain"),
-                  {"size", "resolution", "physics_resolution", "base", "features"});
+void ReadTerrain(const MapView& root, sim::TerrainSpec& t, double& physics_resolution,
+                 std::optional<bool>& wheel_contact) {
+  const MapView m(root.Get("terrain"), {"size", "resolution", "physics_resolution",
+                                        "wheel_contact", "base", "features"});
+  if (const Item w = m.Get("wheel_contact"); w.present()) {
+    wheel_contact = Choice(w, {"mujoco", "analytic"}) == "analytic";
+  }
   t.resolution = Number(m.Get("resolution"), R(1e-3, 1, false, false, "m"), 0.05);
   physics_resolution = Number(m.Get("physics_resolution"),
                               NonNegative(1, "m, 0 = the terrain's resolution"),
@@ -783,7 +787,7 @@ Scenario Build(Node& root, const std::string& source) {
     }
   }
 
-  ReadTerrain(m, s.terrain, s.physics_resolution);
+  ReadTerrain(m, s.terrain, s.physics_resolution, s.wheel_contact);
   const Extent extent{0.5 * s.terrain.size_x, 0.5 * s.terrain.size_y};
 
   {
@@ -924,6 +928,7 @@ ordered_json Expanded(const Scenario& s) {
   terrain["size"] = Pair(t.size_x, t.size_y);
   terrain["resolution"] = t.resolution;
   terrain["physics_resolution"] = s.physics_resolution;
+  if (s.wheel_contact) terrain["wheel_contact"] = *s.wheel_contact ? "analytic" : "mujoco";
   terrain["base"] = t.hills ? ordered_json{{"type", "hills"},
                                            {"amplitude", t.hills_amplitude},
                                            {"wavelength", t.hills_wavelength}}
@@ -1092,7 +1097,8 @@ bool operator==(const Scenario& a, const Scenario& b) {
   }
   return a.version == b.version && a.name == b.name && a.description == b.description &&
          a.seed == b.seed && SameTerrain(a.terrain, b.terrain) &&
-         a.physics_resolution == b.physics_resolution && ra.start_x == rb.start_x &&
+         a.physics_resolution == b.physics_resolution && a.wheel_contact == b.wheel_contact &&
+         ra.start_x == rb.start_x &&
          ra.start_y == rb.start_y && ra.start_yaw == rb.start_yaw && ra.max_speed == rb.max_speed &&
          ra.roll_limit == rb.roll_limit && ra.pitch_limit == rb.pitch_limit &&
          ra.obstacle_height == rb.obstacle_height && ma.goal_radius == mb.goal_radius &&

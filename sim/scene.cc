@@ -11,6 +11,8 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "sim/wheel_contact.h"
+
 namespace rover::sim {
 namespace {
 
@@ -291,6 +293,10 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
     ++out.num_rocks;
   }
   w << "  </worldbody>\n";
+  if (p.wheel_contact) {
+    w << "  <custom>\n    <numeric name=\"" << kWheelContactField << "\" data=\""
+      << (*p.wheel_contact ? 1 : 0) << "\"/>\n  </custom>\n";
+  }
 
   std::string xml =
       PlaceRoverText(rover_xml, p.name, p.start_x, p.start_y, out.start_z, p.start_yaw);
