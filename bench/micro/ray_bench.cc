@@ -11,8 +11,9 @@
 // per call (pooled = 0) against the persistent CastPool (pooled = 1). BM_Physics and
 // BM_ClosedLoop drive the rover on scenarios/marscape.yaml: physics steps per second for contact
 // heightfields of 0.05, 0.1, 0.15 and 0.2 m (contacts, solver iterations, the chassis's
-// vibration), and the real-time factor with the full-rate LiDAR. BM_PhysicsOption changes one
-// mjOption setting at a time (tolerance, iterations, solver, cone, jacobian, MPR) and reports
+// vibration), with MuJoCo's wheel collider or sim/wheel_contact.h's, and the real-time factor
+// with the full-rate LiDAR. BM_PhysicsOption changes one mjOption setting at a time (tolerance,
+// iterations, solver, cone, jacobian, MPR; or the wheel collider) and reports
 // MuJoCo's stage timers too (us_collision, us_make, us_solver, us_step per step).
 #include <benchmark/benchmark.h>
 
@@ -36,6 +37,7 @@
 #include "sim/rover.h"
 #include "sim/scene.h"
 #include "sim/terrain.h"
+#include "sim/wheel_contact.h"
 
 namespace rover::sim {
 namespace {
@@ -278,6 +280,7 @@ const Marscape& MarscapeWorld(int physics_mm) {
     params.name = s.name;
     params.start_x = -20;
     params.physics_resolution = physics_mm / 1000.0;
+    params.wheel_contact = false;  // MuJoCo's collider; RunLoop switches a copy
     w->scene = LoadScene(Terrain(s.terrain), params);
     SceneCasterParams cp;
     cp.geomgroup = {1, 1, 0, 0, 0, 1};
@@ -288,13 +291,16 @@ const Marscape& MarscapeWorld(int physics_mm) {
 
 constexpr int kLoopSteps = 6000;  // 12 s of simulated time at MuJoCo's 2 ms
 
-// One physics setting as BM_PhysicsOption varies it: a change to the model's mjOption.
+// One physics setting as BM_PhysicsOption varies it: a change to the model's mjOption, or the
+// wheels' collider (sim/wheel_contact.h).
 struct PhysicsOption {
   const char* name;
   void (*apply)(mjOption& o);
+  bool wheel_contact = false;
 };
 const PhysicsOption kPhysicsOptions[] = {
     {"model", [](mjOption&) {}},
+    {"wheel_contact=analytic", [](mjOption&) {}, true},
     {"tolerance=1e-8", [](mjOption& o) { o.tolerance = 1e-8; }},
     {"tolerance=1e-6", [](mjOption& o) { o.tolerance = 1e-6; }},
     {"iterations=10", [](mjOption& o) { o.iterations = 10; }},
@@ -322,10 +328,12 @@ mjtNum SteadyMicroseconds() {
 // simulated time / wall time. `option` (an index into kPhysicsOptions) changes a copy of the
 // scene's model first.
 
-void RunLoop(benchmark::State& state, int physics_mm, int lidar_threads, int option = 0) {
+void RunLoop(benchmark::State& state, int physics_mm, int lidar_threads, int option = 0,
+             bool wheel_contact = false) {
   const Marscape& w = MarscapeWorld(physics_mm);
   ModelPtr copy(mj_copyModel(nullptr, w.scene.model.get()));
   kPhysicsOptions[option].apply(copy->opt);
+  SetWheelContact(copy.get(), wheel_contact || kPhysicsOptions[option].wheel_contact);
   const mjModel* m = copy.get();
   DataPtr d = MakeData(m);
   Rover rover(m);
@@ -397,16 +405,14 @@ void RunLoop(benchmark::State& state, int physics_mm, int lidar_threads, int opt
   }
 }
 
-// Physics alone (no LiDAR): steps per second for a contact field at physics_mm.
+// Physics alone (no LiDAR): steps per second for a contact field at physics_mm, the wheels on it
+// by MuJoCo's collider (wheel_contact = 0) or sim/wheel_contact.h's (1).
 void BM_Physics(benchmark::State& state) {
-  RunLoop(state, static_cast<int>(state.range(0)), 0);
+  RunLoop(state, static_cast<int>(state.range(0)), 0, 0, state.range(1) != 0);
 }
 BENCHMARK(BM_Physics)
-    ->ArgName("physics_mm")
-    ->Arg(50)
-    ->Arg(100)
-    ->Arg(150)
-    ->Arg(200)
+    ->ArgsProduct({{50, 100, 150, 200}, {0, 1}})
+    ->ArgNames({"physics_mm", "wheel_contact"})
     ->Iterations(kLoopSteps)
     ->UseRealTime()
     ->Unit(benchmark::kMicrosecond);
