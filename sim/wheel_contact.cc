@@ -242,6 +242,7 @@ int WheelHeightfieldContacts(const mjModel* m, const mjData* d, mjContact* con, 
   const V3 centre = MulT(mat1, V3{p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2]});
   const V3 axis = MulT(mat1, V3{mat2[2], mat2[5], mat2[8]});
   if (half > radius || std::abs(axis.z) > std::sqrt(0.5)) return -1;
+  if (!std::isfinite(centre.x) || !std::isfinite(centre.y) || !std::isfinite(centre.z)) return 0;
 
   const int hid = m->geom_dataid[hfield];
   Field f;
@@ -265,13 +266,16 @@ int WheelHeightfieldContacts(const mjModel* m, const mjData* d, mjContact* con, 
     const double zmin = c.z - ext.z;
     if (zmin > f.size2) continue;
     // The cells under the disc, one more on each side (so that both triangles of every edge
-    // the disc can touch are seen).
-    const int c0 = std::max(0, static_cast<int>(std::floor((c.x - ext.x + f.size0) / f.dx)) - 1);
+    // the disc can touch are seen); clamped as doubles first (a diverged state may be anywhere).
+    const auto cell = [](double v, int hi) {
+      return static_cast<int>(std::clamp(v, -1.0, static_cast<double>(hi)));
+    };
+    const int c0 = std::max(0, cell(std::floor((c.x - ext.x + f.size0) / f.dx), f.ncol) - 1);
     const int c1 =
-        std::min(f.ncol - 1, static_cast<int>(std::ceil((c.x + ext.x + f.size0) / f.dx)) + 1);
-    const int r0 = std::max(0, static_cast<int>(std::floor((c.y - ext.y + f.size1) / f.dy)) - 1);
+        std::min(f.ncol - 1, cell(std::ceil((c.x + ext.x + f.size0) / f.dx), f.ncol) + 1);
+    const int r0 = std::max(0, cell(std::floor((c.y - ext.y + f.size1) / f.dy), f.nrow) - 1);
     const int r1 =
-        std::min(f.nrow - 1, static_cast<int>(std::ceil((c.y + ext.y + f.size1) / f.dy)) + 1);
+        std::min(f.nrow - 1, cell(std::ceil((c.y + ext.y + f.size1) / f.dy), f.nrow) + 1);
     if (c0 >= c1 || r0 >= r1) continue;
     DiscContacts(f, c, axis, radius, margin, r0, r1, c0, c1, zmin, &scratch, &found);
   }

@@ -73,11 +73,15 @@ Heightfield MakeHeightfield(int n, double half, const std::function<double(doubl
   return f;
 }
 
-std::string HeightfieldWorld(double half, double top) {
+// wheel_contact: the model's rover_wheel_contact field (sim/wheel_contact.h), -1 = none.
+std::string HeightfieldWorld(double half, double top, int wheel_contact = -1) {
   std::ostringstream s;
   s << "<asset><hfield name='terrain' file='terrain.bin' size='" << half << " " << half << " "
     << top << " 0.5'/></asset>"
     << "<worldbody><geom name='ground' type='hfield' hfield='terrain'/></worldbody>";
+  if (wheel_contact >= 0) {
+    s << "<custom><numeric name='rover_wheel_contact' data='" << wheel_contact << "'/></custom>";
+  }
   return s.str();
 }
 
@@ -340,13 +344,20 @@ std::vector<std::string> Describe(const mjModel* m, const std::vector<ContactOns
   return out;
 }
 
-TEST_F(RoverSimTest, ClimbsATwentyDegreeSlope) {
+// The rover on heightfields with either wheel collider: MuJoCo's (false) or sim/wheel_contact.h's
+// (true), the same expectations.
+class RoverHeightfieldTest : public RoverSimTest, public ::testing::WithParamInterface<bool> {
+ protected:
+  int Collider() const { return GetParam() ? 1 : 0; }
+};
+
+TEST_P(RoverHeightfieldTest, ClimbsATwentyDegreeSlope) {
   // A heightfield at 20 cm: flat, then 20 deg up over 5 m (1.82 m), then a plateau.
   const double tan20 = std::tan(20 * kDeg);
   const Heightfield f = MakeHeightfield(121, 12, [&](double x, double) {
     return std::clamp(x + 4, 0.0, 5.0) * tan20;
   });
-  Load(HeightfieldWorld(12, f.top), {{"terrain.bin", f.bytes}});
+  Load(HeightfieldWorld(12, f.top, Collider()), {{"terrain.bin", f.bytes}});
   PlaceAndSettle(-6.5, 0, 0, 0);
   double min_speed_on_slope = 10;
   RunWhile(20.0, [&](double) {
@@ -383,14 +394,14 @@ TEST_F(RoverSimTest, ClimbsATwentyDegreeBoxRamp) {
   EXPECT_EQ(rover_->outcome().collisions, 0);
 }
 
-TEST_F(RoverSimTest, RollsOverBumpsWithoutTipping) {
+TEST_P(RoverHeightfieldTest, RollsOverBumpsWithoutTipping) {
   // Egg-crate bumps as the scenario's `bumps` feature makes them: 0.15 m peak to trough,
   // 0.6 m wavelength, at 5 cm resolution.
   const double k = 2 * kPi / 0.6;
   const Heightfield f = MakeHeightfield(241, 6, [&](double x, double y) {
     return 0.075 * std::sin(k * x) * std::sin(k * y);
   });
-  Load(HeightfieldWorld(6, f.top), {{"terrain.bin", f.bytes}});
+  Load(HeightfieldWorld(6, f.top, Collider()), {{"terrain.bin", f.bytes}});
   PlaceAndSettle(-4.5, 0.1, 0, f.top);
   Run(12.0, [&](double) { rover_->SetCommand(d_.get(), 0.5, 0.0); });
   const ChassisPose p = rover_->Pose(d_.get());
@@ -401,6 +412,81 @@ TEST_F(RoverSimTest, RollsOverBumpsWithoutTipping) {
   EXPECT_EQ(rover_->outcome().collisions, 0);  // the chassis clears the bumps
   EXPECT_LE(max_ncon_, m_->nconmax / 2);
 }
+
+// Flat heightfields (all heights 0; MuJoCo keeps them at 0 whatever the z size) at 0.1 m.
+Heightfield FlatField(double half) {
+  return MakeHeightfield(static_cast<int>(std::lround(20 * half)) + 1, half,
+                         [](double, double) { return 0.0; });
+}
+
+TEST_P(RoverHeightfieldTest, RestsLevelOnAFlatHeightfield) {
+  Load(HeightfieldWorld(5, 1.0, Collider()), {{"terrain.bin", FlatField(5).bytes}});
+  PlaceAndSettle(1, 2, 30 * kDeg, 0);
+  Run(1.0, [](double) {});
+  const ChassisPose pose = rover_->Pose(d_.get());
+  EXPECT_NEAR(pose.x, 1, 0.01);
+  EXPECT_NEAR(pose.y, 2, 0.01);
+  EXPECT_NEAR(pose.yaw, 30 * kDeg, 1e-3);
+  EXPECT_NEAR(pose.roll, 0, 1e-3);
+  EXPECT_NEAR(pose.pitch, 0, 0.01);
+  EXPECT_NEAR(pose.z, 0.35, 0.02);
+  EXPECT_NEAR(rover_->Speed(d_.get()), 0, 1e-3);
+  EXPECT_EQ(rover_->outcome().collisions, 0);
+}
+
+TEST_P(RoverHeightfieldTest, DrivesTwentyMetresStraightOnAFlatHeightfield) {
+  Load(HeightfieldWorld(15, 1.0, Collider()), {{"terrain.bin", FlatField(15).bytes}});
+  PlaceAndSettle(-10, 0, 0, 0);
+  double max_offset = 0;
+  RunWhile(15.0, [&](double) {
+    rover_->SetCommand(d_.get(), 2.0, 0.0);
+    const ChassisPose p = rover_->Pose(d_.get());
+    max_offset = std::max(max_offset, std::abs(p.y));
+    return p.x < 10.0;
+  });
+  EXPECT_GE(rover_->Pose(d_.get()).x, 10.0);
+  EXPECT_LT(max_offset, 0.2);
+}
+
+TEST_P(RoverHeightfieldTest, ClimbsAFifteenCentimetreStep) {
+  // Flat, then 0.15 m higher from x = 0 (a ramp over the one 0.1 m cell below it): the wheels
+  // climb the edge, the chassis (0.40 m clearance) clears it.
+  const Heightfield f = MakeHeightfield(161, 8, [](double x, double) {
+    return x >= -1e-9 ? 0.15 : 0.0;
+  });
+  Load(HeightfieldWorld(8, f.top, Collider()), {{"terrain.bin", f.bytes}});
+  PlaceAndSettle(-3, 0, 0, 0);
+  RunWhile(10.0, [&](double) {
+    rover_->SetCommand(d_.get(), 1.0, 0.0);
+    return rover_->Pose(d_.get()).x < 3.0;
+  });
+  const ChassisPose p = rover_->Pose(d_.get());
+  EXPECT_GE(p.x, 3.0) << "stuck at t = " << d_->time;
+  EXPECT_NEAR(p.z, 0.15 + 0.35, 0.02);  // on the upper level
+  EXPECT_GT(rover_->outcome().max_abs_pitch, 3 * kDeg);
+  EXPECT_EQ(rover_->outcome().collisions, 0);
+}
+
+TEST_P(RoverHeightfieldTest, WheelsStrikeARockOnceEachOnAHeightfield) {
+  // WheelsStrikeARockOnceEach on a flat heightfield instead of the plane: rocks are MuJoCo's
+  // geoms whichever collider the wheels have with the ground.
+  Load(HeightfieldWorld(8, 1.0, Collider()) + R"(<worldbody>
+         <geom name="rock" type="box" size="0.2 0.2 0.125" pos="3 0.7 0.125"/></worldbody>)",
+       {{"terrain.bin", FlatField(8).bytes}});
+  PlaceAndSettle(0, 0, 0, 0);
+  Run(7.0, [&](double) { rover_->SetCommand(d_.get(), 1.0, 0.0); });
+  EXPECT_GT(rover_->Pose(d_.get()).x, 5.0);
+  EXPECT_THAT(Describe(m_.get(), onsets_),
+              ::testing::ElementsAre("strike wheel_fl-rock", "strike wheel_rl-rock"));
+  EXPECT_EQ(rover_->outcome().wheel_strikes, 2);
+  EXPECT_EQ(rover_->outcome().collisions, 0);
+  EXPECT_GT(rover_->outcome().max_abs_roll, 3 * kDeg);
+}
+
+INSTANTIATE_TEST_SUITE_P(Colliders, RoverHeightfieldTest, ::testing::Bool(),
+                         [](const ::testing::TestParamInfo<bool>& i) {
+                           return std::string(i.param ? "analytic" : "mujoco");
+                         });
 
 TEST_F(RoverSimTest, ChassisHitsABoxInItsPath) {
   // A 0.6 m cube between the wheels' tracks: the chassis front (0.40 m clearance) hits it.
