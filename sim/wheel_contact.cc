@@ -38,6 +38,8 @@ V3 MulT(const mjtNum* mat, V3 v) {
 constexpr int kMaxPerDisc = 4;
 // Contacts of one disc closer than this (rad, about the axis) to a deeper one are dropped.
 const double kMinSeparationCos = std::cos(0.1);
+// The disc's extent is widened by this much (m) when choosing the cells under it.
+constexpr double kPad = 1e-6;
 // Two segment ends this close (m) are the same point of the polyline.
 constexpr double kSamePoint2 = 1e-18;
 
@@ -265,17 +267,16 @@ int WheelHeightfieldContacts(const mjModel* m, const mjData* d, mjContact* con, 
     const V3 c = centre + along * axis;
     const double zmin = c.z - ext.z;
     if (zmin > f.size2) continue;
-    // The cells under the disc, one more on each side (so that both triangles of every edge
-    // the disc can touch are seen); clamped as doubles first (a diverged state may be anywhere).
+    // The cells under the disc, widened by kPad so that a point of the disc on a grid line has
+    // the cells on both sides (both triangles of every edge the disc can touch are seen); clamped
+    // as doubles first (a diverged state may be anywhere).
     const auto cell = [](double v, int hi) {
-      return static_cast<int>(std::clamp(v, -1.0, static_cast<double>(hi)));
+      return static_cast<int>(std::clamp(v, 0.0, static_cast<double>(hi)));
     };
-    const int c0 = std::max(0, cell(std::floor((c.x - ext.x + f.size0) / f.dx), f.ncol) - 1);
-    const int c1 =
-        std::min(f.ncol - 1, cell(std::ceil((c.x + ext.x + f.size0) / f.dx), f.ncol) + 1);
-    const int r0 = std::max(0, cell(std::floor((c.y - ext.y + f.size1) / f.dy), f.nrow) - 1);
-    const int r1 =
-        std::min(f.nrow - 1, cell(std::ceil((c.y + ext.y + f.size1) / f.dy), f.nrow) + 1);
+    const int c0 = cell(std::floor((c.x - ext.x - kPad + f.size0) / f.dx), f.ncol - 1);
+    const int c1 = cell(std::ceil((c.x + ext.x + kPad + f.size0) / f.dx), f.ncol - 1);
+    const int r0 = cell(std::floor((c.y - ext.y - kPad + f.size1) / f.dy), f.nrow - 1);
+    const int r1 = cell(std::ceil((c.y + ext.y + kPad + f.size1) / f.dy), f.nrow - 1);
     if (c0 >= c1 || r0 >= r1) continue;
     DiscContacts(f, c, axis, radius, margin, r0, r1, c0, c1, zmin, &scratch, &found);
   }
