@@ -35,6 +35,14 @@
 // above its radius, such as the mast, or an axis within 45 degrees of vertical: a wheel lying
 // on its side), to MuJoCo's own function with the same arguments, so those results are MuJoCo's
 // bit for bit.
+//
+// Measured (issue 9, rover_ray_bench BM_Physics: the rover 12 s at 2 m/s on marscape over the
+// bumps; CPU per step, 3 interleaved repetitions, this 2-core machine; contacts per step mean /
+// max): contact field 0.1 m: MuJoCo's 157-160 us, 22.8 / 56 contacts, 2.76 Newton iterations;
+// this collider 35-45 us, 9.2 / 14, 1.52. 0.05 m: 324-353 us against 48-68 us; 0.2 m: 83-98 us
+// against 35 us. Instructions per mj_step (callgrind): 1.16 M -> 0.36 M, of which this collider
+// 57 k (libccd's MPR was 474 k). In the marscape roughness run the physics stage takes 0.92-0.95 s
+// instead of 4.1-4.3 s.
 #ifndef ROVER_SIM_WHEEL_CONTACT_H_
 #define ROVER_SIM_WHEEL_CONTACT_H_
 

@@ -85,6 +85,21 @@ std::string HeightfieldWorld(double half, double top, int wheel_contact = -1) {
   return s.str();
 }
 
+std::string GeomName(const mjModel* m, int g) {
+  const char* name = mj_id2name(m, mjOBJ_GEOM, g);
+  return name ? name : "#" + std::to_string(g);
+}
+
+// "collision chassis-box" and the like, one per onset, for readable expectations.
+std::vector<std::string> Describe(const mjModel* m, const std::vector<ContactOnset>& onsets) {
+  std::vector<std::string> out;
+  for (const ContactOnset& o : onsets) {
+    out.push_back(std::string(o.kind == ContactKind::kCollision ? "collision " : "strike ") +
+                  GeomName(m, o.rover_geom) + "-" + GeomName(m, o.world_geom));
+  }
+  return out;
+}
+
 // A scene with the rover, failing the test on any MuJoCo warning (as MuJoCo's own test
 // fixture does).
 class RoverSimTest : public ::testing::Test {
@@ -122,6 +137,42 @@ class RoverSimTest : public ::testing::Test {
       control(t);
       return true;
     });
+  }
+
+  // At rest for 1 s more after PlaceAndSettle(x, y, yaw, 0): level, the chassis origin 0.35 m up.
+  void ExpectRestsLevel(double x, double y, double yaw) {
+    Run(1.0, [](double) {});
+    const ChassisPose pose = rover_->Pose(d_.get());
+    EXPECT_NEAR(pose.x, x, 0.01);
+    EXPECT_NEAR(pose.y, y, 0.01);
+    EXPECT_NEAR(pose.yaw, yaw, 1e-3);
+    EXPECT_NEAR(pose.roll, 0, 1e-3);
+    EXPECT_NEAR(pose.pitch, 0, 0.01);
+    EXPECT_NEAR(pose.z, 0.35, 0.02);
+  }
+
+  // Drives at 2 m/s straight ahead (+x) for at most 15 s, until x_end; the largest |y| on the way.
+  double DriveStraightTo(double x_end) {
+    double max_offset = 0;
+    RunWhile(15.0, [&](double) {
+      rover_->SetCommand(d_.get(), 2.0, 0.0);
+      const ChassisPose p = rover_->Pose(d_.get());
+      max_offset = std::max(max_offset, std::abs(p.y));
+      return p.x < x_end;
+    });
+    return max_offset;
+  }
+
+  // From rest at the origin, 7 s at 1 m/s past a 0.25 m rock (geom `rock`) in the left wheels'
+  // track: each left wheel strikes it, climbs and rolls off.
+  void ExpectLeftWheelsStrikeTheRockOnceEach() {
+    Run(7.0, [&](double) { rover_->SetCommand(d_.get(), 1.0, 0.0); });
+    EXPECT_GT(rover_->Pose(d_.get()).x, 5.0);
+    EXPECT_THAT(Describe(m_.get(), onsets_),
+                ::testing::ElementsAre("strike wheel_fl-rock", "strike wheel_rl-rock"));
+    EXPECT_EQ(rover_->outcome().wheel_strikes, 2);
+    EXPECT_EQ(rover_->outcome().collisions, 0);
+    EXPECT_GT(rover_->outcome().max_abs_roll, 3 * kDeg);  // the left side rode over it
   }
 
   ModelPtr m_;
@@ -244,14 +295,7 @@ TEST(RoverModelTest, TurnInPlaceSteersEveryWheelTangentToItsCircleAboutTheCentre
 TEST_F(RoverSimTest, RestsLevelWithTheLidarTwoMetresUp) {
   Load(kFloor);
   PlaceAndSettle(1, 2, 30 * kDeg, 0);
-  Run(1.0, [](double) {});
-  const ChassisPose pose = rover_->Pose(d_.get());
-  EXPECT_NEAR(pose.x, 1, 0.01);
-  EXPECT_NEAR(pose.y, 2, 0.01);
-  EXPECT_NEAR(pose.yaw, 30 * kDeg, 1e-3);
-  EXPECT_NEAR(pose.roll, 0, 1e-3);
-  EXPECT_NEAR(pose.pitch, 0, 0.01);
-  EXPECT_NEAR(pose.z, 0.35, 0.02);
+  ExpectRestsLevel(1, 2, 30 * kDeg);
   const Eigen::Isometry3d T_world_lidar = rover_->LidarPose(d_.get());
   EXPECT_NEAR(T_world_lidar.translation().z(), 2.0, 0.03);
   EXPECT_NEAR(T_world_lidar.linear().col(2).z(), 1.0, 1e-3);  // z up
@@ -318,31 +362,11 @@ TEST_F(RoverSimTest, TurnsInPlaceAboutItsCentre) {
 TEST_F(RoverSimTest, DrivesTwentyMetresStraight) {
   Load(kFloor);
   PlaceAndSettle(0, 0, 0, 0);
-  double max_offset = 0;
-  RunWhile(15.0, [&](double) {
-    rover_->SetCommand(d_.get(), 2.0, 0.0);
-    const ChassisPose p = rover_->Pose(d_.get());
-    max_offset = std::max(max_offset, std::abs(p.y));
-    return p.x < 20.0;
-  });
+  const double max_offset = DriveStraightTo(20.0);
   EXPECT_GE(rover_->Pose(d_.get()).x, 20.0);
   EXPECT_LT(max_offset, 0.2);
 }
 
-std::string GeomName(const mjModel* m, int g) {
-  const char* name = mj_id2name(m, mjOBJ_GEOM, g);
-  return name ? name : "#" + std::to_string(g);
-}
-
-// "collision chassis-box" and the like, one per onset, for readable expectations.
-std::vector<std::string> Describe(const mjModel* m, const std::vector<ContactOnset>& onsets) {
-  std::vector<std::string> out;
-  for (const ContactOnset& o : onsets) {
-    out.push_back(std::string(o.kind == ContactKind::kCollision ? "collision " : "strike ") +
-                  GeomName(m, o.rover_geom) + "-" + GeomName(m, o.world_geom));
-  }
-  return out;
-}
 
 // The rover on heightfields with either wheel collider: MuJoCo's (false) or sim/wheel_contact.h's
 // (true), the same expectations.
@@ -422,14 +446,7 @@ Heightfield FlatField(double half) {
 TEST_P(RoverHeightfieldTest, RestsLevelOnAFlatHeightfield) {
   Load(HeightfieldWorld(5, 1.0, Collider()), {{"terrain.bin", FlatField(5).bytes}});
   PlaceAndSettle(1, 2, 30 * kDeg, 0);
-  Run(1.0, [](double) {});
-  const ChassisPose pose = rover_->Pose(d_.get());
-  EXPECT_NEAR(pose.x, 1, 0.01);
-  EXPECT_NEAR(pose.y, 2, 0.01);
-  EXPECT_NEAR(pose.yaw, 30 * kDeg, 1e-3);
-  EXPECT_NEAR(pose.roll, 0, 1e-3);
-  EXPECT_NEAR(pose.pitch, 0, 0.01);
-  EXPECT_NEAR(pose.z, 0.35, 0.02);
+  ExpectRestsLevel(1, 2, 30 * kDeg);
   EXPECT_NEAR(rover_->Speed(d_.get()), 0, 1e-3);
   EXPECT_EQ(rover_->outcome().collisions, 0);
 }
@@ -437,13 +454,7 @@ TEST_P(RoverHeightfieldTest, RestsLevelOnAFlatHeightfield) {
 TEST_P(RoverHeightfieldTest, DrivesTwentyMetresStraightOnAFlatHeightfield) {
   Load(HeightfieldWorld(15, 1.0, Collider()), {{"terrain.bin", FlatField(15).bytes}});
   PlaceAndSettle(-10, 0, 0, 0);
-  double max_offset = 0;
-  RunWhile(15.0, [&](double) {
-    rover_->SetCommand(d_.get(), 2.0, 0.0);
-    const ChassisPose p = rover_->Pose(d_.get());
-    max_offset = std::max(max_offset, std::abs(p.y));
-    return p.x < 10.0;
-  });
+  const double max_offset = DriveStraightTo(10.0);
   EXPECT_GE(rover_->Pose(d_.get()).x, 10.0);
   EXPECT_LT(max_offset, 0.2);
 }
@@ -474,13 +485,7 @@ TEST_P(RoverHeightfieldTest, WheelsStrikeARockOnceEachOnAHeightfield) {
          <geom name="rock" type="box" size="0.2 0.2 0.125" pos="3 0.7 0.125"/></worldbody>)",
        {{"terrain.bin", FlatField(8).bytes}});
   PlaceAndSettle(0, 0, 0, 0);
-  Run(7.0, [&](double) { rover_->SetCommand(d_.get(), 1.0, 0.0); });
-  EXPECT_GT(rover_->Pose(d_.get()).x, 5.0);
-  EXPECT_THAT(Describe(m_.get(), onsets_),
-              ::testing::ElementsAre("strike wheel_fl-rock", "strike wheel_rl-rock"));
-  EXPECT_EQ(rover_->outcome().wheel_strikes, 2);
-  EXPECT_EQ(rover_->outcome().collisions, 0);
-  EXPECT_GT(rover_->outcome().max_abs_roll, 3 * kDeg);
+  ExpectLeftWheelsStrikeTheRockOnceEach();
 }
 
 INSTANTIATE_TEST_SUITE_P(Colliders, RoverHeightfieldTest, ::testing::Bool(),
@@ -534,13 +539,7 @@ TEST_F(RoverSimTest, WheelsStrikeARockOnceEach) {
   Load(std::string(kFloor) + R"(<worldbody>
          <geom name="rock" type="box" size="0.2 0.2 0.125" pos="3 0.7 0.125"/></worldbody>)");
   PlaceAndSettle(0, 0, 0, 0);
-  Run(7.0, [&](double) { rover_->SetCommand(d_.get(), 1.0, 0.0); });
-  EXPECT_GT(rover_->Pose(d_.get()).x, 5.0);
-  EXPECT_THAT(Describe(m_.get(), onsets_),
-              ::testing::ElementsAre("strike wheel_fl-rock", "strike wheel_rl-rock"));
-  EXPECT_EQ(rover_->outcome().wheel_strikes, 2);
-  EXPECT_EQ(rover_->outcome().collisions, 0);
-  EXPECT_GT(rover_->outcome().max_abs_roll, 3 * kDeg);  // the left side rode over it
+  ExpectLeftWheelsStrikeTheRockOnceEach();
 }
 
 TEST_F(RoverSimTest, ClassifiesWorldGeoms) {
