@@ -181,6 +181,24 @@ TEST(ScenarioErrorTest, UnknownKeysAtEveryDepth) {
             "base), found unknown key 'amplitude'");
 }
 
+// terrain.wheel_contact: unset unless given (and then absent from the expansion, so default
+// runs keep their run.json), `analytic` or `mujoco` kept through the expansion, anything else
+// an error naming the choices.
+TEST(ScenarioTest, WheelContactIsOptionalAndRoundTrips) {
+  EXPECT_FALSE(ParseScenario(kMinimal, "t.yaml").wheel_contact.has_value());
+  EXPECT_FALSE(ExpandedJson(ParseScenario(kMinimal, "t.yaml"))["terrain"].contains("wheel_contact"));
+  for (const char* value : {"analytic", "mujoco"}) {
+    const Scenario s = ParseScenario(kMinimal, "t.yaml", {{"terrain.wheel_contact", value}});
+    ASSERT_TRUE(s.wheel_contact.has_value());
+    EXPECT_EQ(*s.wheel_contact, std::string(value) == "analytic");
+    EXPECT_EQ(ExpandedJson(s)["terrain"]["wheel_contact"], value);
+    const Scenario again = ParseScenario(ExpandedYaml(s), "t.yaml");
+    EXPECT_EQ(again.wheel_contact, s.wheel_contact);
+  }
+  EXPECT_THAT(ErrorOf(kMinimal, {{"terrain.wheel_contact", "fast"}}),
+              HasSubstr("terrain.wheel_contact: expected one of mujoco, analytic, found 'fast'"));
+}
+
 TEST(ScenarioErrorTest, WrongTypes) {
   EXPECT_EQ(ErrorOf(std::string(kMinimal) + "terrain:\n  resolution: [0.05]\n"),
             "t.yaml:4:15: terrain.resolution: expected a number in [0.001, 1] (m), found a list "
