@@ -186,7 +186,8 @@ TEST(ScenarioErrorTest, UnknownKeysAtEveryDepth) {
 // an error naming the choices.
 TEST(ScenarioTest, WheelContactIsOptionalAndRoundTrips) {
   EXPECT_FALSE(ParseScenario(kMinimal, "t.yaml").wheel_contact.has_value());
-  EXPECT_FALSE(ExpandedJson(ParseScenario(kMinimal, "t.yaml"))["terrain"].contains("wheel_contact"));
+  EXPECT_FALSE(
+      ExpandedJson(ParseScenario(kMinimal, "t.yaml"))["terrain"].contains("wheel_contact"));
   for (const char* value : {"analytic", "mujoco"}) {
     const Scenario s = ParseScenario(kMinimal, "t.yaml", {{"terrain.wheel_contact", value}});
     ASSERT_TRUE(s.wheel_contact.has_value());
