@@ -71,9 +71,7 @@ std::string ProfileMarkdown(const json& summary) {
     return md.str();
   }
   md << "Seconds of wall time per run (means), by stage. `lidar` is the casting threads' busy "
-        "time, and `map_ingest`, `map_update` and part of `speed_map` run after it on the "
-        "LiDAR stage's thread, beside the main thread; `lidar_wait` is the main thread waiting "
-        "for both; the other stages are the main thread's.\n\n";
+        "time, beside the main thread; the other stages are the main thread's.\n\n";
   md << "| scenario | method | runs | sim s | wall s | real-time factor";
   for (const char* s : kProfileStages) md << " | " << s;
   md << " | rays/s (busy) | map points/s | peak RSS MB |\n|---|---|---|---|---|---";

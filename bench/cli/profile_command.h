@@ -23,9 +23,8 @@ inline constexpr const char* kProfileStages[] = {
 // have a perf block: runs, simulated and wall seconds (sums), the real-time factor (sum of
 // simulated over sum of wall time), the mean seconds per run of each stage, the LiDAR's rays
 // per second of its busy time, map points per second of ingest and update, and the mean peak
-// RSS. `lidar` is the casting threads' busy time; `map_ingest`, `map_update` and the map's
-// share of `speed_map` run after it on the LiDAR stage's thread (all beside the main thread
-// when pipelined), the other stages on the main thread; `control` excludes the planner. A last line gives the runs'
+// RSS. `lidar` is the casting threads' busy time (beside the main thread when pipelined), the
+// other stages the main thread's; `control` excludes the planner. A last line gives the runs'
 // wall time summed over the whole summary (a suite with --jobs N takes about 1/N of it).
 // Throws InputError naming the key when a perf block has a field of the wrong type.
 std::string ProfileMarkdown(const nlohmann::json& summary);

@@ -255,37 +255,37 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   int64_t vib_n = 0;
   std::deque<std::pair<double, Eigen::Vector2d>> recent;  // (t, true xy) for the stuck test
   NavCommand cmd;
+  std::vector<Point> map_points;
   Eigen::Isometry3d lidar_before = rover.LidarPose(d);
   Eigen::Vector2d last_xy(rover.Pose(d).x, rover.Pose(d).y);
   perf.setup_s = std::chrono::duration<double>(Clock::now() - wall0).count();
 
-  // The map stage: one step's points into the map (with that step's pose error); then, when
-  // that step completed a revolution, the map update and the speed cells it may have changed.
-  // It runs on the LiDAR stage's thread right after each batch's cast (LidarStage::BatchWork),
-  // beside the physics: the maps and the state here belong to that thread from Submit to
-  // Collect. The navigator takes the speed cells on the main thread once it has collected the
-  // batch (apply_speed_updates), at the point of the loop where it took them when the main
-  // thread did all of this, so runs are the same bit for bit.
-  std::vector<Point> map_points;
-  std::vector<std::vector<SpeedCell>> speed_updates;  // one per revolution a batch completed
-  double speed_cells_s = 0;                           // the stage's share of speed_map_s
-  const bool pose_error_active = pose_error.active();
-  auto map_step = [&](const LidarStep& step, const std::vector<sim::LidarPoint>& points) {
+  // One step's points into the map (with that step's pose error); then, when that step
+  // completed a revolution, the map update and the navigator's new speed map.
+  LidarStage lidar_stage(&lidar, &caster, uses_lidar && o.pipeline_lidar);
+  const int lidar_batch_steps =
+      std::max(1, static_cast<int>(std::lround(o.lidar_batch_period / dt)));
+  std::vector<LidarStep> batch, taken_steps;
+  std::vector<sim::LidarPoint> taken;
+  bool speed_map_started = false;
+  std::vector<SpeedCell> speed_cells;
+  auto ingest_step = [&](const LidarStep& step) {
     const Eigen::Isometry3d& error = step.pose_error;
+    const double step_t1 = step.t1;
     {
       StageTimer timer(&perf.map_ingest_s);
       map_points.clear();
       for (size_t k = step.begin; k < step.end; ++k) {
-        const sim::LidarPoint& q = points[k];
+        const sim::LidarPoint& q = taken[k];
         Eigen::Vector3d v(q.x, q.y, q.z);
-        if (pose_error_active) v = error * v;
+        if (pose_error.active()) v = error * v;
         map_points.push_back({v.x(), v.y(), v.z(), q.t});
       }
       if (roughness) roughness->AddPoints(map_points);
       if (pta) pta->AddPoints(map_points);
       perf.map_points += static_cast<int64_t>(map_points.size());
     }
-    const int64_t rev = revolution_of(step.t1);
+    const int64_t rev = revolution_of(step_t1);
     if (rev == revolution) return;
     revolution = rev;
     {
@@ -295,48 +295,26 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
       if (pta) pta->UpdateObstacles();
       ++perf.map_updates;
     }
-    // Only the cells the map update re-evaluated can have a new speed
-    // (SpeedCellsFromRoughnessMap); cells with one scan line are unknown to the roughness map
-    // (see SpeedMapFromRoughnessMap).
-    StageTimer timer(&speed_cells_s);
-    std::vector<SpeedCell>& cells = speed_updates.emplace_back();
-    if (roughness) {
-      SpeedCellsFromRoughnessMap(*roughness, world.box, s.controller, &cells);
-    } else {
-      SpeedCellsFromPtaMap(*pta, world.box, s.controller, &cells);
-    }
-  };
-  const int lidar_batch_steps =
-      std::max(1, static_cast<int>(std::lround(o.lidar_batch_period / dt)));
-  std::vector<LidarStep> batch, taken_steps;
-  std::vector<sim::LidarPoint> taken;
-  LidarStage lidar_stage(
-      &lidar, &caster, uses_lidar && o.pipeline_lidar,
-      [&](const std::vector<LidarStep>& steps, const std::vector<sim::LidarPoint>& points) {
-        for (const LidarStep& step : steps) map_step(step, points);
-      });
-  // The previous batch, with the map stage's speed cells taken out before the next Submit.
-  std::vector<std::vector<SpeedCell>> ready_updates;
-  auto collect = [&] {
-    if (!lidar_stage.Collect(&taken_steps, &taken)) return false;
-    ready_updates.swap(speed_updates);
-    speed_updates.clear();
-    return true;
-  };
-  // The speed map of the whole field, kept up to date cell by cell. Before the first update
-  // every cell is unknown, as the maps' rasters are.
-  bool speed_map_started = false;
-  auto apply_speed_updates = [&] {
     StageTimer timer(&perf.speed_map_s);
-    for (const std::vector<SpeedCell>& cells : ready_updates) {
-      if (!speed_map_started) {
-        nav.SetSpeedMap(Raster::Unknown(world.box, roughness ? roughness->params().cell_size
-                                                             : pta->params().cell_size));
-        speed_map_started = true;
-      }
-      nav.UpdateSpeedMap(cells);
+    // The speed map of the whole field, kept up to date cell by cell: only the cells the map
+    // update re-evaluated can have a new speed (SpeedCellsFromRoughnessMap). Before the first
+    // update every cell is unknown, as the maps' rasters are.
+    if (!speed_map_started) {
+      nav.SetSpeedMap(Raster::Unknown(world.box, roughness ? roughness->params().cell_size
+                                                           : pta->params().cell_size));
+      speed_map_started = true;
     }
-    ready_updates.clear();
+    speed_cells.clear();
+    if (roughness) {
+      // Cells with one scan line are unknown to it (see SpeedMapFromRoughnessMap).
+      SpeedCellsFromRoughnessMap(*roughness, world.box, s.controller, &speed_cells);
+    } else {
+      SpeedCellsFromPtaMap(*pta, world.box, s.controller, &speed_cells);
+    }
+    nav.UpdateSpeedMap(speed_cells);
+  };
+  auto ingest_batch = [&]() {
+    for (const LidarStep& step : taken_steps) ingest_step(step);
   };
 
   // Each recovery of the navigator as an event at its start, written once it has ended (or
@@ -424,19 +402,18 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
     pose_error.Update(rover.ChassisFrame(d).translation(), revolution_of(t0));
 
     // Sensing. The lasers due in [t0, t1) are cast from the sensor pose interpolated over the
-    // step, and go into the map with the pose error of the step they were taken in, on the
-    // LiDAR stage's thread while the next batch of steps integrates; the navigator sees what
-    // they changed when that batch is collected, one batch later.
+    // step, on the LiDAR stage's thread while the next step integrates; their points reach the
+    // map one step later, with the pose error of the step they were taken in.
     const Eigen::Isometry3d lidar_after = rover.LidarPose(d);
     if (uses_lidar) {
       batch.push_back({t0, t1, lidar_before, lidar_after, pose_error.error(), 0, 0});
       if (static_cast<int>(batch.size()) >= lidar_batch_steps) {
-        // The previous batch (cast and mapped), then this batch's cast starts before the
-        // navigator takes the previous one's speed cells.
-        const bool have = collect();
+        // The previous batch's points, then this batch's cast starts before they go into
+        // the map.
+        const bool have = lidar_stage.Collect(&taken_steps, &taken);
         lidar_stage.Submit(std::move(batch));
         batch.clear();
-        if (have) apply_speed_updates();
+        if (have) ingest_batch();
       }
     }
     lidar_before = lidar_after;
@@ -520,16 +497,15 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   rec.final_position_error_m = pose_error.position_error().norm();
   // The points of the last steps, then the map as it stands at the end.
   if (uses_lidar) {
-    if (collect()) apply_speed_updates();
+    if (lidar_stage.Collect(&taken_steps, &taken)) ingest_batch();
     if (!batch.empty()) {  // the steps since the last full batch
       lidar_stage.Submit(std::move(batch));
-      if (collect()) apply_speed_updates();
+      if (lidar_stage.Collect(&taken_steps, &taken)) ingest_batch();
     }
     StageTimer timer(&perf.map_update_s);
     if (roughness) roughness->Update();
     if (pta) pta->Update();  // with the scores UpdateObstacles left pending
   }
-  perf.speed_map_s += speed_cells_s;
   perf.lidar_s = lidar_stage.busy_s();
   perf.lidar_wait_s = lidar_stage.wait_s();
   if (roughness) {

@@ -8,9 +8,8 @@ namespace rover::bench {
 
 using Clock = std::chrono::steady_clock;
 
-LidarStage::LidarStage(sim::Lidar* lidar, const sim::SceneCaster* caster, bool threaded,
-                       BatchWork work)
-    : lidar_(lidar), caster_(caster), threaded_(threaded), work_(std::move(work)) {
+LidarStage::LidarStage(sim::Lidar* lidar, const sim::SceneCaster* caster, bool threaded)
+    : lidar_(lidar), caster_(caster), threaded_(threaded) {
   if (threaded_) thread_ = std::thread([this] { Loop(); });
 }
 
@@ -33,7 +32,6 @@ void LidarStage::Cast() {
     s.end = points_.size();
   }
   busy_s_ += std::chrono::duration<double>(Clock::now() - t0).count();
-  if (work_) work_(steps_, points_);
 }
 
 void LidarStage::Loop() {

@@ -2,10 +2,8 @@
 // physics steps are cast on threads of their own while the main thread integrates the next
 // steps, so the LiDAR and the physics use both cores. Each step of a batch is fired exactly as
 // sim::Lidar::Fire fires one step (its own interval and pose interpolation), so the points do
-// not depend on the batching. A batch's points can then go through more work on the stage's
-// thread (the loop puts them into the map there: BatchWork), batch after batch in order,
-// before the main thread collects the batch; threaded or not, the same work runs in the same
-// order, so runs are the same bit for bit.
+// not depend on the batching; the loop collects a batch before it touches the map with it,
+// in the same order whether the stage is threaded or not, so runs are the same bit for bit.
 #ifndef ROVER_BENCH_RUN_LIDAR_STAGE_H_
 #define ROVER_BENCH_RUN_LIDAR_STAGE_H_
 
@@ -13,7 +11,6 @@
 #include <condition_variable>
 #include <cstddef>
 #include <exception>
-#include <functional>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -34,16 +31,8 @@ struct LidarStep {
 
 class LidarStage {
  public:
-  // Work on a cast batch (its steps with their point ranges, and the points), run on the
-  // stage's thread right after the cast, in batch order. What it touches belongs to the stage
-  // from Submit until Collect returns.
-  using BatchWork = std::function<void(const std::vector<LidarStep>& steps,
-                                       const std::vector<sim::LidarPoint>& points)>;
-
-  // `lidar` and `caster` must outlive the stage; with `threaded` false, Collect casts (and
-  // runs `work`). `work` may be empty.
-  LidarStage(sim::Lidar* lidar, const sim::SceneCaster* caster, bool threaded,
-             BatchWork work = {});
+  // `lidar` and `caster` must outlive the stage; with `threaded` false, Collect casts.
+  LidarStage(sim::Lidar* lidar, const sim::SceneCaster* caster, bool threaded);
   ~LidarStage();
   LidarStage(const LidarStage&) = delete;
   LidarStage& operator=(const LidarStage&) = delete;
@@ -56,7 +45,7 @@ class LidarStage {
   bool Collect(std::vector<LidarStep>* steps, std::vector<sim::LidarPoint>* points);
 
   double busy_s() const { return busy_s_; }  // wall time spent casting
-  double wait_s() const { return wait_s_; }  // wall time Collect waited (cast and work)
+  double wait_s() const { return wait_s_; }  // wall time Collect waited for the caster
 
  private:
   void Cast();
@@ -65,7 +54,6 @@ class LidarStage {
   sim::Lidar* lidar_;
   const sim::SceneCaster* caster_;
   bool threaded_;
-  BatchWork work_;
   bool submitted_ = false;  // a batch is out and not yet collected
   std::vector<LidarStep> steps_;
   std::vector<sim::LidarPoint> points_;

@@ -122,7 +122,7 @@ TEST(ClosedLoopTest, SameSeedSameRunBitForBitWhateverTheThreads) {
   LoopOptions pipelined, serial_two_threads;
   serial_two_threads.pipeline_lidar = false;
   serial_two_threads.lidar_threads = 2;
-  // Pipelined, the map stage runs on the LiDAR stage's thread; serial, on the main thread.
+  // Both maps: pipelined, the LiDAR casts beside the physics; serial, on the main thread.
   for (const Method method : {Method::kRoughness, Method::kPta}) {
     SCOPED_TRACE(MethodName(method));
     const RunRecord a = RunClosedLoop(world, method, pipelined);
