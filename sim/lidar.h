@@ -58,6 +58,8 @@ class Lidar {
             const Eigen::Isometry3d& pose1, std::vector<LidarPoint>* out);
 
   int64_t rays_cast() const { return rays_cast_; }
+  // CPU seconds the casting threads have spent in Fire (rays, casting and noise), summed.
+  double cast_cpu_s() const { return pool_->cpu_s(); }
   int64_t hits() const { return hits_; }
 
  private:

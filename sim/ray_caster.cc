@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstddef>
+#include <ctime>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -989,6 +990,17 @@ void SceneCaster::CastBatch(std::span<const mjtNum> origins, std::span<const mjt
 
 //---------------------------------- CastPool -----------------------------------------------------
 
+double ThreadCpuSeconds() {
+  timespec ts{};
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) return 0.0;
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double CastPool::cpu_s() const {
+  const std::lock_guard<std::mutex> lock(mu_);
+  return cpu_s_;
+}
+
 CastPool::CastPool(int num_threads) {
   if (num_threads < 1 || num_threads > 256) {
     throw std::invalid_argument("CastPool: num_threads = " + std::to_string(num_threads) +
@@ -1011,7 +1023,10 @@ void CastPool::Run(size_t n, size_t chunk, const std::function<void(size_t, size
   if (n == 0) return;
   chunk = std::max<size_t>(1, chunk);
   if (workers_.empty() || n <= chunk) {  // no one to share with: no hand-over at all
+    const double cpu0 = ThreadCpuSeconds();
     for (size_t begin = 0; begin < n; begin += chunk) task(begin, std::min(n, begin + chunk));
+    const std::lock_guard<std::mutex> lock(mu_);
+    cpu_s_ += ThreadCpuSeconds() - cpu0;
     return;
   }
   const std::lock_guard<std::mutex> turn(run_mu_);
@@ -1042,6 +1057,7 @@ void CastPool::Run(size_t n, size_t chunk, const std::function<void(size_t, size
 
 void CastPool::TakeChunks() {
   // task_, n_ and chunk_ were written under mu_ before this batch was opened.
+  const double cpu0 = ThreadCpuSeconds();
   for (size_t begin = next_.fetch_add(chunk_); begin < n_; begin = next_.fetch_add(chunk_)) {
     try {
       (*task_)(begin, std::min(n_, begin + chunk_));
@@ -1051,6 +1067,8 @@ void CastPool::TakeChunks() {
       next_.store(n_);  // the others stop at their next chunk
     }
   }
+  const std::lock_guard<std::mutex> lock(mu_);
+  cpu_s_ += ThreadCpuSeconds() - cpu0;
 }
 
 void CastPool::WorkerLoop() {

@@ -115,6 +115,10 @@ class HeightfieldCaster {
   std::vector<Level> levels_;
 };
 
+// CPU seconds the calling thread has used (CLOCK_THREAD_CPUTIME_ID): unlike wall time, it does
+// not count the time the thread waited for a core on a busy machine.
+double ThreadCpuSeconds();
+
 // Persistent worker threads for SceneCaster::CastBatch: the closed loop casts one physics step's
 // firings (about 1,400 rays in 2 ms) at a time, far too few to pay for starting threads on every
 // call. The workers sleep on a condition variable between batches and are joined by the
@@ -141,12 +145,15 @@ class CastPool {
   // skipped). Calls from different threads take turns; a task must not call Run on its own pool.
   void Run(size_t n, size_t chunk, const std::function<void(size_t, size_t)>& task);
 
+  // CPU seconds all threads (the calling ones included) spent in Run's tasks, summed.
+  double cpu_s() const;
+
  private:
   void WorkerLoop();
   void TakeChunks();  // runs chunks of the current batch until none is left
 
   std::mutex run_mu_;  // one batch at a time
-  std::mutex mu_;      // guards the batch description below and the counters
+  mutable std::mutex mu_;  // guards the batch description below and the counters
   std::condition_variable start_cv_, done_cv_;
   uint64_t generation_ = 0;  // bumped for every batch
   bool open_ = false;        // the current batch still takes workers
@@ -156,6 +163,7 @@ class CastPool {
   size_t n_ = 0, chunk_ = 1;
   std::atomic<size_t> next_{0};  // the first item no thread has taken yet
   std::exception_ptr error_;
+  double cpu_s_ = 0;  // guarded by mu_
   std::vector<std::thread> workers_;
 };
 

@@ -111,6 +111,11 @@ ScoredRun Score(const World& world, RunRecord rec) {
                       {"planner", p.planner_s},
                       {"control", p.control_s - p.planner_s},
                       {"ground_truth", world.truth_wall_s}};
+  // CPU seconds: what the stages cost whatever else the machine was doing (LoopPerf).
+  perf["cpu_s"] = {{"main_thread", p.main_cpu_s},   {"physics", p.physics_cpu_s},
+                   {"lidar", p.lidar_cpu_s},        {"map_ingest", p.map_ingest_cpu_s},
+                   {"map_update", p.map_update_cpu_s}, {"speed_map", p.speed_map_cpu_s},
+                   {"planner", p.planner_cpu_s}};
   j["perf"] = perf;
   j["scenario_expanded"] = scenarios::ExpandedJson(s);
   run.json = std::move(j);

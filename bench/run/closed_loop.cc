@@ -43,17 +43,25 @@ constexpr double kDegreesPerRadian = 180.0 / std::numbers::pi;
 // known). Cells the map knows keep the map's verdict (Navigator::CellSpeed).
 constexpr double kStartKnownMargin = 1.0;  // m
 
-// Seconds of wall time since `t0`, added to `acc`.
+// Seconds of wall time since construction, added to `acc` (and of the thread's CPU time, to
+// `cpu`).
 class StageTimer {
  public:
-  explicit StageTimer(double* acc) : acc_(acc), t0_(Clock::now()) {}
-  ~StageTimer() { *acc_ += std::chrono::duration<double>(Clock::now() - t0_).count(); }
+  // Adds the wall time to *acc and, when `cpu` is given, the thread's CPU time to *cpu.
+  explicit StageTimer(double* acc, double* cpu = nullptr)
+      : acc_(acc), cpu_(cpu), t0_(Clock::now()), cpu0_(cpu ? sim::ThreadCpuSeconds() : 0.0) {}
+  ~StageTimer() {
+    *acc_ += std::chrono::duration<double>(Clock::now() - t0_).count();
+    if (cpu_) *cpu_ += sim::ThreadCpuSeconds() - cpu0_;
+  }
   StageTimer(const StageTimer&) = delete;
   StageTimer& operator=(const StageTimer&) = delete;
 
  private:
   double* acc_;
+  double* cpu_;
   Clock::time_point t0_;
+  double cpu0_;
 };
 
 std::string GeomName(const mjModel* m, int geom) {
@@ -177,6 +185,7 @@ World::World(const scenarios::Scenario& s)
 
 RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o) {
   const auto wall0 = Clock::now();
+  const double cpu0 = sim::ThreadCpuSeconds();
   const scenarios::Scenario& s = world.scenario;
   RunRecord rec;
   rec.scenario = s.name;
@@ -273,7 +282,7 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
     const Eigen::Isometry3d& error = step.pose_error;
     const double step_t1 = step.t1;
     {
-      StageTimer timer(&perf.map_ingest_s);
+      StageTimer timer(&perf.map_ingest_s, &perf.map_ingest_cpu_s);
       map_points.clear();
       for (size_t k = step.begin; k < step.end; ++k) {
         const sim::LidarPoint& q = taken[k];
@@ -289,13 +298,13 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
     if (rev == revolution) return;
     revolution = rev;
     {
-      StageTimer timer(&perf.map_update_s);
+      StageTimer timer(&perf.map_update_s, &perf.map_update_cpu_s);
       if (roughness) roughness->Update();
       // The navigator needs PTA's obstacles each scan; the scores wait for the end.
       if (pta) pta->UpdateObstacles();
       ++perf.map_updates;
     }
-    StageTimer timer(&perf.speed_map_s);
+    StageTimer timer(&perf.speed_map_s, &perf.speed_map_cpu_s);
     // The speed map of the whole field, kept up to date cell by cell: only the cells the map
     // update re-evaluated can have a new speed (SpeedCellsFromRoughnessMap). Before the first
     // update every cell is unknown, as the maps' rasters are.
@@ -349,7 +358,7 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
       const Pose2 estimate = ToPose2(pose_error.error() * chassis);
       nav.MarkDriven(estimate);
       if (t0 >= next_replan - 1e-9) {
-        StageTimer plan_timer(&perf.planner_s);
+        StageTimer plan_timer(&perf.planner_s, &perf.planner_cpu_s);
         nav.Replan(estimate, rover.Speed(d));
         ++perf.plans;
         next_replan += replan_period;
@@ -377,7 +386,7 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
     }
     sim::StepEvents events;
     {
-      StageTimer timer(&perf.physics_s);
+      StageTimer timer(&perf.physics_s, &perf.physics_cpu_s);
       events = rover.Step(d);
       ++perf.physics_steps;
     }
@@ -502,11 +511,12 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
       lidar_stage.Submit(std::move(batch));
       if (lidar_stage.Collect(&taken_steps, &taken)) ingest_batch();
     }
-    StageTimer timer(&perf.map_update_s);
+    StageTimer timer(&perf.map_update_s, &perf.map_update_cpu_s);
     if (roughness) roughness->Update();
     if (pta) pta->Update();  // with the scores UpdateObstacles left pending
   }
   perf.lidar_s = lidar_stage.busy_s();
+  perf.lidar_cpu_s = lidar.cast_cpu_s();
   perf.lidar_wait_s = lidar_stage.wait_s();
   if (roughness) {
     rec.score = roughness->Rasterize(RoughnessLayer::kRoughness, world.box);
@@ -522,6 +532,7 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   perf.lidar_rays = lidar.rays_cast();
   perf.lidar_hits = lidar.hits();
   perf.wall_time_s = std::chrono::duration<double>(Clock::now() - wall0).count();
+  perf.main_cpu_s = sim::ThreadCpuSeconds() - cpu0;
   perf.peak_rss_mb = PeakRssMb();
   return rec;
 }

@@ -87,6 +87,11 @@ struct LoopPerf {
          planner_s = 0, control_s = 0, setup_s = 0;
   int64_t physics_steps = 0, lidar_rays = 0, lidar_hits = 0, map_points = 0, map_updates = 0,
           plans = 0;
+  // CPU seconds (sim::ThreadCpuSeconds): of the run's own (main) thread over the whole run, of
+  // its stages on it, and of the LiDAR's casting threads summed. Unlike the wall times they do
+  // not count waiting for a core, so they compare across runs on a busy machine.
+  double main_cpu_s = 0, physics_cpu_s = 0, map_ingest_cpu_s = 0, map_update_cpu_s = 0,
+         speed_map_cpu_s = 0, planner_cpu_s = 0, lidar_cpu_s = 0;
   double peak_rss_mb = 0;  // of the whole process, at the end of the run
 };
 

@@ -135,6 +135,30 @@ TEST(ClosedLoopTest, SameSeedSameRunBitForBitWhateverTheThreads) {
   }
 }
 
+TEST(ClosedLoopTest, PerfCountsCpuSecondsBesideWallSeconds) {
+  const World world(Load("ci/ci_flat_straight.yaml", {{"mission.timeout", "3"}}));
+  LoopOptions o;  // pipelined, 2 casting threads
+  const RunRecord r = RunClosedLoop(world, Method::kRoughness, o);
+  const LoopPerf& p = r.perf;
+  // A thread's CPU time over an interval is at most the interval (plus the clocks' grain).
+  constexpr double kGrain = 0.02;
+  EXPECT_GT(p.physics_cpu_s, 0.0);
+  EXPECT_LE(p.physics_cpu_s, p.physics_s + kGrain);
+  EXPECT_GT(p.map_ingest_cpu_s, 0.0);
+  EXPECT_LE(p.map_ingest_cpu_s, p.map_ingest_s + kGrain);
+  EXPECT_GT(p.map_update_cpu_s, 0.0);
+  EXPECT_LE(p.map_update_cpu_s, p.map_update_s + kGrain);
+  EXPECT_LE(p.speed_map_cpu_s, p.speed_map_s + kGrain);
+  EXPECT_GT(p.planner_cpu_s, 0.0);
+  EXPECT_LE(p.planner_cpu_s, p.planner_s + kGrain);
+  EXPECT_LE(p.main_cpu_s, p.wall_time_s + kGrain);
+  EXPECT_GE(p.main_cpu_s + kGrain,
+            p.physics_cpu_s + p.map_ingest_cpu_s + p.map_update_cpu_s + p.planner_cpu_s);
+  // The casting threads: busy (wall) at most while casting, two of them at a time.
+  EXPECT_GT(p.lidar_cpu_s, 0.0);
+  EXPECT_LE(p.lidar_cpu_s, 2 * p.lidar_s + kGrain);
+}
+
 TEST(ClosedLoopTest, ADivergenceEndsTheRunAsDivergedNotACrash) {
   const World world(Load("ci/ci_flat_straight.yaml"));
   LoopOptions o;
