@@ -267,6 +267,21 @@ class OpenList {
   std::vector<Entry>& h_;
 };
 
+// The cell offsets (di, dj) whose centres lie within `inflate` (m) of the square of the cell
+// at (0, 0), on a grid of `cs` m cells: the stamp both planners inflate a lethal cell with.
+std::vector<std::pair<int, int>> InflationDisc(double inflate, double cs) {
+  std::vector<std::pair<int, int>> disc;
+  const auto r = static_cast<int>(std::ceil(inflate / cs + 0.5));
+  for (int dj = -r; dj <= r; ++dj) {
+    for (int di = -r; di <= r; ++di) {
+      const double ex = std::max(0.0, std::abs(di) - 0.5) * cs;
+      const double ey = std::max(0.0, std::abs(dj) - 0.5) * cs;
+      if (ex * ex + ey * ey < inflate * inflate) disc.emplace_back(di, dj);
+    }
+  }
+  return disc;
+}
+
 }  // namespace
 
 // ---- Parameters ------------------------------------------------------------------------------
@@ -776,17 +791,7 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   // Inflation: every cell whose centre is within `inflate` of a lethal cell's square. Only the
   // lethal cells on the region's edge need stamping (a lethal cell with a non-lethal
   // 8-neighbour inside the grid).
-  std::vector<std::pair<int, int>> disc;
-  {
-    const auto r = static_cast<int>(std::ceil(inflate / cs + 0.5));
-    for (int dj = -r; dj <= r; ++dj) {
-      for (int di = -r; di <= r; ++di) {
-        const double ex = std::max(0.0, std::abs(di) - 0.5) * cs;
-        const double ey = std::max(0.0, std::abs(dj) - 0.5) * cs;
-        if (ex * ex + ey * ey < inflate * inflate) disc.emplace_back(di, dj);
-      }
-    }
-  }
+  const std::vector<std::pair<int, int>> disc = InflationDisc(inflate, cs);
   for (const int64_t k : w.lethal) {
     const int64_t x = k % nx, y = k / nx;
     bool edge = false;
@@ -986,17 +991,7 @@ PlanStatus Navigator::SearchReference(const Pose2& pose, double speed) {
   }
   // Inflation: every cell whose centre is within `inflate` of a lethal cell's square. Only the
   // lethal cells on the region's edge need stamping.
-  std::vector<std::pair<int, int>> disc;
-  {
-    const auto r = static_cast<int>(std::ceil(inflate / cs + 0.5));
-    for (int dj = -r; dj <= r; ++dj) {
-      for (int di = -r; di <= r; ++di) {
-        const double ex = std::max(0.0, std::abs(di) - 0.5) * cs;
-        const double ey = std::max(0.0, std::abs(dj) - 0.5) * cs;
-        if (ex * ex + ey * ey < inflate * inflate) disc.emplace_back(di, dj);
-      }
-    }
-  }
+  const std::vector<std::pair<int, int>> disc = InflationDisc(inflate, cs);
   for (int64_t y = 0; y < ny; ++y) {
     for (int64_t x = 0; x < nx; ++x) {
       const int64_t k = y * nx + x;
