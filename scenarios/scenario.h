@@ -123,8 +123,8 @@ struct Scenario {
   // always sees the terrain at `resolution`. 0, or not coarser than `resolution`: one field.
   double physics_resolution = kDefaultPhysicsResolution;
   // terrain.wheel_contact: `analytic` (sim/wheel_contact.h's collider for the wheels on the
-  // heightfield) or `mujoco` (MuJoCo's); unset = the build's default (MuJoCo's unless built
-  // with ROVER_WHEEL_CONTACT_DEFAULT). sim::SceneParams::wheel_contact.
+  // heightfield) or `mujoco` (MuJoCo's); unset = `analytic` (kept unset so that
+  // scenario_expanded shows it only when given). sim::SceneParams::wheel_contact.
   std::optional<bool> wheel_contact;
   RoverConfig rover;
   MissionConfig mission;

@@ -293,10 +293,8 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
     ++out.num_rocks;
   }
   w << "  </worldbody>\n";
-  if (p.wheel_contact) {
-    w << "  <custom>\n    <numeric name=\"" << kWheelContactField << "\" data=\""
-      << (*p.wheel_contact ? 1 : 0) << "\"/>\n  </custom>\n";
-  }
+  w << "  <custom>\n    <numeric name=\"" << kWheelContactField << "\" data=\""
+    << (p.wheel_contact ? 1 : 0) << "\"/>\n  </custom>\n";
 
   std::string xml =
       PlaceRoverText(rover_xml, p.name, p.start_x, p.start_y, out.start_z, p.start_yaw);

@@ -33,7 +33,6 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -61,10 +60,10 @@ struct SceneParams {
   // nearest whole number of cells on each axis. 0, or anything not coarser than the ground
   // field, = one heightfield for rays and contacts.
   double physics_resolution = 0;
-  // The wheels' contacts with the heightfield: sim/wheel_contact.h's collider (true) or
-  // MuJoCo's (false), written into the MJCF as the custom numeric field kWheelContactField;
-  // unset = nothing written, the build's default (WheelContactBuildDefault()).
-  std::optional<bool> wheel_contact;
+  // The wheels' contacts with the heightfield: sim/wheel_contact.h's collider (true, the
+  // default) or MuJoCo's (false), always written into the MJCF as the custom numeric field
+  // kWheelContactField, so a scene says which it was made with whatever the build.
+  bool wheel_contact = true;
   double base_m = 1.0;                      // depth of the heightfield solid below its lowest point
   std::string hfield_file = "terrain.bin";  // the file name the MJCF refers to
   std::string physics_hfield_file = "terrain_physics.bin";  // the contact field's, if any

@@ -557,6 +557,15 @@ double Navigator::StoppingDistance(double v) const {
   return v * v / (2.0 * params_.a_brake) + params_.margin;
 }
 
+double Navigator::WheelReach() const {
+  double r = 0;
+  for (const Eigen::Vector2d& w : footprint_.wheels) {
+    r = std::max(r, std::hypot(std::abs(w.x()) + footprint_.wheel_half_length,
+                               std::abs(w.y()) + footprint_.wheel_half_width));
+  }
+  return r;
+}
+
 double Navigator::FootprintSpeed(const Pose2& pose, double unknown_value) const {
   const double cs = have_map_ ? speed_.cell_size : kDefaultCellSize;
   const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
@@ -718,6 +727,7 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
     kDriven = 8,
     kTarget = 16,
     kClosed = 32,
+    kHeldUnknown = 64,  // unknown, and a wheel the speed rule checks may touch it (see below)
   };
   constexpr uint8_t kMaybeImpassable = kLethal | kInflated | kNearUnknown;
   // One struct per cell: what an expansion reads of a cell shares its cache line (A* over a
@@ -734,9 +744,10 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   ForEachDrivenCell(box, cs, [&](CellIndex c) { cell[index(c.i, c.j)].flags |= kDriven; });
   const double near_unknown = StoppingDistance(speed);
   const double lethal_range = near_unknown + params_.block_horizon;
-  // No cell farther than this along x or y can lie within near_unknown of the rover: hypot is
+  const double unknown_reach = near_unknown + WheelReach();
+  // No cell farther than this along x or y can lie within unknown_reach of the rover: hypot is
   // at least the larger of its arguments (the margin covers its last-bit rounding).
-  const double near_box = near_unknown * (1.0 + 1e-9) + 1e-9;
+  const double near_box = unknown_reach * (1.0 + 1e-9) + 1e-9;
   const float unknown_cost = static_cast<float>(1.0 / params_.unknown_speed);
   const bool map_rows = speed_.values.size() != 0;
   // The unknown-aware heuristic's inputs: the box of the cells cheaper than unknown ground, and
@@ -764,8 +775,13 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
         c.cost = unknown_cost;
         if (near_row) {
           const double dx = CellCenter(i, cs) - pose.x;
-          if (std::abs(dx) <= near_box && std::hypot(dx, dy) <= near_unknown) {
-            c.flags |= kNearUnknown;
+          if (std::abs(dx) <= near_box) {
+            const double d = std::hypot(dx, dy);
+            if (d <= near_unknown) c.flags |= kNearUnknown;
+            if (d <= unknown_reach) {
+              c.flags |= kHeldUnknown;
+              w.lethal.push_back(static_cast<int64_t>(k));
+            }
           }
         }
       } else if (v <= 0.0) {
@@ -788,9 +804,10 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
       }
     }
   }
-  // Inflation: every cell whose centre is within `inflate` of a lethal cell's square. Only the
-  // lethal cells on the region's edge need stamping (a lethal cell with a non-lethal
-  // 8-neighbour inside the grid).
+  // Inflation: every cell whose centre is within `inflate` of the square of a lethal cell or of
+  // a held unknown cell (the stamp set). Only the stamp set's cells on its edge need stamping (a
+  // cell with an 8-neighbour inside the grid outside the set). w.lethal holds both kinds, in
+  // the order found: stamping is a flag union, so the order does not matter.
   const std::vector<std::pair<int, int>> disc = InflationDisc(inflate, cs);
   for (const int64_t k : w.lethal) {
     const int64_t x = k % nx, y = k / nx;
@@ -799,7 +816,7 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
       for (int dx = -1; dx <= 1 && !edge; ++dx) {
         const int64_t xx = x + dx, yy = y + dy;
         if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
-        if (!(cell[yy * nx + xx].flags & kLethal)) edge = true;
+        if (!(cell[yy * nx + xx].flags & (kLethal | kHeldUnknown))) edge = true;
       }
     }
     if (!edge) continue;
@@ -959,7 +976,7 @@ PlanStatus Navigator::SearchReference(const Pose2& pose, double speed) {
   };
 
   // Per-cell cost (s/m) and passability.
-  enum : uint8_t { kFree = 0, kLethal = 1, kInflated = 2, kNearUnknown = 4 };
+  enum : uint8_t { kFree = 0, kLethal = 1, kInflated = 2, kNearUnknown = 4, kHeldUnknown = 8 };
   std::vector<float> cost(static_cast<size_t>(n));
   std::vector<uint8_t> flags(static_cast<size_t>(n), kFree);
   std::vector<uint8_t> driven(static_cast<size_t>(n), 0);
@@ -967,6 +984,7 @@ PlanStatus Navigator::SearchReference(const Pose2& pose, double speed) {
                     [&](CellIndex c) { driven[static_cast<size_t>(index(c.i, c.j))] = 1; });
   const double near_unknown = StoppingDistance(speed);
   const double lethal_range = near_unknown + params_.block_horizon;
+  const double unknown_reach = near_unknown + WheelReach();
   const float unknown_cost = static_cast<float>(1.0 / params_.unknown_speed);
   for (int64_t j = box.j_min; j < box.j_max; ++j) {
     for (int64_t i = box.i_min; i < box.i_max; ++i) {
@@ -977,6 +995,7 @@ PlanStatus Navigator::SearchReference(const Pose2& pose, double speed) {
       if (std::isnan(v)) {
         cost[k] = unknown_cost;
         if (d <= near_unknown) flags[k] = kNearUnknown;
+        if (d <= unknown_reach) flags[k] |= kHeldUnknown;
       } else if (v <= 0.0) {
         if (!IsObstacle({i, j})) {
           cost[k] = static_cast<float>(1.0 / params_.v_min);  // a lone noisy cell
@@ -989,19 +1008,19 @@ PlanStatus Navigator::SearchReference(const Pose2& pose, double speed) {
       }
     }
   }
-  // Inflation: every cell whose centre is within `inflate` of a lethal cell's square. Only the
-  // lethal cells on the region's edge need stamping.
+  // Inflation: every cell whose centre is within `inflate` of the square of a lethal or a held
+  // unknown cell. Only the cells on the edge of that set need stamping.
   const std::vector<std::pair<int, int>> disc = InflationDisc(inflate, cs);
   for (int64_t y = 0; y < ny; ++y) {
     for (int64_t x = 0; x < nx; ++x) {
       const int64_t k = y * nx + x;
-      if (!(flags[static_cast<size_t>(k)] & kLethal)) continue;
+      if (!(flags[static_cast<size_t>(k)] & (kLethal | kHeldUnknown))) continue;
       bool edge = false;
       for (int dy = -1; dy <= 1 && !edge; ++dy) {
         for (int dx = -1; dx <= 1 && !edge; ++dx) {
           const int64_t xx = x + dx, yy = y + dy;
           if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
-          if (!(flags[static_cast<size_t>(yy * nx + xx)] & kLethal)) edge = true;
+          if (!(flags[static_cast<size_t>(yy * nx + xx)] & (kLethal | kHeldUnknown))) edge = true;
         }
       }
       if (!edge) continue;

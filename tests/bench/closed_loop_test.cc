@@ -192,24 +192,32 @@ TEST(ClosedLoopTest, AnUnreachableGoalEndsAsStuckOrTimeout) {
   }
 }
 
-// The roughness rover comes to the wall's gap with the ground before its nose unknown (seen
-// from afar on one scan line, then inside the LiDAR's blind circle): held there, it backs up
-// along its track until that ground is in view again, and drives through.
-TEST(ClosedLoopTest, RecoveryTakesRoughnessThroughTheGapInTheRockWall) {
-  const World world(Load("ci/ci_gap_in_rock_wall.yaml"));
-  const RunRecord r = RunClosedLoop(world, Method::kRoughness);
-  EXPECT_EQ(r.status, RunStatus::kGoal) << r.end_reason;
-  EXPECT_EQ(r.collisions, 0);
-  EXPECT_EQ(r.wheel_strikes, 0);
-  EXPECT_GE(r.recoveries, 1);
-  int events = 0;
-  for (const RunEvent& e : r.events) {
-    if (e.kind != EventKind::kRecovery) continue;
-    ++events;
-    EXPECT_THAT(e.what, HasSubstr("backed up"));
-    EXPECT_LT(e.x, 0.0) << "before the wall";
+// The wall's 3 m gap, off the straight line, its edges beside rock faces the LiDAR sees badly
+// (unknown cells beside the way in): on every seed the roughness rover finds the gap and drives
+// through it without a recovery. (Before the planner kept the wheels off unknown ground they
+// could reach before stopping, a third of the seeds stood held in front of the gap's edge until
+// the timeout.)
+TEST(ClosedLoopTest, RoughnessDrivesThroughTheGapInTheRockWallOnEverySeed) {
+  for (const char* seed : {"1", "3", "6", "7"}) {
+    SCOPED_TRACE(std::string("seed ") + seed);
+    const World world(Load("ci/ci_gap_in_rock_wall.yaml", {{"seed", seed}}));
+    const RunRecord r = RunClosedLoop(world, Method::kRoughness);
+    EXPECT_EQ(r.status, RunStatus::kGoal) << r.end_reason;
+    EXPECT_EQ(r.collisions, 0);
+    EXPECT_EQ(r.wheel_strikes, 0);
+    EXPECT_EQ(r.recoveries, 0);
+    // Through the gap (y in [1, 4]), not round the wall's end: it crossed x = 0 inside it.
+    bool crossed = false;
+    for (size_t k = 1; k < r.trajectory.size(); ++k) {
+      const TrajectoryRow &a = r.trajectory[k - 1], &b = r.trajectory[k];
+      if (a.x < 0.0 && b.x >= 0.0) {
+        crossed = true;
+        EXPECT_GT(b.y, 1.0 + 0.85) << "its outline clears the gap's lower rock";
+        EXPECT_LT(b.y, 4.0 - 0.85) << "and the upper one";
+      }
+    }
+    EXPECT_TRUE(crossed);
   }
-  EXPECT_EQ(events, r.recoveries);
 }
 
 // A dead-end pocket: the rover starts inside a U of 0.5 m rocks facing its closed end, the

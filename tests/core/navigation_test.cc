@@ -628,6 +628,36 @@ TEST(PlannerTest, AvoidsUnknownWhenTheDetourIsShort) {
   EXPECT_LT(DistanceToPolyline({10, 0}, nav.path()), 0.5);
 }
 
+// Unknown cells beside the way, close to the rover: the face of a rock the LiDAR never sees
+// (its shadow, the blind circle under the mast). The speed rule treats unknown ground within the
+// stopping distance as blocked for every wheel, so a path whose wheels would touch such a cell
+// holds the rover at rest for ever, however often it replans. The planner keeps the path's
+// wheels off the unknown cells they could reach within the stopping distance: the rover drives
+// round the strip instead of waiting in front of it.
+TEST(PlannerTest, KeepsTheWheelsOffUnknownGroundTheyCouldReachBeforeStopping) {
+  ControllerParams p;
+  p.recovery_attempts = 0;  // a held rover would stay held
+  Raster map = Uniform(-5, -10, 25, 10, 3.0);
+  Fill(map, 0.0, 0.6, 3.0, 0.8, kNaN);  // one row of unknown cells, 0.6 m left of the line
+  Navigator nav(p, RoverFootprint(), {{10, 0}}, 1.0);
+  nav.SetSpeedMap(map);
+  const Pose2 start{-1.0, 0.0, 0.0};
+  nav.MarkDriven(start);
+  ASSERT_EQ(nav.Replan(start, 0.0), PlanStatus::kOk);
+  // Along the start of the path no wheel patch touches the strip (unknown counts as 0 here).
+  const std::vector<Eigen::Vector2d> dense = Densify(nav.path());
+  for (size_t k = 0; k + 1 < dense.size(); ++k) {
+    if ((dense[k] - Eigen::Vector2d(start.x, start.y)).norm() > 2.0) break;
+    const Eigen::Vector2d d = dense[k + 1] - dense[k];
+    const Pose2 q{dense[k].x(), dense[k].y(), std::atan2(d.y(), d.x())};
+    EXPECT_GT(nav.FootprintSpeed(q, 0.0), 0.0) << q.x << " " << q.y;
+  }
+  // And it drives to the goal: without the rule it stood in front of the strip.
+  const Trace t = Drive(nav, start, 0.0, 30.0);
+  EXPECT_TRUE(nav.goal_reached());
+  EXPECT_LT(t.poses.size() * 0.01, 15.0);
+}
+
 TEST(PlannerTest, GoalInsideARockEndsWithinTheGoalRadius) {
   ControllerParams p;
   p.block_horizon = 1000;
@@ -787,7 +817,7 @@ TEST(PlannerTest, SameAsTheReferenceOnRandomMaps) {
   std::mt19937 rng(20240917);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   int ok = 0, no_path = 0;
-  for (int trial = 0; trial < 40; ++trial) {
+  for (int trial = 0; trial < 50; ++trial) {
     ControllerParams p;
     // Every rule of the grid: far blocked cells as unknown (short horizons), every blocked cell
     // an obstacle (0 neighbours), the unknown rule at speed.

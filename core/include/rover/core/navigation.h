@@ -12,7 +12,11 @@
 //  * Unknown cells. For the speed, an unknown cell is blocked (v = 0) when it lies within the
 //    stopping distance D = v^2 / (2 a_brake) + margin of the rover along the path (v: the speed
 //    the rover can have by the next step), and v_min beyond it. For the planner it is
-//    impassable within D of the rover and costs 1 / unknown_speed s/m elsewhere. Cells the
+//    impassable within D of the rover and costs 1 / unknown_speed s/m elsewhere; and an
+//    unknown cell within D + WheelReach() of the rover (one a wheel may touch while the speed
+//    rule counts it as blocked) is inflated like a lethal cell, so that no plan puts a wheel on
+//    it: otherwise a cell the LiDAR cannot see (a rock's face, a shadow inside the blind circle)
+//    beside the way holds the rover at rest in front of it on every replan. Cells the
 //    rover's footprint has covered (MarkDriven) and the start disc (MarkDrivenDisc) are known and
 //    drivable at v_max unless the map knows them (a map value always wins).
 //  * The start. The lowest laser (-30.67 deg from the 2 m mast) first sees the ground about
@@ -274,8 +278,9 @@ class Navigator {
 
   // Plans from `pose` to the current waypoint (advancing waypoints reached) over the speed map:
   // A* over the map's cells, 8-connected, cost = time (length / speed), heuristic distance /
-  // max(v_max, unknown_speed) (admissible), blocked cells inflated by half_width + clearance
-  // (a disc), unknown at unknown_speed, to the goal cell or, when it is impassable, the
+  // max(v_max, unknown_speed) (admissible), blocked cells, and unknown ones a wheel could reach
+  // within the stopping distance, inflated by half_width + clearance (a disc), unknown at
+  // unknown_speed, to the goal cell or, when it is impassable, the
   // cheapest passable cell within goal_radius of it; a goal beyond the planning grid (the map's
   // box and the rover, padded) is reached from the grid's edge in a straight unknown line. Ties
   // break on the cell index (deterministic). The cell path is then shortened by straight segments
@@ -337,6 +342,8 @@ class Navigator {
   void Rasterize(const DrivenShape& s);
   bool IsDriven(CellIndex c) const;
   double StoppingDistance(double v) const;
+  // m: how far from the rover's centre a wheel's ground patch reaches (any yaw).
+  double WheelReach() const;
   // A known blocked cell with at least min_blocked_neighbours blocked 8-neighbours.
   bool IsObstacle(CellIndex c) const;
   void AdvanceWaypoints(const Pose2& pose);
