@@ -205,6 +205,39 @@ BENCHMARK(BM_StepBatch)
     ->UseRealTime()
     ->Unit(benchmark::kMicrosecond);
 
+// Lidar::Fire as the closed loop calls it: one 2 ms physics step at a time, the sensor turning
+// through its revolution at a fixed pose (the marscape start's), with the slerp, the azimuth,
+// the range noise and the gathering of the points: against BM_StepBatch (the casting alone, on
+// a revolution's rays from the same point) it measures what firing costs beside casting.
+void BM_LidarFire(benchmark::State& state) {
+  const Bench& b = World(static_cast<int>(state.range(0)));
+  sim::LidarParams lp;
+  lp.threads = static_cast<int>(state.range(1));
+  sim::Lidar lidar(lp);
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = Eigen::Vector3d(b.sensor[0], b.sensor[1], b.sensor[2]);
+  constexpr double kStep = 0.002;  // s, the physics step
+  std::vector<sim::LidarPoint> points;
+  int64_t step = 0;
+  const int64_t before = lidar.rays_cast();
+  for (auto _ : state) {
+    points.clear();
+    const double t0 = static_cast<double>(step) * kStep;
+    lidar.Fire(*b.caster, t0, t0 + kStep, pose, pose, &points);
+    benchmark::DoNotOptimize(points.data());
+    step = (step + 1) % 50;  // one revolution
+  }
+  const auto rays = static_cast<double>(lidar.rays_cast() - before);
+  state.SetItemsProcessed(lidar.rays_cast() - before);
+  state.counters["rays_per_s"] = benchmark::Counter(rays, benchmark::Counter::kIsRate);
+  state.counters["cast_cpu_ns_per_ray"] = rays > 0 ? 1e9 * lidar.cast_cpu_s() / rays : 0.0;
+}
+BENCHMARK(BM_LidarFire)
+    ->ArgsProduct({{0, 1}, {1, 2}})
+    ->ArgNames({"world", "threads"})
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
+
 // mj_ray on every 320th ray of the revolution (217 rays: it needs ~10 ms a ray here), and the
 // caster on the same rays, one thread each.
 void BM_MjRay(benchmark::State& state) {
