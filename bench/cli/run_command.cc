@@ -338,6 +338,11 @@ void RunWorlds(const std::vector<WorldPlan>& plans, int jobs, bool quiet, const 
   std::atomic<size_t> next{0};
   std::atomic<size_t> finished{0};
   std::mutex io;
+  // Runs side by side share the cores: each casts its LiDAR on its share of them (at most the
+  // default 2; the points are the same for any count), so that `jobs` runs do not put 3 x jobs
+  // threads on the machine's cores.
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int lidar_threads = std::clamp(cores / std::max(1, jobs), 1, LoopOptions().lidar_threads);
   std::exception_ptr failure;
   const bool tty = Interactive(quiet);
   auto worker = [&]() {
@@ -351,6 +356,7 @@ void RunWorlds(const std::vector<WorldPlan>& plans, int jobs, bool quiet, const 
                        [&]() { state.world = std::make_unique<World>(plan.scenario); });
         const World& world = *state.world;
         LoopOptions options;
+        options.lidar_threads = lidar_threads;
         const std::string label =
             world.scenario.name + " " + MethodName(method) + " seed " +
             std::to_string(world.scenario.seed);

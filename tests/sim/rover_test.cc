@@ -459,6 +459,26 @@ TEST_P(RoverHeightfieldTest, DrivesTwentyMetresStraightOnAFlatHeightfield) {
   EXPECT_LT(max_offset, 0.2);
 }
 
+// Cornering at speed: the wheels' lateral grip holds the commanded curvature (a path follower
+// at 2.5 m/s relies on it near rocks). 2.5 m/s on a 5 m radius is 1.25 m/s^2 of lateral
+// acceleration, within ControllerParams' max_lateral_accel.
+TEST_P(RoverHeightfieldTest, HoldsACommandedCurvatureAtSpeedOnAFlatHeightfield) {
+  Load(HeightfieldWorld(15, 1.0, Collider()), {{"terrain.bin", FlatField(15).bytes}});
+  PlaceAndSettle(0, -6, 0, 0);
+  constexpr double kSpeed = 2.5, kCurvature = 0.2;
+  Run(3.0, [&](double) { rover_->SetCommand(d_.get(), kSpeed, kCurvature); });
+  double min_rate = 1e9, max_rate = -1e9;
+  Run(1.0, [&](double) {
+    rover_->SetCommand(d_.get(), kSpeed, kCurvature);
+    const double curvature = rover_->YawRate(d_.get()) / rover_->Speed(d_.get());
+    min_rate = std::min(min_rate, curvature);
+    max_rate = std::max(max_rate, curvature);
+  });
+  EXPECT_NEAR(min_rate, kCurvature, 0.1 * kCurvature);
+  EXPECT_NEAR(max_rate, kCurvature, 0.1 * kCurvature);
+  EXPECT_NEAR(rover_->Speed(d_.get()), kSpeed, 0.1 * kSpeed);
+}
+
 TEST_P(RoverHeightfieldTest, ClimbsAFifteenCentimetreStep) {
   // Flat, then 0.15 m higher from x = 0 (a ramp over the one 0.1 m cell below it): the wheels
   // climb the edge, the chassis (0.40 m clearance) clears it.
