@@ -1,5 +1,6 @@
 #include "sim/lidar.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -94,48 +95,86 @@ Lidar::Lidar(const LidarParams& params) : params_(params) {
 void Lidar::Fire(const SceneCaster& caster, double t0, double t1,
                  const Eigen::Isometry3d& pose0, const Eigen::Isometry3d& pose1,
                  std::vector<LidarPoint>* out) {
-  if (!(t1 > t0)) return;
-  const auto first = static_cast<int64_t>(std::ceil(t0 / firing_period_));
-  const auto last = static_cast<int64_t>(std::ceil(t1 / firing_period_));  // exclusive
-  if (last <= first) return;
-  const Eigen::Quaterniond q0(pose0.rotation()), q1(pose1.rotation());
-  const Slerp slerp(q0, q1);
-  const size_t n = static_cast<size_t>(last - first) * kHdl32eLasers;
+  const Sweep sweep{t0, t1, pose0, pose1};
+  std::vector<size_t> ends;
+  FireSweeps(caster, std::span<const Sweep>(&sweep, 1), out, &ends);
+}
+
+void Lidar::FireSweeps(const SceneCaster& caster, std::span<const Sweep> sweeps,
+                       std::vector<LidarPoint>* out, std::vector<size_t>* ends) {
+  // Per sweep: its first firing, its slerp, and the batch index of its first ray.
+  struct Plan {
+    int64_t first = 0;
+    size_t ray0 = 0;
+    Slerp slerp;
+  };
+  std::vector<Plan> plans;
+  plans.reserve(sweeps.size());
+  size_t n = 0;
+  for (const Sweep& w : sweeps) {
+    int64_t first = 0, last = 0;
+    if (w.t1 > w.t0) {
+      first = static_cast<int64_t>(std::ceil(w.t0 / firing_period_));
+      last = std::max(first, static_cast<int64_t>(std::ceil(w.t1 / firing_period_)));  // exclusive
+    }
+    plans.push_back({first, n,
+                     Slerp(Eigen::Quaterniond(w.pose0.rotation()),
+                           Eigen::Quaterniond(w.pose1.rotation()))});
+    n += static_cast<size_t>(last - first) * kHdl32eLasers;
+  }
   points_.resize(n);
   hit_.resize(n);
   // Each ray on its own, from its own time and pose to its point (noise included), so the
   // whole of it runs on the casting threads; the points are then gathered in firing order.
-  pool_->Run(n, SceneCaster::kPoolChunk, [&](size_t begin, size_t end) {
-    for (size_t k = begin; k < end; ++k) {
-      const int64_t firing = first + static_cast<int64_t>(k / kHdl32eLasers);
-      const int ring = static_cast<int>(k % kHdl32eLasers);
-      const double t = static_cast<double>(firing) * firing_period_ + ring * laser_period();
-      const double s = (t - t0) / (t1 - t0);
-      const Eigen::Vector3d origin = (1.0 - s) * pose0.translation() + s * pose1.translation();
-      const Eigen::Quaterniond q = slerp.At(s);
-      const double az = 2.0 * kPi * params_.rate_hz * t;
-      const double cos_el = cos_elevation_[static_cast<size_t>(ring)];
-      const Eigen::Vector3d dir =
-          q * Eigen::Vector3d(cos_el * std::cos(az), cos_el * std::sin(az),
-                              sin_elevation_[static_cast<size_t>(ring)]);
-      double r = caster.Cast(origin.data(), dir.data(), params_.max_range, nullptr);
-      hit_[k] = r >= 0;
-      if (r < 0) continue;
-      if (params_.range_noise > 0) r += params_.range_noise * Gaussian(params_.seed, firing, ring);
-      LidarPoint& p = points_[k];
-      p.x = origin[0] + r * dir[0];
-      p.y = origin[1] + r * dir[1];
-      p.z = origin[2] + r * dir[2];
-      p.t = t;
-      p.range = static_cast<float>(r);
-      p.ring = static_cast<uint16_t>(ring);
-    }
-  });
+  if (n > 0) {
+    pool_->Run(n, SceneCaster::kPoolChunk, [&](size_t begin, size_t end) {
+      // The sweep of ray `begin`; later rays of the chunk move on from it.
+      size_t w = static_cast<size_t>(
+          std::upper_bound(plans.begin(), plans.end(), begin,
+                           [](size_t k, const Plan& p) { return k < p.ray0; }) -
+          plans.begin() - 1);
+      for (size_t k = begin; k < end; ++k) {
+        while (w + 1 < plans.size() && k >= plans[w + 1].ray0) ++w;
+        const Sweep& sw = sweeps[w];
+        const Plan& plan = plans[w];
+        const double t0 = sw.t0, t1 = sw.t1;
+        const size_t j = k - plan.ray0;
+        const int64_t firing = plan.first + static_cast<int64_t>(j / kHdl32eLasers);
+        const int ring = static_cast<int>(j % kHdl32eLasers);
+        const double t = static_cast<double>(firing) * firing_period_ + ring * laser_period();
+        const double s = (t - t0) / (t1 - t0);
+        const Eigen::Vector3d origin =
+            (1.0 - s) * sw.pose0.translation() + s * sw.pose1.translation();
+        const Eigen::Quaterniond q = plan.slerp.At(s);
+        const double az = 2.0 * kPi * params_.rate_hz * t;
+        const double cos_el = cos_elevation_[static_cast<size_t>(ring)];
+        const Eigen::Vector3d dir =
+            q * Eigen::Vector3d(cos_el * std::cos(az), cos_el * std::sin(az),
+                                sin_elevation_[static_cast<size_t>(ring)]);
+        double r = caster.Cast(origin.data(), dir.data(), params_.max_range, nullptr);
+        hit_[k] = r >= 0;
+        if (r < 0) continue;
+        if (params_.range_noise > 0) r += params_.range_noise * Gaussian(params_.seed, firing, ring);
+        LidarPoint& p = points_[k];
+        p.x = origin[0] + r * dir[0];
+        p.y = origin[1] + r * dir[1];
+        p.z = origin[2] + r * dir[2];
+        p.t = t;
+        p.range = static_cast<float>(r);
+        p.ring = static_cast<uint16_t>(ring);
+      }
+    });
+  }
   rays_cast_ += static_cast<int64_t>(n);
-  for (size_t k = 0; k < n; ++k) {
-    if (!hit_[k]) continue;
-    out->push_back(points_[k]);
-    ++hits_;
+  ends->clear();
+  for (size_t w = 0; w < plans.size(); ++w) {
+    const size_t stop = w + 1 < plans.size() ? plans[w + 1].ray0 : n;
+    for (size_t k = plans[w].ray0; k < stop; ++k) {
+      if (!hit_[k]) continue;
+      out->push_back(points_[k]);
+      ++hits_;
+    }
+    ends->push_back(out->size());
   }
 }
 

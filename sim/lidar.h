@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "sim/ray_caster.h"
@@ -56,6 +57,20 @@ class Lidar {
   // firing order. Rays, casting and noise run on the Lidar's CastPool (params.threads).
   void Fire(const SceneCaster& caster, double t0, double t1, const Eigen::Isometry3d& pose0,
             const Eigen::Isometry3d& pose1, std::vector<LidarPoint>* out);
+
+  // One interval of Fire: the lasers due in [t0, t1) from the pose interpolated between pose0
+  // and pose1.
+  struct Sweep {
+    double t0 = 0, t1 = 0;
+    Eigen::Isometry3d pose0 = Eigen::Isometry3d::Identity();
+    Eigen::Isometry3d pose1 = Eigen::Isometry3d::Identity();
+  };
+  // Fire for each sweep in turn, the rays of all of them cast in one hand-over to the casting
+  // threads (a batch of physics steps: one wake-up of the pool instead of one per step). Each
+  // sweep's points are exactly Fire's for it, appended in sweep order; (*ends)[i] is the size
+  // of *out after sweep i's points.
+  void FireSweeps(const SceneCaster& caster, std::span<const Sweep> sweeps,
+                  std::vector<LidarPoint>* out, std::vector<size_t>* ends);
 
   int64_t rays_cast() const { return rays_cast_; }
   // CPU seconds the casting threads have spent in Fire (rays, casting and noise), summed.

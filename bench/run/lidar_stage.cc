@@ -26,10 +26,13 @@ LidarStage::~LidarStage() {
 void LidarStage::Cast() {
   const auto t0 = Clock::now();
   points_.clear();
-  for (LidarStep& s : steps_) {
-    s.begin = points_.size();
-    lidar_->Fire(*caster_, s.t0, s.t1, s.pose0, s.pose1, &points_);
-    s.end = points_.size();
+  sweeps_.clear();
+  for (const LidarStep& s : steps_) sweeps_.push_back({s.t0, s.t1, s.pose0, s.pose1});
+  lidar_->FireSweeps(*caster_, sweeps_, &points_, &ends_);
+  size_t begin = 0;
+  for (size_t k = 0; k < steps_.size(); ++k) {
+    steps_[k].begin = begin;
+    steps_[k].end = begin = ends_[k];
   }
   busy_s_ += std::chrono::duration<double>(Clock::now() - t0).count();
 }

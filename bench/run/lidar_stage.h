@@ -1,8 +1,9 @@
 // The LiDAR as a stage of the loop that runs beside the physics: the lasers of a batch of
 // physics steps are cast on threads of their own while the main thread integrates the next
 // steps, so the LiDAR and the physics use both cores. Each step of a batch is fired exactly as
-// sim::Lidar::Fire fires one step (its own interval and pose interpolation), so the points do
-// not depend on the batching; the loop collects a batch before it touches the map with it,
+// sim::Lidar::Fire fires one step (its own interval and pose interpolation), all of the batch's
+// rays in one hand-over to the casting threads (Lidar::FireSweeps), so the points do not
+// depend on the batching; the loop collects a batch before it touches the map with it,
 // in the same order whether the stage is threaded or not, so runs are the same bit for bit.
 #ifndef ROVER_BENCH_RUN_LIDAR_STAGE_H_
 #define ROVER_BENCH_RUN_LIDAR_STAGE_H_
@@ -57,6 +58,8 @@ class LidarStage {
   bool submitted_ = false;  // a batch is out and not yet collected
   std::vector<LidarStep> steps_;
   std::vector<sim::LidarPoint> points_;
+  std::vector<sim::Lidar::Sweep> sweeps_;  // Cast's scratch: the steps as the Lidar takes them
+  std::vector<size_t> ends_;
   double busy_s_ = 0, wait_s_ = 0;
 
   std::mutex mu_;

@@ -178,5 +178,50 @@ TEST(LidarTest, MovingSensorRaysAreEachLasersOwnPoseBitForBit) {
   }
 }
 
+// A batch of sweeps cast in one hand-over is the sweeps fired one by one, bit for bit, with
+// each sweep's points where `ends` says: moving poses, range noise, an empty sweep, one shorter
+// than a firing period and one that starts between firings, on one and two threads.
+TEST(LidarTest, FireSweepsIsFireSweepBySweepBitForBit) {
+  const ModelPtr m = FlatWorldWithBox();
+  const DataPtr d = MakeData(m.get());
+  mj_forward(m.get(), d.get());
+  const SceneCaster caster(m.get(), d.get());
+  std::vector<Lidar::Sweep> sweeps;
+  const double times[] = {0.0, 0.002, 0.004, 0.004, 0.00401, 0.0063, 0.0101, 0.03};
+  for (size_t k = 0; k + 1 < std::size(times); ++k) {
+    Lidar::Sweep w{times[k], times[k + 1], At(0.3 * k, 0.1 * k, 2.0),
+                   At(0.3 * (k + 1), 0.1 * (k + 1), 2.0 + 0.01 * k)};
+    w.pose1.linear() = Eigen::AngleAxisd(0.1 * (k + 1), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    sweeps.push_back(w);
+  }
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE(threads);
+    LidarParams p;
+    p.threads = threads;
+    Lidar one(p), batch(p);
+    std::vector<LidarPoint> want, got;
+    std::vector<size_t> want_ends, ends;
+    for (const Lidar::Sweep& w : sweeps) {
+      one.Fire(caster, w.t0, w.t1, w.pose0, w.pose1, &want);
+      want_ends.push_back(want.size());
+    }
+    got.push_back(LidarPoint{});  // appended after what is there
+    batch.FireSweeps(caster, sweeps, &got, &ends);
+    ASSERT_EQ(got.size(), want.size() + 1);
+    for (size_t k = 0; k < want.size(); ++k) {
+      const LidarPoint &a = want[k], &b = got[k + 1];
+      ASSERT_TRUE(a.x == b.x && a.y == b.y && a.z == b.z && a.t == b.t && a.range == b.range &&
+                  a.ring == b.ring)
+          << k;
+    }
+    ASSERT_EQ(ends.size(), sweeps.size());
+    for (size_t k = 0; k < ends.size(); ++k) EXPECT_EQ(ends[k], want_ends[k] + 1) << k;
+    EXPECT_EQ(ends[2], ends[1]) << "the empty sweep has no point";
+    EXPECT_EQ(batch.rays_cast(), one.rays_cast());
+    EXPECT_EQ(batch.hits(), one.hits());
+    EXPECT_GT(one.hits(), 10000);
+  }
+}
+
 }  // namespace
 }  // namespace rover::sim
