@@ -715,7 +715,6 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
     kLethal = 1,
     kInflated = 2,
     kNearUnknown = 4,
-    kDriven = 8,
     kTarget = 16,
     kClosed = 32,
   };
@@ -727,11 +726,9 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   w.parent.resize(nz);
   w.lethal.clear();
   PlanScratch::Cell* const cell = w.cells.data();
-  int32_t* const parent = w.parent.data();
-  for (size_t k = 0; k < nz; ++k) cell[k] = PlanScratch::Cell{};
+  int32_t* const parent = w.parent.data();  // written before it is read
   double g_virtual = kInf;  // the virtual goal's (a far goal)
   int32_t parent_virtual = -1;
-  ForEachDrivenCell(box, cs, [&](CellIndex c) { cell[index(c.i, c.j)].flags |= kDriven; });
   const double near_unknown = StoppingDistance(speed);
   const double lethal_range = near_unknown + params_.block_horizon;
   // No cell farther than this along x or y can lie within near_unknown of the rover: hypot is
@@ -758,8 +755,8 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
     for (int64_t i = box.i_min; i < box.i_max; ++i) {
       const auto k = static_cast<size_t>(index(i, j));
       PlanScratch::Cell& c = cell[k];
-      double v = row != nullptr && i >= row_i0 && i < row_i1 ? row[i - row_i0] : kNaN;
-      if (std::isnan(v) && (c.flags & kDriven)) v = params_.v_max;
+      c = PlanScratch::Cell{};
+      const double v = row != nullptr && i >= row_i0 && i < row_i1 ? row[i - row_i0] : kNaN;
       if (std::isnan(v)) {
         c.cost = unknown_cost;
         if (near_row) {
@@ -788,6 +785,21 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
       }
     }
   }
+  // Driven cells the map does not know are known ground at v_max: the cost pass took them as
+  // unknown, so they are set here, after it (the driven cells are few; a pass that read a
+  // driven flag per cell would first have to clear the whole grid's).
+  const float driven_cost = static_cast<float>(1.0 / params_.v_max);
+  ForEachDrivenCell(box, cs, [&](CellIndex c) {
+    if (!std::isnan(RasterValue(speed_, c))) return;
+    PlanScratch::Cell& cd = cell[index(c.i, c.j)];
+    cd.cost = driven_cost;
+    cd.flags &= static_cast<uint8_t>(~kNearUnknown);
+    if (aware && cd.cost < unknown_cost) {
+      fast = {std::min(fast.i_min, c.i), std::min(fast.j_min, c.j), std::max(fast.i_max, c.i + 1),
+              std::max(fast.j_max, c.j + 1)};
+      fast_cost = std::min(fast_cost, static_cast<double>(cd.cost));
+    }
+  });
   // Inflation: every cell whose centre is within `inflate` of a lethal cell's square. Only the
   // lethal cells on the region's edge need stamping (a lethal cell with a non-lethal
   // 8-neighbour inside the grid).
@@ -862,8 +874,13 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   const double fy0 = static_cast<double>(fast.j_min) * cs, fy1 = static_cast<double>(fast.j_max) * cs;
   auto to_fast = [&](const Eigen::Vector2d& q) {  // m from q to F (infinite when F is empty)
     if (fast.empty()) return kInf;
-    return std::hypot(std::max({0.0, fx0 - q.x(), q.x() - fx1}),
-                      std::max({0.0, fy0 - q.y(), q.y() - fy1}));
+    const double ex = std::max({0.0, fx0 - q.x(), q.x() - fx1});
+    const double ey = std::max({0.0, fy0 - q.y(), q.y() - fy1});
+    // hypot(e, 0) is |e| exactly (C Annex F), and most cells A* meets lie beside or inside F:
+    // the call is skipped there, with the same value.
+    if (ex == 0.0) return ey;
+    if (ey == 0.0) return ex;
+    return std::hypot(ex, ey);
   };
   const double b_fast = aware ? std::max(0.0, to_fast(h_point) - h_offset) : 0.0;
   auto heuristic = [&](int64_t x, int64_t y) {
