@@ -342,6 +342,7 @@ void BM_NavigationReplan(benchmark::State& state) {
   nav.set_reference_planner(state.range(1) != 0);
   nav.SetSpeedMap(speed);
   nav.MarkDrivenDisc({-38, 0}, 3.5);
+  nav.Replan({-38, 0, 0}, 2.0);  // untimed: the loop's plans find the planner's grids allocated
   for (auto _ : state) {
     benchmark::DoNotOptimize(nav.Replan({-38, 0, 0}, 2.0));
   }
@@ -398,6 +399,7 @@ void BM_NavigationReplanField(benchmark::State& state) {
   nav.set_unknown_aware_heuristic(state.range(1) == 2);
   nav.SetSpeedMap(speed);
   nav.MarkDrivenDisc({-size / 2 + 5, 0}, 3.5);
+  nav.Replan({-size / 2 + 5, 0, 0}, 2.0);  // untimed, as above
   for (auto _ : state) {
     benchmark::DoNotOptimize(nav.Replan({-size / 2 + 5, 0, 0}, 2.0));
   }

@@ -216,25 +216,37 @@ std::vector<Eigen::Vector2d> SmoothedPath(const SearchGrid<Passable, Cost>& grid
 }
 
 // A*'s open list: a 4-ary min-heap of (f, cell) ordered by f, then by the smaller cell index,
-// exactly as std::priority_queue<std::pair<double, int64_t>, ..., std::greater<>> orders them
-// (any min-heap pops the same sequence: a cell's entries differ in f or are interchangeable).
-// f >= 0 is stored as its IEEE bits, which order non-negative doubles as the values do, so a
-// comparison is two integer compares. Half the levels of a binary heap.
+// exactly as std::priority_queue<std::pair<double, int64_t>, ..., std::greater<>> orders them.
+// It holds each cell once: a cell whose g improves while it waits has its entry's f lowered in
+// place (decrease-key, through pos, the heap slot of every queued cell) instead of a second entry
+// being pushed. It pops the same cells in the same order as a heap of every push that skips the
+// cells already closed (the reference planner's): a cell's later entries have lower f, so its
+// earlier ones would only have been popped, and skipped, after it was closed; entries of equal
+// (f, cell) are interchangeable. What that saves is those skipped pops, about as many as the
+// expansions on a known field, and a heap that holds them. f >= 0 is stored as its IEEE bits,
+// which order non-negative doubles as the values do, so a comparison is two integer compares.
 class OpenList {
  public:
-  explicit OpenList(std::vector<std::pair<uint64_t, int64_t>>* heap) : h_(*heap) { h_.clear(); }
+  using Entry = std::pair<uint64_t, int64_t>;
+  // pos: one slot per cell index that may be pushed; read only for queued cells.
+  OpenList(std::vector<Entry>* heap, int32_t* pos) : h_(*heap), pos_(pos) { h_.clear(); }
   bool empty() const { return h_.empty(); }
-  void Push(double f, int64_t k) {
+  // Queues cell k with f, or, when `queued` (k is in the list), lowers its f to f (<= its f).
+  void Push(double f, int64_t k, bool queued) {
     const Entry e{std::bit_cast<uint64_t>(f), k};
     size_t i = h_.size();
-    h_.push_back(e);
+    if (queued) {
+      i = static_cast<size_t>(pos_[k]);
+    } else {
+      h_.push_back(e);
+    }
     while (i > 0) {
       const size_t up = (i - 1) / 4;
       if (!Less(e, h_[up])) break;
-      h_[i] = h_[up];
+      Place(i, h_[up]);
       i = up;
     }
-    h_[i] = e;
+    Place(i, e);
   }
   int64_t Pop() {  // the least entry's cell; the list must not be empty
     const int64_t top = h_.front().second;
@@ -252,19 +264,23 @@ class OpenList {
         if (Less(h_[c], h_[best])) best = c;
       }
       if (!Less(h_[best], last)) break;
-      h_[i] = h_[best];
+      Place(i, h_[best]);
       i = best;
     }
-    h_[i] = last;
+    Place(i, last);
     return top;
   }
 
  private:
-  using Entry = std::pair<uint64_t, int64_t>;
   static bool Less(const Entry& a, const Entry& b) {
     return a.first < b.first || (a.first == b.first && a.second < b.second);
   }
+  void Place(size_t i, const Entry& e) {
+    h_[i] = e;
+    pos_[e.second] = static_cast<int32_t>(i);
+  }
   std::vector<Entry>& h_;
+  int32_t* pos_;
 };
 
 // The cell offsets (di, dj) whose centres lie within `inflate` (m) of the square of the cell
@@ -892,10 +908,11 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   };
 
   // A*: (f, index) pairs, ties on the smaller index (OpenList).
-  OpenList open(&w.open);
+  w.open_pos.resize(nz + 1);  // the virtual goal's too
+  OpenList open(&w.open, w.open_pos.data());
   cell[s_idx].g = 0;
   parent[s_idx] = -1;
-  open.Push(heuristic(start.i - box.i_min, start.j - box.j_min), s_idx);
+  open.Push(heuristic(start.i - box.i_min, start.j - box.j_min), s_idx, false);
   constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
   const double diag = cs * std::numbers::sqrt2;
@@ -907,8 +924,7 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
       reached = k;
       break;
     }
-    PlanScratch::Cell& ck_cell = cell[k];
-    if (ck_cell.flags & kClosed) continue;
+    PlanScratch::Cell& ck_cell = cell[k];  // not closed: the list holds open cells only
     ck_cell.flags |= kClosed;
     ++stats_.nodes_expanded;
     if (ck_cell.flags & kTarget) {
@@ -927,17 +943,19 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
       if (d >= 4 && (!passable(y * nx + xx) || !passable(yy * nx + x))) continue;
       const double gm = gk + (d >= 4 ? diag : cs) * 0.5 * (ck + cm.cost);
       if (gm < cm.g) {
+        const bool queued = cm.g < kInf;  // reached and not closed: in the open list
         cm.g = gm;
         parent[m] = static_cast<int32_t>(k);
-        open.Push(gm + heuristic(xx, yy), m);
+        open.Push(gm + heuristic(xx, yy), m, queued);
       }
     }
     if (!goal_inside && (x == 0 || y == 0 || x == nx - 1 || y == ny - 1)) {
       const double gm = gk + (center_xy(x, y) - goal_p).norm() * unknown_cost;
       if (gm < g_virtual) {
+        const bool queued = g_virtual < kInf;
         g_virtual = gm;
         parent_virtual = static_cast<int32_t>(k);
-        open.Push(gm, virtual_goal);
+        open.Push(gm, virtual_goal, queued);
       }
     }
   }

@@ -409,6 +409,7 @@ class Navigator {
     std::vector<int32_t> parent;  // cell index A* reached each cell from
     std::vector<int64_t> lethal;  // the cells flagged lethal, ascending
     std::vector<std::pair<uint64_t, int64_t>> open;  // A*'s heap: (f's bits, cell)
+    std::vector<int32_t> open_pos;                   // heap slot of each queued cell
   };
   PlanScratch plan_;
 
