@@ -240,13 +240,7 @@ class OpenList {
     } else {
       h_.push_back(e);
     }
-    while (i > 0) {
-      const size_t up = (i - 1) / 4;
-      if (!Less(e, h_[up])) break;
-      Place(i, h_[up]);
-      i = up;
-    }
-    Place(i, e);
+    SiftUp(i, e);
   }
   int64_t Pop() {  // the least entry's cell; the list must not be empty
     const int64_t top = h_.front().second;
@@ -254,6 +248,9 @@ class OpenList {
     h_.pop_back();
     const size_t n = h_.size();
     if (n == 0) return top;
+    // Bottom-up: the hole left by the top goes down to a leaf along the least children, then
+    // `last` goes up from there (it came from the bottom, so it rarely rises far): one
+    // comparison a level fewer than sinking `last` from the top.
     size_t i = 0;
     for (;;) {
       const size_t c0 = 4 * i + 1;
@@ -263,11 +260,10 @@ class OpenList {
       for (size_t c = c0 + 1; c < c_end; ++c) {
         if (Less(h_[c], h_[best])) best = c;
       }
-      if (!Less(h_[best], last)) break;
       Place(i, h_[best]);
       i = best;
     }
-    Place(i, last);
+    SiftUp(i, last);
     return top;
   }
 
@@ -278,6 +274,16 @@ class OpenList {
   void Place(size_t i, const Entry& e) {
     h_[i] = e;
     pos_[e.second] = static_cast<int32_t>(i);
+  }
+  // Puts e at slot i (a hole) or above it, where it keeps the heap order.
+  void SiftUp(size_t i, const Entry& e) {
+    while (i > 0) {
+      const size_t up = (i - 1) / 4;
+      if (!Less(e, h_[up])) break;
+      Place(i, h_[up]);
+      i = up;
+    }
+    Place(i, e);
   }
   std::vector<Entry>& h_;
   int32_t* pos_;
@@ -934,9 +940,11 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
     const int64_t x = k % nx, y = k / nx;
     const double gk = ck_cell.g;
     const double ck = ck_cell.cost;
+    // Off the grid's border every neighbour is in the grid.
+    const bool border = x == 0 || y == 0 || x == nx - 1 || y == ny - 1;
     for (int d = 0; d < 8; ++d) {
       const int64_t xx = x + kDx[d], yy = y + kDy[d];
-      if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
+      if (border && (xx < 0 || yy < 0 || xx >= nx || yy >= ny)) continue;
       const int64_t m = yy * nx + xx;
       PlanScratch::Cell& cm = cell[m];
       if ((cm.flags & kClosed) || !passable(m)) continue;
@@ -949,7 +957,7 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
         open.Push(gm + heuristic(xx, yy), m, queued);
       }
     }
-    if (!goal_inside && (x == 0 || y == 0 || x == nx - 1 || y == ny - 1)) {
+    if (!goal_inside && border) {
       const double gm = gk + (center_xy(x, y) - goal_p).norm() * unknown_cost;
       if (gm < g_virtual) {
         const bool queued = g_virtual < kInf;
