@@ -745,10 +745,8 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   // large grid waits on memory, not on arithmetic).
   PlanScratch& w = plan_;
   w.cells.resize(nz);
-  w.parent.resize(nz);
   w.lethal.clear();
   PlanScratch::Cell* const cell = w.cells.data();
-  int32_t* const parent = w.parent.data();  // written before it is read
   double g_virtual = kInf;  // the virtual goal's (a far goal)
   int32_t parent_virtual = -1;
   const double near_unknown = StoppingDistance(speed);
@@ -917,7 +915,6 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   w.open_pos.resize(nz + 1);  // the virtual goal's too
   OpenList open(&w.open, w.open_pos.data());
   cell[s_idx].g = 0;
-  parent[s_idx] = -1;
   open.Push(heuristic(start.i - box.i_min, start.j - box.j_min), s_idx, false);
   constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
@@ -953,7 +950,7 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
       if (gm < cm.g) {
         const bool queued = cm.g < kInf;  // reached and not closed: in the open list
         cm.g = gm;
-        parent[m] = static_cast<int32_t>(k);
+        cm.move = static_cast<uint8_t>(d);
         open.Push(gm + heuristic(xx, yy), m, queued);
       }
     }
@@ -971,8 +968,11 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
 
   // The cell path, start first.
   std::vector<int64_t> cells;
-  for (int64_t k = reached == virtual_goal ? parent_virtual : reached; k >= 0; k = parent[k]) {
+  for (int64_t k = reached == virtual_goal ? parent_virtual : reached;; ) {
     cells.push_back(k);
+    if (k == s_idx) break;
+    const int d = cell[k].move;
+    k -= kDx[d] + kDy[d] * nx;
   }
   std::reverse(cells.begin(), cells.end());
   std::vector<double> gs;

@@ -404,9 +404,11 @@ class Navigator {
       double g = std::numeric_limits<double>::infinity();  // s, the best time found to it
       float cost = 0;     // s/m
       uint8_t flags = 0;  // Search's kLethal, kInflated, ... bits
+      // The move A* reached the cell by (Search's neighbour number), in the struct's padding:
+      // a relaxation writes one cache line, not two.
+      uint8_t move = 0;
     };
     std::vector<Cell> cells;
-    std::vector<int32_t> parent;  // cell index A* reached each cell from
     std::vector<int64_t> lethal;  // the cells flagged lethal, ascending
     std::vector<std::pair<uint64_t, int64_t>> open;  // A*'s heap: (f's bits, cell)
     std::vector<int32_t> open_pos;                   // heap slot of each queued cell
