@@ -772,9 +772,12 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
       row_i1 = speed_.box.i_max;
     }
     const bool near_row = std::abs(dy) <= near_box;
+    PlanScratch::Cell* const row_cells = cell + (j - box.j_min) * nx;
+    // The row's cells cheaper than unknown ground: [fast_i0, fast_i1), and their least cost.
+    int64_t fast_i0 = box.i_max, fast_i1 = box.i_min;
+    float row_fast_cost = std::numeric_limits<float>::infinity();
     for (int64_t i = box.i_min; i < box.i_max; ++i) {
-      const auto k = static_cast<size_t>(index(i, j));
-      PlanScratch::Cell& c = cell[k];
+      PlanScratch::Cell& c = row_cells[i - box.i_min];
       c = PlanScratch::Cell{};
       const double v = row != nullptr && i >= row_i0 && i < row_i1 ? row[i - row_i0] : kNaN;
       if (std::isnan(v)) {
@@ -792,17 +795,22 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
           c.cost = unknown_cost;
           if (std::hypot(CellCenter(i, cs) - pose.x, dy) <= lethal_range) {
             c.flags |= kLethal;
-            w.lethal.push_back(static_cast<int64_t>(k));
+            w.lethal.push_back(index(i, j));
           }
         }
       } else {
         c.cost = static_cast<float>(1.0 / v);
       }
       if (aware && c.cost < unknown_cost) {
-        fast = {std::min(fast.i_min, i), std::min(fast.j_min, j), std::max(fast.i_max, i + 1),
-                std::max(fast.j_max, j + 1)};
-        fast_cost = std::min(fast_cost, static_cast<double>(c.cost));
+        fast_i0 = std::min(fast_i0, i);
+        fast_i1 = i + 1;
+        row_fast_cost = std::min(row_fast_cost, c.cost);
       }
+    }
+    if (fast_i0 < fast_i1) {
+      fast = {std::min(fast.i_min, fast_i0), std::min(fast.j_min, j), std::max(fast.i_max, fast_i1),
+              std::max(fast.j_max, j + 1)};
+      fast_cost = std::min(fast_cost, static_cast<double>(row_fast_cost));
     }
   }
   // Driven cells the map does not know are known ground at v_max: the cost pass took them as
