@@ -1104,8 +1104,33 @@ PlanStatus Navigator::SearchReference(const Pose2& pose, double speed) {
     }
   }
   const double inv_vh = 1.0 / std::max(params_.v_max, params_.unknown_speed);
+  // The unknown-aware heuristic (set_unknown_aware_heuristic; its bound is explained in Search):
+  // F, the box of the cells cheaper than unknown ground, and lo, the least of 1 / v_max and
+  // their costs, found from the finished cost grid.
+  const bool aware = unknown_aware_heuristic_;
+  CellBox fast{box.i_max, box.j_max, box.i_min, box.j_min};  // empty
+  double fast_cost = kInf;
+  for (int64_t k = 0; k < n; ++k) {
+    if (!(cost[static_cast<size_t>(k)] < unknown_cost)) continue;
+    const int64_t i = box.i_min + k % nx, j = box.j_min + k / nx;
+    fast = {std::min(fast.i_min, i), std::min(fast.j_min, j), std::max(fast.i_max, i + 1),
+            std::max(fast.j_max, j + 1)};
+    fast_cost = std::min(fast_cost, static_cast<double>(cost[static_cast<size_t>(k)]));
+  }
+  const double u_h = static_cast<double>(unknown_cost);
+  const double lo = std::min(inv_vh, fast_cost);
+  auto to_fast = [&](const Eigen::Vector2d& q) {
+    if (fast.empty()) return kInf;
+    const double x0 = static_cast<double>(fast.i_min) * cs, x1 = static_cast<double>(fast.i_max) * cs;
+    const double y0 = static_cast<double>(fast.j_min) * cs, y1 = static_cast<double>(fast.j_max) * cs;
+    return std::hypot(std::max({0.0, x0 - q.x(), q.x() - x1}), std::max({0.0, y0 - q.y(), q.y() - y1}));
+  };
+  const double b_fast = aware ? std::max(0.0, to_fast(h_point) - h_offset) : 0.0;
   auto heuristic = [&](int64_t k) {
-    return std::max(0.0, (center(k) - h_point).norm() - h_offset) * inv_vh;
+    const double dist = std::max(0.0, (center(k) - h_point).norm() - h_offset);
+    if (!aware) return dist * inv_vh;
+    if (!(u_h > lo)) return dist * lo;
+    return std::min(u_h * dist, lo * dist + (u_h - lo) * (to_fast(center(k)) + b_fast));
   };
 
   // A*.

@@ -783,7 +783,12 @@ void ExpectSamePlan(Navigator& fast, Navigator& ref, const Pose2& pose, double s
   }
 }
 
-TEST(PlannerTest, SameAsTheReferenceOnRandomMaps) {
+// Both with the distance heuristic and with the unknown-aware one (the loop's), which the
+// reference computes from the finished cost grid.
+class PlannerReferenceTest : public ::testing::TestWithParam<bool> {};
+
+TEST_P(PlannerReferenceTest, SameAsTheReferenceOnRandomMaps) {
+  const bool aware = GetParam();
   std::mt19937 rng(20240917);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   int ok = 0, no_path = 0;
@@ -797,10 +802,13 @@ TEST(PlannerTest, SameAsTheReferenceOnRandomMaps) {
     // Goals inside the map, in a rock (the goal-radius targets) or beyond the grid.
     Eigen::Vector2d goal(-8 + 26 * u(rng), -7 + 14 * u(rng));
     if (trial % 10 == 7) goal = {5000, 300};
+    if (trial % 10 == 3) goal = {60, 30};  // in the grid, far out in unknown ground
     const double radius = 0.5 + 1.5 * u(rng);
     Navigator fast(p, RoverFootprint(), {goal}, radius);
     Navigator ref(p, RoverFootprint(), {goal}, radius);
     ref.set_reference_planner(true);
+    fast.set_unknown_aware_heuristic(aware);
+    ref.set_unknown_aware_heuristic(aware);
     const Pose2 start{-8 + 26 * u(rng), -7 + 14 * u(rng), 6.3 * u(rng)};
     for (Navigator* nav : {&fast, &ref}) {
       nav->MarkDrivenDisc({start.x, start.y}, 2.0);
@@ -817,7 +825,8 @@ TEST(PlannerTest, SameAsTheReferenceOnRandomMaps) {
 // One planner replanning as the map changes under it and the rover moves (the grids it keeps
 // between calls must not carry anything over), including a map that grows and a goal beyond
 // the grid.
-TEST(PlannerTest, SameAsTheReferenceAfterMapChangesBetweenCalls) {
+TEST_P(PlannerReferenceTest, SameAsTheReferenceAfterMapChangesBetweenCalls) {
+  const bool aware = GetParam();
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   ControllerParams p;
@@ -826,6 +835,8 @@ TEST(PlannerTest, SameAsTheReferenceAfterMapChangesBetweenCalls) {
   Navigator fast(p, RoverFootprint(), waypoints, 1.0);
   Navigator ref(p, RoverFootprint(), waypoints, 1.0);
   ref.set_reference_planner(true);
+  fast.set_unknown_aware_heuristic(aware);
+  ref.set_unknown_aware_heuristic(aware);
   Raster map = RandomSpeedMap(rng, -10, -8, 30, 16, p);
   Pose2 pose{-8, 0, 0};
   for (Navigator* nav : {&fast, &ref}) nav->MarkDrivenDisc({pose.x, pose.y}, 3.0);
@@ -874,6 +885,11 @@ TEST(PlannerTest, SameAsTheReferenceAfterMapChangesBetweenCalls) {
   }
   EXPECT_EQ(fast.current_waypoint(), 1);  // both kinds of goal were planned to
 }
+
+INSTANTIATE_TEST_SUITE_P(Heuristic, PlannerReferenceTest, ::testing::Bool(),
+                         [](const ::testing::TestParamInfo<bool>& heuristic) {
+                           return heuristic.param ? "UnknownAware" : "Distance";
+                         });
 
 // The unknown-aware heuristic keeps every plan's time (it is a consistent lower bound: A* stays
 // exact) while expanding fewer cells; its cells may differ from the reference's where paths of

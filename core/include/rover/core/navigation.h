@@ -285,7 +285,8 @@ class Navigator {
 
   // With `on`, Replan runs the reference planner: the same A* written straightforwardly, over
   // grids it allocates and fills whole on every call (slow: the planner's tests check the
-  // default one against it, cell for cell and cost for cost). Off by default.
+  // default one against it, cell for cell and cost for cost). Off by default. It follows
+  // set_unknown_aware_heuristic too.
   void set_reference_planner(bool on) { reference_planner_ = on; }
   // Off by default. With `on`, the planner's heuristic also knows that unknown ground costs
   // 1 / unknown_speed s/m (not only the distance at v_max): still a lower bound, and
