@@ -216,25 +216,31 @@ std::vector<Eigen::Vector2d> SmoothedPath(const SearchGrid<Passable, Cost>& grid
 }
 
 // A*'s open list: a 4-ary min-heap of (f, cell) ordered by f, then by the smaller cell index,
-// exactly as std::priority_queue<std::pair<double, int64_t>, ..., std::greater<>> orders them
-// (any min-heap pops the same sequence: a cell's entries differ in f or are interchangeable).
-// f >= 0 is stored as its IEEE bits, which order non-negative doubles as the values do, so a
-// comparison is two integer compares. Half the levels of a binary heap.
+// exactly as std::priority_queue<std::pair<double, int64_t>, ..., std::greater<>> orders them.
+// It holds each cell once: a cell whose g improves while it waits has its entry's f lowered in
+// place (decrease-key, through pos, the heap slot of every queued cell) instead of a second entry
+// being pushed. It pops the same cells in the same order as a heap of every push that skips the
+// cells already closed (the reference planner's): a cell's later entries have lower f, so its
+// earlier ones would only have been popped, and skipped, after it was closed; entries of equal
+// (f, cell) are interchangeable. What that saves is those skipped pops, about as many as the
+// expansions on a known field, and a heap that holds them. f >= 0 is stored as its IEEE bits,
+// which order non-negative doubles as the values do, so a comparison is two integer compares.
 class OpenList {
  public:
-  explicit OpenList(std::vector<std::pair<uint64_t, int64_t>>* heap) : h_(*heap) { h_.clear(); }
+  using Entry = std::pair<uint64_t, int64_t>;
+  // pos: one slot per cell index that may be pushed; read only for queued cells.
+  OpenList(std::vector<Entry>* heap, int32_t* pos) : h_(*heap), pos_(pos) { h_.clear(); }
   bool empty() const { return h_.empty(); }
-  void Push(double f, int64_t k) {
+  // Queues cell k with f, or, when `queued` (k is in the list), lowers its f to f (<= its f).
+  void Push(double f, int64_t k, bool queued) {
     const Entry e{std::bit_cast<uint64_t>(f), k};
     size_t i = h_.size();
-    h_.push_back(e);
-    while (i > 0) {
-      const size_t up = (i - 1) / 4;
-      if (!Less(e, h_[up])) break;
-      h_[i] = h_[up];
-      i = up;
+    if (queued) {
+      i = static_cast<size_t>(pos_[k]);
+    } else {
+      h_.push_back(e);
     }
-    h_[i] = e;
+    SiftUp(i, e);
   }
   int64_t Pop() {  // the least entry's cell; the list must not be empty
     const int64_t top = h_.front().second;
@@ -242,6 +248,9 @@ class OpenList {
     h_.pop_back();
     const size_t n = h_.size();
     if (n == 0) return top;
+    // Bottom-up: the hole left by the top goes down to a leaf along the least children, then
+    // `last` goes up from there (it came from the bottom, so it rarely rises far): one
+    // comparison a level fewer than sinking `last` from the top.
     size_t i = 0;
     for (;;) {
       const size_t c0 = 4 * i + 1;
@@ -251,20 +260,33 @@ class OpenList {
       for (size_t c = c0 + 1; c < c_end; ++c) {
         if (Less(h_[c], h_[best])) best = c;
       }
-      if (!Less(h_[best], last)) break;
-      h_[i] = h_[best];
+      Place(i, h_[best]);
       i = best;
     }
-    h_[i] = last;
+    SiftUp(i, last);
     return top;
   }
 
  private:
-  using Entry = std::pair<uint64_t, int64_t>;
   static bool Less(const Entry& a, const Entry& b) {
     return a.first < b.first || (a.first == b.first && a.second < b.second);
   }
+  void Place(size_t i, const Entry& e) {
+    h_[i] = e;
+    pos_[e.second] = static_cast<int32_t>(i);
+  }
+  // Puts e at slot i (a hole) or above it, where it keeps the heap order.
+  void SiftUp(size_t i, const Entry& e) {
+    while (i > 0) {
+      const size_t up = (i - 1) / 4;
+      if (!Less(e, h_[up])) break;
+      Place(i, h_[up]);
+      i = up;
+    }
+    Place(i, e);
+  }
   std::vector<Entry>& h_;
+  int32_t* pos_;
 };
 
 // The cell offsets (di, dj) whose centres lie within `inflate` (m) of the square of the cell
@@ -708,7 +730,11 @@ Navigator::PlanFrame Navigator::BeginPlan(const Pose2& pose) {
 // the distance to the rover is computed only for the cells whose flags need it, the inflation
 // visits the lethal cells found by the cost pass instead of scanning the grid for them, and the
 // expansion loop reads a cell's coordinates from the popped index once and computes its
-// neighbours' heuristics from their coordinates (no divisions).
+// neighbours' heuristics from their coordinates (no divisions). What an expansion costs is cut
+// too, without changing which cells A* expands or in what order: the open list holds each cell
+// once (OpenList), the move a cell was reached by lives in its struct, and only the cells on the
+// grid's border test their neighbours against its bounds. In the loop (measured on marscape and
+// in a 240 m world) the expansions are 90% of a plan.
 PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   const auto [cs, inflate, start_p, goal_p, start, goal, box, goal_inside] = BeginPlan(pose);
   const int64_t nx = box.cols(), ny = box.rows();
@@ -724,7 +750,6 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
     kLethal = 1,
     kInflated = 2,
     kNearUnknown = 4,
-    kDriven = 8,
     kTarget = 16,
     kClosed = 32,
     kHeldUnknown = 64,  // unknown, and a wheel the speed rule checks may touch it (see below)
@@ -734,14 +759,10 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   // large grid waits on memory, not on arithmetic).
   PlanScratch& w = plan_;
   w.cells.resize(nz);
-  w.parent.resize(nz);
   w.lethal.clear();
   PlanScratch::Cell* const cell = w.cells.data();
-  int32_t* const parent = w.parent.data();
-  for (size_t k = 0; k < nz; ++k) cell[k] = PlanScratch::Cell{};
   double g_virtual = kInf;  // the virtual goal's (a far goal)
   int32_t parent_virtual = -1;
-  ForEachDrivenCell(box, cs, [&](CellIndex c) { cell[index(c.i, c.j)].flags |= kDriven; });
   const double near_unknown = StoppingDistance(speed);
   const double lethal_range = near_unknown + params_.block_horizon;
   const double unknown_reach = near_unknown + WheelReach();
@@ -766,11 +787,14 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
       row_i1 = speed_.box.i_max;
     }
     const bool near_row = std::abs(dy) <= near_box;
+    PlanScratch::Cell* const row_cells = cell + (j - box.j_min) * nx;
+    // The row's cells cheaper than unknown ground: [fast_i0, fast_i1), and their least cost.
+    int64_t fast_i0 = box.i_max, fast_i1 = box.i_min;
+    float row_fast_cost = std::numeric_limits<float>::infinity();
     for (int64_t i = box.i_min; i < box.i_max; ++i) {
-      const auto k = static_cast<size_t>(index(i, j));
-      PlanScratch::Cell& c = cell[k];
-      double v = row != nullptr && i >= row_i0 && i < row_i1 ? row[i - row_i0] : kNaN;
-      if (std::isnan(v) && (c.flags & kDriven)) v = params_.v_max;
+      PlanScratch::Cell& c = row_cells[i - box.i_min];
+      c = PlanScratch::Cell{};
+      const double v = row != nullptr && i >= row_i0 && i < row_i1 ? row[i - row_i0] : kNaN;
       if (std::isnan(v)) {
         c.cost = unknown_cost;
         if (near_row) {
@@ -780,7 +804,7 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
             if (d <= near_unknown) c.flags |= kNearUnknown;
             if (d <= unknown_reach) {
               c.flags |= kHeldUnknown;
-              w.lethal.push_back(static_cast<int64_t>(k));
+              w.lethal.push_back(index(i, j));
             }
           }
         }
@@ -791,25 +815,48 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
           c.cost = unknown_cost;
           if (std::hypot(CellCenter(i, cs) - pose.x, dy) <= lethal_range) {
             c.flags |= kLethal;
-            w.lethal.push_back(static_cast<int64_t>(k));
+            w.lethal.push_back(index(i, j));
           }
         }
       } else {
         c.cost = static_cast<float>(1.0 / v);
       }
       if (aware && c.cost < unknown_cost) {
-        fast = {std::min(fast.i_min, i), std::min(fast.j_min, j), std::max(fast.i_max, i + 1),
-                std::max(fast.j_max, j + 1)};
-        fast_cost = std::min(fast_cost, static_cast<double>(c.cost));
+        fast_i0 = std::min(fast_i0, i);
+        fast_i1 = i + 1;
+        row_fast_cost = std::min(row_fast_cost, c.cost);
       }
     }
+    if (fast_i0 < fast_i1) {
+      fast = {std::min(fast.i_min, fast_i0), std::min(fast.j_min, j), std::max(fast.i_max, fast_i1),
+              std::max(fast.j_max, j + 1)};
+      fast_cost = std::min(fast_cost, static_cast<double>(row_fast_cost));
+    }
   }
+  // Driven cells the map does not know are known ground at v_max: the cost pass took them as
+  // unknown, so they are set here, after it (the driven cells are few; a pass that read a
+  // driven flag per cell would first have to clear the whole grid's). Known, they are neither
+  // near nor held unknown; the cost pass may have listed them in w.lethal as held, and the
+  // inflation skips what is listed there and no longer in the stamp set.
+  const float driven_cost = static_cast<float>(1.0 / params_.v_max);
+  ForEachDrivenCell(box, cs, [&](CellIndex c) {
+    if (!std::isnan(RasterValue(speed_, c))) return;
+    PlanScratch::Cell& cd = cell[index(c.i, c.j)];
+    cd.cost = driven_cost;
+    cd.flags &= static_cast<uint8_t>(~(kNearUnknown | kHeldUnknown));
+    if (aware && cd.cost < unknown_cost) {
+      fast = {std::min(fast.i_min, c.i), std::min(fast.j_min, c.j), std::max(fast.i_max, c.i + 1),
+              std::max(fast.j_max, c.j + 1)};
+      fast_cost = std::min(fast_cost, static_cast<double>(cd.cost));
+    }
+  });
   // Inflation: every cell whose centre is within `inflate` of the square of a lethal cell or of
   // a held unknown cell (the stamp set). Only the stamp set's cells on its edge need stamping (a
   // cell with an 8-neighbour inside the grid outside the set). w.lethal holds both kinds, in
   // the order found: stamping is a flag union, so the order does not matter.
   const std::vector<std::pair<int, int>> disc = InflationDisc(inflate, cs);
   for (const int64_t k : w.lethal) {
+    if (!(cell[k].flags & (kLethal | kHeldUnknown))) continue;  // a driven cell (above)
     const int64_t x = k % nx, y = k / nx;
     bool edge = false;
     for (int dy = -1; dy <= 1 && !edge; ++dy) {
@@ -879,8 +926,13 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   const double fy0 = static_cast<double>(fast.j_min) * cs, fy1 = static_cast<double>(fast.j_max) * cs;
   auto to_fast = [&](const Eigen::Vector2d& q) {  // m from q to F (infinite when F is empty)
     if (fast.empty()) return kInf;
-    return std::hypot(std::max({0.0, fx0 - q.x(), q.x() - fx1}),
-                      std::max({0.0, fy0 - q.y(), q.y() - fy1}));
+    const double ex = std::max({0.0, fx0 - q.x(), q.x() - fx1});
+    const double ey = std::max({0.0, fy0 - q.y(), q.y() - fy1});
+    // hypot(e, 0) is |e| exactly (C Annex F), and most cells A* meets lie beside or inside F:
+    // the call is skipped there, with the same value.
+    if (ex == 0.0) return ey;
+    if (ey == 0.0) return ex;
+    return std::hypot(ex, ey);
   };
   const double b_fast = aware ? std::max(0.0, to_fast(h_point) - h_offset) : 0.0;
   auto heuristic = [&](int64_t x, int64_t y) {
@@ -892,10 +944,10 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
   };
 
   // A*: (f, index) pairs, ties on the smaller index (OpenList).
-  OpenList open(&w.open);
+  w.open_pos.resize(nz + 1);  // the virtual goal's too
+  OpenList open(&w.open, w.open_pos.data());
   cell[s_idx].g = 0;
-  parent[s_idx] = -1;
-  open.Push(heuristic(start.i - box.i_min, start.j - box.j_min), s_idx);
+  open.Push(heuristic(start.i - box.i_min, start.j - box.j_min), s_idx, false);
   constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
   const double diag = cs * std::numbers::sqrt2;
@@ -907,8 +959,7 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
       reached = k;
       break;
     }
-    PlanScratch::Cell& ck_cell = cell[k];
-    if (ck_cell.flags & kClosed) continue;
+    PlanScratch::Cell& ck_cell = cell[k];  // not closed: the list holds open cells only
     ck_cell.flags |= kClosed;
     ++stats_.nodes_expanded;
     if (ck_cell.flags & kTarget) {
@@ -918,26 +969,30 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
     const int64_t x = k % nx, y = k / nx;
     const double gk = ck_cell.g;
     const double ck = ck_cell.cost;
+    // Off the grid's border every neighbour is in the grid.
+    const bool border = x == 0 || y == 0 || x == nx - 1 || y == ny - 1;
     for (int d = 0; d < 8; ++d) {
       const int64_t xx = x + kDx[d], yy = y + kDy[d];
-      if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
+      if (border && (xx < 0 || yy < 0 || xx >= nx || yy >= ny)) continue;
       const int64_t m = yy * nx + xx;
       PlanScratch::Cell& cm = cell[m];
       if ((cm.flags & kClosed) || !passable(m)) continue;
       if (d >= 4 && (!passable(y * nx + xx) || !passable(yy * nx + x))) continue;
       const double gm = gk + (d >= 4 ? diag : cs) * 0.5 * (ck + cm.cost);
       if (gm < cm.g) {
+        const bool queued = cm.g < kInf;  // reached and not closed: in the open list
         cm.g = gm;
-        parent[m] = static_cast<int32_t>(k);
-        open.Push(gm + heuristic(xx, yy), m);
+        cm.move = static_cast<uint8_t>(d);
+        open.Push(gm + heuristic(xx, yy), m, queued);
       }
     }
-    if (!goal_inside && (x == 0 || y == 0 || x == nx - 1 || y == ny - 1)) {
+    if (!goal_inside && border) {
       const double gm = gk + (center_xy(x, y) - goal_p).norm() * unknown_cost;
       if (gm < g_virtual) {
+        const bool queued = g_virtual < kInf;
         g_virtual = gm;
         parent_virtual = static_cast<int32_t>(k);
-        open.Push(gm, virtual_goal);
+        open.Push(gm, virtual_goal, queued);
       }
     }
   }
@@ -945,8 +1000,11 @@ PlanStatus Navigator::Search(const Pose2& pose, double speed) {
 
   // The cell path, start first.
   std::vector<int64_t> cells;
-  for (int64_t k = reached == virtual_goal ? parent_virtual : reached; k >= 0; k = parent[k]) {
+  for (int64_t k = reached == virtual_goal ? parent_virtual : reached;; ) {
     cells.push_back(k);
+    if (k == s_idx) break;
+    const int d = cell[k].move;
+    k -= kDx[d] + kDy[d] * nx;
   }
   std::reverse(cells.begin(), cells.end());
   std::vector<double> gs;
@@ -1072,8 +1130,36 @@ PlanStatus Navigator::SearchReference(const Pose2& pose, double speed) {
     }
   }
   const double inv_vh = 1.0 / std::max(params_.v_max, params_.unknown_speed);
+  // The unknown-aware heuristic (set_unknown_aware_heuristic; its bound is explained in Search):
+  // F, the box of the cells cheaper than unknown ground, and lo, the least of 1 / v_max and
+  // their costs, found from the finished cost grid.
+  const bool aware = unknown_aware_heuristic_;
+  CellBox fast{box.i_max, box.j_max, box.i_min, box.j_min};  // empty
+  double fast_cost = kInf;
+  for (int64_t k = 0; k < n; ++k) {
+    if (!(cost[static_cast<size_t>(k)] < unknown_cost)) continue;
+    const int64_t i = box.i_min + k % nx, j = box.j_min + k / nx;
+    fast = {std::min(fast.i_min, i), std::min(fast.j_min, j), std::max(fast.i_max, i + 1),
+            std::max(fast.j_max, j + 1)};
+    fast_cost = std::min(fast_cost, static_cast<double>(cost[static_cast<size_t>(k)]));
+  }
+  const double u_h = static_cast<double>(unknown_cost);
+  const double lo = std::min(inv_vh, fast_cost);
+  auto to_fast = [&](const Eigen::Vector2d& q) {
+    if (fast.empty()) return kInf;
+    const double x0 = static_cast<double>(fast.i_min) * cs;
+    const double x1 = static_cast<double>(fast.i_max) * cs;
+    const double y0 = static_cast<double>(fast.j_min) * cs;
+    const double y1 = static_cast<double>(fast.j_max) * cs;
+    return std::hypot(std::max({0.0, x0 - q.x(), q.x() - x1}),
+                      std::max({0.0, y0 - q.y(), q.y() - y1}));
+  };
+  const double b_fast = aware ? std::max(0.0, to_fast(h_point) - h_offset) : 0.0;
   auto heuristic = [&](int64_t k) {
-    return std::max(0.0, (center(k) - h_point).norm() - h_offset) * inv_vh;
+    const double dist = std::max(0.0, (center(k) - h_point).norm() - h_offset);
+    if (!aware) return dist * inv_vh;
+    if (!(u_h > lo)) return dist * lo;
+    return std::min(u_h * dist, lo * dist + (u_h - lo) * (to_fast(center(k)) + b_fast));
   };
 
   // A*.

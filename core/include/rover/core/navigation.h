@@ -290,7 +290,8 @@ class Navigator {
 
   // With `on`, Replan runs the reference planner: the same A* written straightforwardly, over
   // grids it allocates and fills whole on every call (slow: the planner's tests check the
-  // default one against it, cell for cell and cost for cost). Off by default.
+  // default one against it, cell for cell and cost for cost). Off by default. It follows
+  // set_unknown_aware_heuristic too.
   void set_reference_planner(bool on) { reference_planner_ = on; }
   // Off by default. With `on`, the planner's heuristic also knows that unknown ground costs
   // 1 / unknown_speed s/m (not only the distance at v_max): still a lower bound, and
@@ -411,11 +412,14 @@ class Navigator {
       double g = std::numeric_limits<double>::infinity();  // s, the best time found to it
       float cost = 0;     // s/m
       uint8_t flags = 0;  // Search's kLethal, kInflated, ... bits
+      // The move A* reached the cell by (Search's neighbour number), in the struct's padding:
+      // a relaxation writes one cache line, not two.
+      uint8_t move = 0;
     };
     std::vector<Cell> cells;
-    std::vector<int32_t> parent;  // cell index A* reached each cell from
-    std::vector<int64_t> lethal;  // the cells flagged lethal, ascending
+    std::vector<int64_t> lethal;  // the cells the cost pass put in the stamp set
     std::vector<std::pair<uint64_t, int64_t>> open;  // A*'s heap: (f's bits, cell)
+    std::vector<int32_t> open_pos;                   // heap slot of each queued cell
   };
   PlanScratch plan_;
 
