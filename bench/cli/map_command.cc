@@ -19,6 +19,7 @@
 #include "bench/report/map_image.h"
 #include "bench/report/regions.h"
 #include "rover/bench/version.h"
+#include "rover/core/grid_index.h"
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
 #include "scenarios/params_table.h"
@@ -294,10 +295,18 @@ int RunMap(const MapOptions& o) {
                    {"j_max", box.j_max}};
   j["input"] = in.json;
   j["input"]["points_used"] = roughness.points_added();
-  // Point cloud readers drop non-finite points themselves; the maps drop any others.
-  const int64_t dropped =
-      roughness.points_dropped() + in.json.value("dropped_nonfinite", int64_t{0});
+  // Point cloud readers drop non-finite points themselves; the maps drop any others, and the
+  // finite ones beyond kMaxMapCoordinate (FLT_MAX markers, a corrupt binary cloud).
+  int64_t out_of_range = 0;
+  for (const Point& p : in.points) {
+    const bool finite = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
+                        std::isfinite(p.t);
+    if (finite && !InMapDomain(p.x, p.y, p.z, p.t)) ++out_of_range;
+  }
+  const int64_t dropped = roughness.points_dropped() - out_of_range +
+                          in.json.value("dropped_nonfinite", int64_t{0});
   j["input"]["dropped_nonfinite"] = dropped;
+  j["input"]["dropped_out_of_range"] = out_of_range;
   j["params"] = ParamsToJson(params);
   j["roughness"] = StatsJson(s_rough, "rough_fraction");
   j["pta"] = StatsJson(s_pta, "obstacle_fraction");
@@ -331,6 +340,10 @@ int RunMap(const MapOptions& o) {
               << "%; PTA obstacle "
               << 100.0 * s_pta.at_least_half / std::max<int64_t>(1, s_pta.known) << "%\n";
     if (dropped > 0) std::cout << "map: dropped " << dropped << " non-finite points\n";
+    if (out_of_range > 0) {
+      std::cout << "map: dropped " << out_of_range << " points with a coordinate beyond +-"
+                << std::defaultfloat << kMaxMapCoordinate << " m\n";
+    }
     std::cout << "map: wrote " << out.files().size() << " files to " << o.out.string() << "\n";
   }
   return 0;

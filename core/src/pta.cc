@@ -347,8 +347,7 @@ PtaMap::PtaMap(const PtaParams& params) : params_(params) {
 }
 
 inline bool PtaMap::Locate(const Point& p, Target* target) {
-  if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z) ||
-      !std::isfinite(p.t)) {
+  if (!InMapDomain(p.x, p.y, p.z, p.t)) {
     ++points_dropped_;
     return false;
   }

@@ -114,8 +114,7 @@ RoughnessMap::RoughnessMap(const RoughnessParams& params) : params_(params) {
 }
 
 inline bool RoughnessMap::Locate(const Point& p, Target* target) {
-  if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z) ||
-      !std::isfinite(p.t)) {
+  if (!InMapDomain(p.x, p.y, p.z, p.t)) {
     ++points_dropped_;
     return false;
   }

@@ -477,6 +477,28 @@ TEST_F(MapCommandTest, LayersAllWritesEveryLayer) {
 
 // ---- Point clouds -------------------------------------------------------------------------
 
+// Finite but huge coordinates (FLT_MAX, a sensor driver's "no return"; 1e30) are dropped and
+// counted, and the map is the map of the other points: not an origin at -1e18 m, no crash.
+TEST_F(MapCommandTest, PointsWithHugeCoordinatesAreDroppedAndCounted) {
+  std::ostringstream text;
+  for (int r = 0; r < 20; ++r) {
+    for (int c = 0; c < 30; ++c) text << 0.1 * c + 0.05 << " " << 0.1 * r + 0.05 << " 0\n";
+  }
+  text << "3.4028234663852886e+38 1 0\n1 -3.4028234663852886e+38 0\n1 1 1e30\n";
+  const fs::path txt = dir_ / "huge.xyz", out = dir_ / "huge";
+  WriteText(txt, text.str());
+  const RunResult r = Run({"map", "--points", txt.string(), "--out", out.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("dropped 3 points with a coordinate beyond +-3e+07 m"));
+  const nlohmann::json j = ReadJson(out / "map.json");
+  EXPECT_EQ(j["input"]["dropped_out_of_range"], 3);
+  EXPECT_EQ(j["input"]["dropped_nonfinite"], 0);
+  EXPECT_EQ(j["input"]["points_used"], 600);
+  EXPECT_EQ(j["origin"], nlohmann::json::array({0.0, 0.0}));
+  EXPECT_EQ(j["rows"], 10);
+  EXPECT_EQ(j["cols"], 15);
+}
+
 TEST_F(MapCommandTest, TextAndBinaryPcdOfTheSamePointsGiveTheSameMaps) {
   const cv::Mat1w counts = DemCounts(GroundWithRock, kRows, kCols);
   // The DEM's points as floats (what a PCD holds), times 1 ms apart row by row.

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -19,6 +20,7 @@ using ::rover::testing::Bumps;
 using ::rover::testing::Plane;
 using ::rover::testing::RastersNear;
 using ::rover::testing::SampleGrid;
+using ::rover::testing::WithHugeCoordinates;
 using ::rover::testing::ScanBatches;
 using ::rover::testing::SpansAroundIngestBlock;
 using ::testing::HasSubstr;
@@ -340,6 +342,33 @@ TEST(PtaMapTest, NonFinitePointsAreDroppedAndCounted) {
   EXPECT_EQ(map.points_added(), 1);
   EXPECT_EQ(map.points_dropped(), 2);
   EXPECT_EQ(map.Value(PtaLayer::kObstacle, {0, 0}), 0.0f);
+}
+
+// Finite but huge coordinates are dropped and counted like non-finite ones (FLT_MAX, 1e30,
+// beyond kMaxMapCoordinate): the map of the good points is the map of all of them, bit for bit.
+TEST(PtaMapTest, HugeCoordinatesAreDroppedAndCounted) {
+  std::vector<Point> good;
+  for (int j = 0; j < 40; ++j) {
+    for (int i = 0; i < 40; ++i) {
+      const double x = 0.05 * i, y = 0.05 * j;
+      good.push_back(At(x, y, x > 1.0 ? 0.5 : 0.0, 0.001 * (i + 40 * j)));  // a 0.5 m step
+    }
+  }
+  int bad = 0;
+  const std::vector<Point> all = WithHugeCoordinates(good, 100, &bad);
+  PtaMap clean({}), dirty({});
+  clean.AddPoints(good);
+  dirty.AddPoints(all);
+  clean.Update();
+  dirty.Update();
+  EXPECT_EQ(dirty.points_dropped(), bad);
+  EXPECT_EQ(dirty.points_added(), clean.points_added());
+  const CellBox box = clean.DataBounds();
+  ASSERT_EQ(dirty.DataBounds(), box);
+  for (PtaLayer layer : {PtaLayer::kScore, PtaLayer::kObstacle, PtaLayer::kMinZ}) {
+    EXPECT_TRUE(RastersNear(clean.Rasterize(layer, box), dirty.Rasterize(layer, box), 0.0));
+  }
+  EXPECT_EQ(clean.Value(PtaLayer::kObstacle, CellOf(1.0, 1.0, PtaParams().cell_size)), 1.0f);
 }
 
 // A point of an older scan goes to that scan's slot if it is still kept, else to the newest

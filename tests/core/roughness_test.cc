@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <limits>
 #include <random>
+#include <span>
 #include <vector>
 
 #include "tests/support/analytic_terrain.h"
@@ -21,6 +23,7 @@ using ::rover::testing::HeightFn;
 using ::rover::testing::Plane;
 using ::rover::testing::RastersNear;
 using ::rover::testing::SampleGrid;
+using ::rover::testing::WithHugeCoordinates;
 using ::rover::testing::ScanBatches;
 using ::rover::testing::SpansAroundIngestBlock;
 using ::rover::testing::Step;
@@ -352,6 +355,35 @@ std::vector<Point> MixedTerrain() {
 
 Raster LayerOf(const RoughnessMap& map, RoughnessLayer layer, CellBox box) {
   return map.Rasterize(layer, box);
+}
+
+// Finite but huge coordinates (FLT_MAX, a driver's "no return"; 1e30 from a shifted byte of a
+// binary cloud) and anything beyond kMaxMapCoordinate are dropped and counted, like NaN: the map
+// of the good points is the map of all of them, bit for bit, and no far chunk is made.
+TEST(RoughnessIngestTest, HugeCoordinatesAreDroppedAndCountedLikeNonFiniteOnes) {
+  const std::vector<Point> good = MixedTerrain();
+  int bad = 0;
+  const std::vector<Point> all = WithHugeCoordinates(good, 500, &bad);
+  RoughnessMap clean({}), dirty({});
+  clean.AddPoints(good);
+  dirty.AddPoints(std::span(all).first(all.size() / 2));
+  for (size_t k = all.size() / 2; k < all.size(); ++k) dirty.AddPoint(all[k]);
+  clean.Update();
+  dirty.Update();
+  EXPECT_EQ(dirty.points_dropped(), bad);
+  EXPECT_EQ(dirty.points_added(), clean.points_added());
+  const CellBox box = clean.DataBounds();
+  ASSERT_EQ(dirty.DataBounds(), box);
+  for (int l = 0; l < kNumRoughnessLayers; ++l) {
+    const auto layer = static_cast<RoughnessLayer>(l);
+    SCOPED_TRACE(LayerName(layer));
+    EXPECT_TRUE(RastersNear(LayerOf(clean, layer, box), LayerOf(dirty, layer, box), 0.0));
+  }
+  // At the bound itself a point is taken.
+  RoughnessMap edge({});
+  edge.AddPoint({kMaxMapCoordinate, -kMaxMapCoordinate, kMaxMapCoordinate, 0.0});
+  EXPECT_EQ(edge.points_added(), 1);
+  EXPECT_EQ(edge.points_dropped(), 0);
 }
 
 TEST(RoughnessInvarianceTest, PointOrderDoesNotMatter) {

@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <sstream>
+
+#include "rover/core/grid_index.h"
 
 namespace rover::testing {
 
@@ -120,6 +123,26 @@ std::vector<std::pair<size_t, size_t>> SpansAroundIngestBlock(size_t n) {
   if (mismatches == 0) return ::testing::AssertionSuccess();
   return ::testing::AssertionFailure() << mismatches << " cells differ beyond " << tolerance
                                        << ":" << first.str();
+}
+
+std::vector<Point> WithHugeCoordinates(const std::vector<Point>& good, size_t every, int* bad) {
+  const double flt_max = std::numeric_limits<float>::max();
+  const double wild[] = {flt_max, -flt_max, 1e30, kMaxMapCoordinate + 1.0};
+  std::vector<Point> all;
+  *bad = 0;
+  for (size_t k = 0; k < good.size(); ++k) {
+    all.push_back(good[k]);
+    if (k % every != 0) continue;
+    for (double v : wild) {
+      for (int axis = 0; axis < 3; ++axis) {
+        Point p = good[k];
+        (axis == 0 ? p.x : axis == 1 ? p.y : p.z) = v;
+        all.push_back(p);
+        ++*bad;
+      }
+    }
+  }
+  return all;
 }
 
 }  // namespace rover::testing

@@ -38,6 +38,11 @@ HeightFn Box(double cx, double cy, double lx, double ly, double height);
 std::vector<Point> SampleGrid(const HeightFn& f, double x0, double y0, int nx, int ny,
                               double resolution);
 
+// `good` with, after every `every`-th point, copies of it with one coordinate (x, y or z in
+// turn) set to a finite but huge value: +-FLT_MAX, 1e30, and just beyond kMaxMapCoordinate.
+// *bad counts the copies.
+std::vector<Point> WithHugeCoordinates(const std::vector<Point>& good, size_t every, int* bad);
+
 // One LiDAR ring over flat ground z = 0: a sensor at (sx, sy, height) firing at elevation
 // `elevation_rad` (< 0), `firings` azimuths evenly over 360 degrees; points on the ground.
 std::vector<Point> LidarRing(double sx, double sy, double height, double elevation_rad,

@@ -73,6 +73,21 @@ inline int LocalOffset(int local_i, int local_j) {
   return local_j * static_cast<int>(kChunkSide) + local_i;
 }
 
+// The largest |x|, |y| or |z| (m) of a point a map takes; beyond it (or not finite) a point is
+// dropped and counted. FLT_MAX is a common "no return" marker of sensor drivers, and one shifted
+// byte in a binary cloud makes coordinates of 1e30 m: those must not reach the cell index math.
+// 3e7 m is beyond any planetary surface coordinate (Earth's half circumference is 2e7 m), and
+// at the smallest cell size the maps take (1 mm) its chunk index, 3e7 / 1e-3 / 16 = 1.9e9,
+// still fits the signed 32 bits of ChunkKey.
+inline constexpr double kMaxMapCoordinate = 3e7;
+
+// Whether a map takes a point at (x, y, z) stamped t: all finite, |x|, |y|, |z| within
+// kMaxMapCoordinate. (The comparisons are false for NaN.)
+inline bool InMapDomain(double x, double y, double z, double t) {
+  return std::abs(x) <= kMaxMapCoordinate && std::abs(y) <= kMaxMapCoordinate &&
+         std::abs(z) <= kMaxMapCoordinate && std::isfinite(t);
+}
+
 // A 64-bit key of a chunk, for hashing: the two signed 32-bit chunk coordinates.
 inline uint64_t ChunkKey(int64_t ci, int64_t cj) {
   return (static_cast<uint64_t>(static_cast<uint32_t>(ci)) << 32) |

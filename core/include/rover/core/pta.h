@@ -65,7 +65,8 @@ class PtaMap {
   // z_(1-alpha) of the test.
   double z_quantile() const { return z_; }
 
-  // O(1) per point; non-finite points are dropped and counted.
+  // O(1) per point; points that are not InMapDomain (grid_index.h: non-finite, or a coordinate
+  // beyond kMaxMapCoordinate) are dropped and counted.
   void AddPoint(const Point& p);
   void AddPoints(std::span<const Point> points);
 
@@ -155,7 +156,7 @@ class PtaMap {
     int offset = 0;
     int64_t scan = 0;
   };
-  // Finds (creating its chunk) the cell of a finite point; false (and counted) for a dropped one.
+  // Finds (creating its chunk) the cell of a point InMapDomain; false (and counted) for a dropped one.
   bool Locate(const Point& p, Target* target);
   // Adds the point to its cell's newest scans (§7).
   void Accumulate(const Target& target, const Point& p);

@@ -93,8 +93,9 @@ class RoughnessMap {
 
   const RoughnessParams& params() const { return params_; }
 
-  // Adds one point to its cell's running sums (§1). A point with a non-finite coordinate or
-  // time is dropped and counted. O(1).
+  // Adds one point to its cell's running sums (§1). A point with a non-finite time, or a
+  // coordinate that is not finite or beyond kMaxMapCoordinate (grid_index.h), is dropped and
+  // counted. O(1).
   void AddPoint(const Point& p);
   void AddPoints(std::span<const Point> points);
 
@@ -180,7 +181,7 @@ class RoughnessMap {
     int offset = 0;
     double x = 0, y = 0;
   };
-  // Finds (creating its chunk) the cell of a finite point; false (and counted) for a dropped one.
+  // Finds (creating its chunk) the cell of a point InMapDomain; false (and counted) for a dropped one.
   bool Locate(const Point& p, Target* target);
   // Adds the point to the running sums of its cell (§1).
   void Accumulate(const Target& target, const Point& p);
