@@ -46,13 +46,33 @@ struct Node {
   std::vector<Node> items;  // a mapping's values (keys[i] -> items[i]) or a sequence's items
 };
 
+// What a document may expand to when it is copied. yaml-cpp keeps an alias as a reference to
+// its anchor's node, so an alias inside its own anchor (`m: &m {a: *m}`) is a cycle, and a few
+// lines of aliases of aliases ("billion laughs") stand for billions of nodes: the copy stops at
+// these limits with a message instead of recursing without end or exhausting memory. A real
+// scenario is a few levels deep and a few thousand nodes (a feature list of 1,000 rocks is
+// 5,000).
+constexpr int kMaxYamlDepth = 64;
+constexpr int64_t kMaxYamlNodes = 250'000;
+
+[[noreturn]] void Fail(const Origin& at, const std::string& path, const std::string& expected,
+                       const std::string& found);
+
 Node FromYaml(const YAML::Node& y, const std::shared_ptr<const std::string>& source,
-              bool positions) {
+              bool positions, int depth, int64_t* nodes) {
   Node n;
   n.origin.source = source;
   if (positions) {
     n.origin.line = y.Mark().line;
     n.origin.column = y.Mark().column;
+  }
+  if (depth > kMaxYamlDepth) {
+    Fail(n.origin, "", "values nested at most " + std::to_string(kMaxYamlDepth) + " deep",
+         "deeper nesting (an alias inside its own anchor?)");
+  }
+  if (++*nodes > kMaxYamlNodes) {
+    Fail(n.origin, "", "at most " + std::to_string(kMaxYamlNodes) + " values with aliases expanded",
+         "more (aliases of aliases that multiply: a 'billion laughs' document?)");
   }
   switch (y.Type()) {
     case YAML::NodeType::Scalar:
@@ -62,7 +82,9 @@ Node FromYaml(const YAML::Node& y, const std::shared_ptr<const std::string>& sou
       break;
     case YAML::NodeType::Sequence:
       n.kind = Node::Kind::kSequence;
-      for (const YAML::Node& item : y) n.items.push_back(FromYaml(item, source, positions));
+      for (const YAML::Node& item : y) {
+        n.items.push_back(FromYaml(item, source, positions, depth + 1, nodes));
+      }
       break;
     case YAML::NodeType::Map:
       n.kind = Node::Kind::kMap;
@@ -76,7 +98,7 @@ Node FromYaml(const YAML::Node& y, const std::shared_ptr<const std::string>& sou
           n.keys.push_back(it->first.Scalar());
         }
         n.key_origins.push_back(key_origin);
-        n.items.push_back(FromYaml(it->second, source, positions));
+        n.items.push_back(FromYaml(it->second, source, positions, depth + 1, nodes));
       }
       break;
     case YAML::NodeType::Null:
@@ -84,6 +106,13 @@ Node FromYaml(const YAML::Node& y, const std::shared_ptr<const std::string>& sou
       break;
   }
   return n;
+}
+
+// A whole document's copy, within the limits above.
+Node FromYaml(const YAML::Node& y, const std::shared_ptr<const std::string>& source,
+              bool positions) {
+  int64_t nodes = 0;
+  return FromYaml(y, source, positions, 0, &nodes);
 }
 
 // ---- Messages --------------------------------------------------------------------------------

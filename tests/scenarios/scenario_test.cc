@@ -17,6 +17,7 @@ namespace rover::scenarios {
 namespace {
 
 namespace fs = std::filesystem;
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 constexpr double kDeg = std::numbers::pi / 180.0;
@@ -184,6 +185,30 @@ TEST(ScenarioErrorTest, UnknownKeysAtEveryDepth) {
 // terrain.wheel_contact: unset unless given (and then absent from the expansion, so default
 // runs keep their run.json), `analytic` or `mujoco` kept through the expansion, anything else
 // an error naming the choices.
+// An alias inside its own anchor is a cycle, and aliases of aliases multiply ("billion
+// laughs": 9 levels of 9 make 387 million values from 500 bytes). Both are bad input named by
+// place, in the file and in a --set, not a stack overflow or an out-of-memory kill; an alias used
+// as YAML means it still works.
+TEST(ScenarioErrorTest, AliasCyclesAndAliasBombsAreErrorsNamingThePlace) {
+  const std::string cycle = "version: 1\nmission: &m {waypoints: [[10, 0]], goal_radius: *m}\n";
+  EXPECT_THAT(ErrorOf(cycle), AllOf(HasSubstr("t.yaml:2:"), HasSubstr("nested at most 64 deep")));
+  EXPECT_THAT(ErrorOf(kMinimal, {{"mission", "&m {goal_radius: *m}"}}),
+              AllOf(HasSubstr("--set mission="), HasSubstr("nested at most 64 deep")));
+  std::string bomb = std::string(kMinimal) + "lol: &a [x, x, x, x, x, x, x, x, x]\n";
+  for (char level = 'b'; level <= 'i'; ++level) {
+    const char prev = static_cast<char>(level - 1);
+    bomb += std::string(1, level) + ": &" + level + " [";
+    for (int k = 0; k < 9; ++k) bomb += std::string(k ? ", *" : "*") + prev;
+    bomb += "]\n";
+  }
+  EXPECT_THAT(ErrorOf(bomb), AllOf(HasSubstr("t.yaml:"), HasSubstr("values with aliases expanded")));
+  EXPECT_THAT(ErrorOf(kMinimal, {{"terrain.features", bomb.substr(std::string(kMinimal).size())}}),
+              HasSubstr("values with aliases expanded"));
+  const Scenario s = ParseScenario(
+      "version: 1\nmission: {waypoints: &w [[10, 0]]}\nrover: {start: [0, 0, 0]}\n", "t.yaml");
+  EXPECT_EQ(s.mission.waypoints.size(), 1u);
+}
+
 TEST(ScenarioTest, WheelContactIsOptionalAndRoundTrips) {
   EXPECT_FALSE(ParseScenario(kMinimal, "t.yaml").wheel_contact.has_value());
   EXPECT_FALSE(
