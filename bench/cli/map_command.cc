@@ -297,12 +297,7 @@ int RunMap(const MapOptions& o) {
   j["input"]["points_used"] = roughness.points_added();
   // Point cloud readers drop non-finite points themselves; the maps drop any others, and the
   // finite ones beyond kMaxMapCoordinate (FLT_MAX markers, a corrupt binary cloud).
-  int64_t out_of_range = 0;
-  for (const Point& p : in.points) {
-    const bool finite = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
-                        std::isfinite(p.t);
-    if (finite && !InMapDomain(p.x, p.y, p.z, p.t)) ++out_of_range;
-  }
+  const int64_t out_of_range = roughness.points_out_of_range();
   const int64_t dropped = roughness.points_dropped() - out_of_range +
                           in.json.value("dropped_nonfinite", int64_t{0});
   j["input"]["dropped_nonfinite"] = dropped;

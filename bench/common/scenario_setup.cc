@@ -11,7 +11,7 @@ sim::SceneParams SceneParamsFor(const scenarios::Scenario& s) {
   p.start_y = s.rover.start_y;
   p.start_yaw = s.rover.start_yaw;
   p.physics_resolution = s.physics_resolution;
-  p.wheel_contact = s.wheel_contact.value_or(true);  // analytic unless the scenario says
+  if (s.wheel_contact) p.wheel_contact = *s.wheel_contact;  // else SceneParams' default
   return p;
 }
 

@@ -349,6 +349,9 @@ PtaMap::PtaMap(const PtaParams& params) : params_(params) {
 inline bool PtaMap::Locate(const Point& p, Target* target) {
   if (!InMapDomain(p.x, p.y, p.z, p.t)) {
     ++points_dropped_;
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.t)) {
+      ++points_out_of_range_;
+    }
     return false;
   }
   if (!have_t0_) {

@@ -116,6 +116,9 @@ RoughnessMap::RoughnessMap(const RoughnessParams& params) : params_(params) {
 inline bool RoughnessMap::Locate(const Point& p, Target* target) {
   if (!InMapDomain(p.x, p.y, p.z, p.t)) {
     ++points_dropped_;
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.t)) {
+      ++points_out_of_range_;
+    }
     return false;
   }
   const double cs = params_.cell_size;

@@ -19,10 +19,10 @@ using ::rover::testing::Box;
 using ::rover::testing::Bumps;
 using ::rover::testing::Plane;
 using ::rover::testing::RastersNear;
+using ::rover::testing::IngestInBlocksAndSingly;
 using ::rover::testing::SampleGrid;
 using ::rover::testing::WithHugeCoordinates;
 using ::rover::testing::ScanBatches;
-using ::rover::testing::SpansAroundIngestBlock;
 using ::testing::HasSubstr;
 
 double Phi(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
@@ -362,6 +362,7 @@ TEST(PtaMapTest, HugeCoordinatesAreDroppedAndCounted) {
   clean.Update();
   dirty.Update();
   EXPECT_EQ(dirty.points_dropped(), bad);
+  EXPECT_EQ(dirty.points_out_of_range(), bad);
   EXPECT_EQ(dirty.points_added(), clean.points_added());
   const CellBox box = clean.DataBounds();
   ASSERT_EQ(dirty.DataBounds(), box);
@@ -427,16 +428,12 @@ TEST(PtaMapTest, AddPointsEqualsOnePointAtATimeBitForBit) {
     PtaParams p;
     p.M = M;
     PtaMap blocks(p), single(p);
-    const auto spans = SpansAroundIngestBlock(points.size());
-    for (size_t k = 0; k < spans.size(); ++k) {
-      const auto [begin, n] = spans[k];
-      blocks.AddPoints(std::span(points).subspan(begin, n));
-      for (size_t q = begin; q < begin + n; ++q) single.AddPoint(points[q]);
+    IngestInBlocksAndSingly(blocks, single, std::span<const Point>(points), [&](size_t k) {
       if (k % 5 == 4) {
         const PtaUpdateStats a = blocks.UpdateObstacles(), b = single.UpdateObstacles();
         ASSERT_EQ(a.cells_evaluated, b.cells_evaluated);
       }
-    }
+    });
     EXPECT_EQ(blocks.points_added(), single.points_added());
     EXPECT_EQ(blocks.points_dropped(), 5);
     EXPECT_EQ(single.points_dropped(), 5);

@@ -22,10 +22,10 @@ using ::rover::testing::Bumps;
 using ::rover::testing::HeightFn;
 using ::rover::testing::Plane;
 using ::rover::testing::RastersNear;
+using ::rover::testing::IngestInBlocksAndSingly;
 using ::rover::testing::SampleGrid;
 using ::rover::testing::WithHugeCoordinates;
 using ::rover::testing::ScanBatches;
-using ::rover::testing::SpansAroundIngestBlock;
 using ::rover::testing::Step;
 using ::rover::testing::TiltedPlane;
 using ::testing::HasSubstr;
@@ -371,6 +371,7 @@ TEST(RoughnessIngestTest, HugeCoordinatesAreDroppedAndCountedLikeNonFiniteOnes) 
   clean.Update();
   dirty.Update();
   EXPECT_EQ(dirty.points_dropped(), bad);
+  EXPECT_EQ(dirty.points_out_of_range(), bad);
   EXPECT_EQ(dirty.points_added(), clean.points_added());
   const CellBox box = clean.DataBounds();
   ASSERT_EQ(dirty.DataBounds(), box);
@@ -425,17 +426,13 @@ TEST(RoughnessIngestTest, AddPointsEqualsOnePointAtATimeBitForBit) {
     RoughnessParams params;
     params.forget_time_constant = tau;
     RoughnessMap blocks(params), single(params);
-    const auto spans = SpansAroundIngestBlock(points.size());
-    for (size_t k = 0; k < spans.size(); ++k) {
-      const auto [begin, n] = spans[k];
-      blocks.AddPoints(std::span(points).subspan(begin, n));
-      for (size_t q = begin; q < begin + n; ++q) single.AddPoint(points[q]);
+    IngestInBlocksAndSingly(blocks, single, std::span<const Point>(points), [&](size_t k) {
       if (k % 7 == 6) {
         const RoughnessUpdateStats a = blocks.Update(), b = single.Update();
         ASSERT_EQ(a.cells_fitted, b.cells_fitted);
         ASSERT_EQ(a.cells_smoothed, b.cells_smoothed);
       }
-    }
+    });
     blocks.Update();
     single.Update();
     EXPECT_EQ(blocks.points_added(), single.points_added());

@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -58,6 +59,21 @@ std::vector<std::vector<Point>> ScanBatches(unsigned seed, int scans, int points
 // [0, n) cut into consecutive spans of 1, 63, 64, 65, 129 and 700 points, over and over (the
 // last one shorter): sizes on both sides of the maps' 64-point ingest block. {begin, count}.
 std::vector<std::pair<size_t, size_t>> SpansAroundIngestBlock(size_t n);
+
+// Feeds `points` to `blocks` through AddPoints, span by span of SpansAroundIngestBlock, and to
+// `single` one AddPoint at a time, calling after_span(k) after span k (to update and compare the
+// two maps mid-stream).
+template <typename Map, typename AfterSpan>
+void IngestInBlocksAndSingly(Map& blocks, Map& single, std::span<const Point> points,
+                             AfterSpan&& after_span) {
+  const auto spans = SpansAroundIngestBlock(points.size());
+  for (size_t k = 0; k < spans.size(); ++k) {
+    const auto [begin, n] = spans[k];
+    blocks.AddPoints(points.subspan(begin, n));
+    for (size_t q = begin; q < begin + n; ++q) single.AddPoint(points[q]);
+    after_span(k);
+  }
+}
 
 // Equal shape, equal NaN positions, and finite values within `tolerance`.
 ::testing::AssertionResult RastersNear(const Raster& expected, const Raster& actual,

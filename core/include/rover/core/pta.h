@@ -99,6 +99,8 @@ class PtaMap {
 
   int64_t points_added() const { return points_added_; }
   int64_t points_dropped() const { return points_dropped_; }
+  // Of those, the finite ones beyond kMaxMapCoordinate.
+  int64_t points_out_of_range() const { return points_out_of_range_; }
   size_t chunk_count() const { return grid_.size(); }
   size_t MemoryBytes() const;
 
@@ -181,6 +183,7 @@ class PtaMap {
   std::vector<ChunkCells> last_updated_;
   int64_t points_added_ = 0;
   int64_t points_dropped_ = 0;
+  int64_t points_out_of_range_ = 0;
 };
 
 }  // namespace rover

@@ -119,6 +119,8 @@ class RoughnessMap {
 
   int64_t points_added() const { return points_added_; }
   int64_t points_dropped() const { return points_dropped_; }
+  // Of those, the finite ones beyond kMaxMapCoordinate.
+  int64_t points_out_of_range() const { return points_out_of_range_; }
   int64_t cells_with_points() const { return cells_with_points_; }
   size_t chunk_count() const { return grid_.size(); }
   // Bytes held by the map's chunks (not counting the hash table's own overhead).
@@ -201,6 +203,7 @@ class RoughnessMap {
   std::vector<ChunkCells> last_updated_;
   int64_t points_added_ = 0;
   int64_t points_dropped_ = 0;
+  int64_t points_out_of_range_ = 0;
   int64_t cells_with_points_ = 0;
 };
 
