@@ -5,14 +5,20 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 add_library(rover_core
   src/chunked_grid.cc
+  src/param_table.cc
   src/navigation.cc
   src/roughness.cc
   src/pta.cc
+  src/terrain_method.cc
+  src/methods/pta_method.cc
+  src/methods/reference_methods.cc
+  src/methods/roughness_method.cc
 )
 add_library(rover::core ALIAS rover_core)
 target_include_directories(rover_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
+target_include_directories(rover_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(rover_core PUBLIC Eigen3::Eigen)
 target_compile_features(rover_core PUBLIC cxx_std_20)
 set_target_properties(rover_core PROPERTIES EXPORT_NAME core POSITION_INDEPENDENT_CODE ON)

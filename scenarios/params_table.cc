@@ -13,28 +13,7 @@
 namespace rover::scenarios {
 namespace {
 
-constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-// One parameter: a double or an int member, whether files give it in degrees, and its
-// documentation.
-template <typename P>
-struct Field {
-  ParamInfo info;
-  double P::*real = nullptr;
-  int P::*integer = nullptr;
-  bool degrees = false;
-};
-
-template <typename P>
-Field<P> Real(double P::*m, ParamInfo info, bool degrees = false) {
-  return {info, m, nullptr, degrees};
-}
-template <typename P>
-Field<P> Integer(int P::*m, ParamInfo info) {
-  info.integer = true;
-  return {info, nullptr, m, false};
-}
 
 // The ranges mirror each struct's Validate() (which remains the authority; a test checks they
 // agree), so that a file's value can be reported in its own units.
@@ -142,41 +121,19 @@ const std::vector<Field<ControllerParams>>& ControllerFields() {
 }
 
 template <typename P>
-const std::vector<ParamInfo>& InfosOf(const std::vector<Field<P>>& fields) {
-  static const std::vector<ParamInfo> infos = [&] {
-    std::vector<ParamInfo> v;
-    for (const Field<P>& f : fields) v.push_back(f.info);
-    return v;
-  }();
+const std::vector<ParamInfo>& InfosOfTable(const std::vector<Field<P>>& fields) {
+  static const std::vector<ParamInfo> infos = InfosOf(fields);
   return infos;
 }
 
 template <typename P>
-const Field<P>* Find(const std::vector<Field<P>>& fields, std::string_view name) {
-  for (const Field<P>& f : fields) {
-    if (f.info.name == name) return &f;
-  }
-  return nullptr;
-}
-
-template <typename P>
 bool Set(P& p, const std::vector<Field<P>>& fields, std::string_view name, double value) {
-  const Field<P>* f = Find(fields, name);
-  if (f == nullptr) return false;
-  if (f->integer != nullptr) {
-    p.*f->integer = static_cast<int>(value);
-  } else {
-    p.*f->real = f->degrees ? RadiansFromDegrees(value) : value;
-  }
-  return true;
+  return SetField(p, fields, name, value);
 }
 
 template <typename P>
 double Get(const P& p, const std::vector<Field<P>>& fields, std::string_view name) {
-  const Field<P>* f = Find(fields, name);
-  if (f == nullptr) throw std::out_of_range("no parameter named '" + std::string(name) + "'");
-  if (f->integer != nullptr) return p.*f->integer;
-  return f->degrees ? DegreesFromRadians(p.*f->real) : p.*f->real;
+  return GetField(p, fields, name);
 }
 
 template <typename P>
@@ -192,48 +149,43 @@ nlohmann::json ToJson(const P& p, const std::vector<Field<P>>& fields) {
   return j;
 }
 
-template <typename P>
-bool Same(const P& a, const P& b, const std::vector<Field<P>>& fields) {
-  for (const Field<P>& f : fields) {
-    if (f.integer != nullptr ? a.*f.integer != b.*f.integer : a.*f.real != b.*f.real) {
-      return false;
-    }
-  }
-  return true;
-}
-
-template <typename P>
-std::string Names(const std::vector<Field<P>>& fields) {
-  std::string s;
-  for (const Field<P>& f : fields) s += (s.empty() ? "" : ", ") + std::string(f.info.name);
-  return s;
-}
-
-// The legacy text form of `rover-bench map --set`.
-template <typename P>
-bool SetFromText(P& p, const std::vector<Field<P>>& fields, std::string_view key,
-                 std::string_view name, std::string_view text) {
-  const Field<P>* f = Find(fields, name);
-  if (f == nullptr) return false;
+// The legacy text form of `rover-bench map --set`: `info` is the parameter named in `key`.
+double NumberFromText(const ParamInfo& info, std::string_view key, std::string_view text) {
   double v = 0.0;
   const char* end = text.data() + text.size();
   auto [ptr, ec] = std::from_chars(text.data(), end, v);
   if (ec != std::errc() || ptr != end || !std::isfinite(v)) {
     throw InputError(std::string(key) + ": expected a number, found '" + std::string(text) + "'");
   }
-  if (f->integer != nullptr && (v != std::floor(v) || std::abs(v) > 1e9)) {
+  if (info.integer && (v != std::floor(v) || std::abs(v) > 1e9)) {
     throw InputError(std::string(key) + ": expected an integer, found '" + std::string(text) + "'");
   }
-  return Set(p, fields, name, v);
+  return v;
+}
+
+template <typename P>
+bool SetFromText(P& p, const std::vector<Field<P>>& fields, std::string_view key,
+                 std::string_view name, std::string_view text) {
+  const Field<P>* f = FindField(fields, name);
+  if (f == nullptr) return false;
+  return Set(p, fields, name, NumberFromText(f->info, key, text));
+}
+
+bool SetFromText(ParamBlock& p, std::string_view key, std::string_view name,
+                 std::string_view text) {
+  for (const ParamInfo& info : p.infos()) {
+    if (info.name == name) return p.Set(name, NumberFromText(info, key, text));
+  }
+  return false;
 }
 
 }  // namespace
 
 const std::vector<ParamInfo>& ParamInfos(std::string_view section) {
   static const std::vector<ParamInfo> none;
-  if (section == "map") return InfosOf(RoughnessFields());
-  if (section == "pta") return InfosOf(PtaFields());
-  if (section == "controller") return InfosOf(ControllerFields());
+  if (section == "map") return InfosOfTable(RoughnessFields());
+  if (section == "pta") return InfosOfTable(PtaFields());
+  if (section == "controller") return InfosOfTable(ControllerFields());
   return none;
 }
 
@@ -260,37 +212,17 @@ nlohmann::json ParamsToJson(const PtaParams& p) { return ToJson(p, PtaFields());
 nlohmann::json ParamsToJson(const ControllerParams& p) { return ToJson(p, ControllerFields()); }
 
 bool SameParams(const RoughnessParams& a, const RoughnessParams& b) {
-  return Same(a, b, RoughnessFields());
+  return SameFields(a, b, RoughnessFields());
 }
-bool SameParams(const PtaParams& a, const PtaParams& b) { return Same(a, b, PtaFields()); }
+bool SameParams(const PtaParams& a, const PtaParams& b) { return SameFields(a, b, PtaFields()); }
 bool SameParams(const ControllerParams& a, const ControllerParams& b) {
-  return Same(a, b, ControllerFields());
+  return SameFields(a, b, ControllerFields());
 }
 
-double RadiansFromDegrees(double deg) { return deg * kRadPerDeg; }
-
-double DegreesFromRadians(double rad) {
-  const double guess = rad / kRadPerDeg;
-  if (!std::isfinite(guess)) return guess;
-  // The degrees the radians came from are within an ulp or two of the quotient; of those that
-  // map back exactly, the one with the shortest decimal form (30, not 29.999999999999996).
-  auto digits = [](double d) {
-    char buf[32];
-    return std::to_chars(buf, buf + sizeof buf, d).ptr - buf;
-  };
-  double best = guess;
-  bool exact = RadiansFromDegrees(guess) == rad;
-  double up = guess, down = guess;
-  for (int k = 0; k < 4; ++k) {
-    up = std::nextafter(up, kInf);
-    down = std::nextafter(down, -kInf);
-    for (double c : {down, up}) {
-      if (RadiansFromDegrees(c) != rad) continue;
-      if (!exact || digits(c) < digits(best)) best = c;
-      exact = true;
-    }
+AlgorithmParams::AlgorithmParams() {
+  for (const MethodInfo* m : MethodsWithOwnSection()) {
+    methods[m->section] = m->default_params(RoverLimits{});
   }
-  return best;  // nothing maps back exactly (radians not from a file): the quotient
 }
 
 void SetParam(AlgorithmParams& params, std::string_view key, std::string_view value) {
@@ -298,41 +230,66 @@ void SetParam(AlgorithmParams& params, std::string_view key, std::string_view va
   const std::string_view section = key.substr(0, dot);
   const std::string_view name = dot == std::string_view::npos ? "" : key.substr(dot + 1);
   bool known = false;
+  std::string names;
+  const auto own = params.methods.find(std::string(section));
   if (section == "map") {
     known = SetFromText(params.map, RoughnessFields(), key, name, value);
+    names = ParamNames(section);
   } else if (section == "pta") {
     known = SetFromText(params.pta, PtaFields(), key, name, value);
+    names = ParamNames(section);
+  } else if (own != params.methods.end()) {
+    known = SetFromText(*own->second, key, name, value);
+    names = JoinNames(own->second->infos());
   } else {
-    throw InputError("--set " + std::string(key) +
-                     ": unknown key, expected map.<name> or pta.<name>");
+    std::string sections = "map.<name>, pta.<name>";
+    for (const auto& [s, v] : params.methods) sections += ", " + s + ".<name>";
+    throw InputError("--set " + std::string(key) + ": unknown key, expected " + sections);
   }
   if (!known) {
     throw InputError("--set " + std::string(key) + ": unknown key, expected one of " +
-                     std::string(section) + ".{" + ParamNames(section) + "}");
+                     std::string(section) + ".{" + names + "}");
   }
 }
 
 void ValidateParams(const AlgorithmParams& params) {
-  try {
-    params.map.Validate();
-  } catch (const std::invalid_argument& e) {
-    throw InputError(std::string("map parameters: ") + e.what());
+  auto validate = [](std::string_view section, auto&& check) {
+    try {
+      check();
+    } catch (const std::invalid_argument& e) {
+      throw InputError(std::string(section) + " parameters: " + e.what());
+    }
+  };
+  validate("map", [&] { params.map.Validate(); });
+  validate("pta", [&] { params.pta.Validate(); });
+  for (const auto& [section, values] : params.methods) {
+    validate(section, [&] { values->Validate(); });
   }
-  try {
-    params.pta.Validate();
-  } catch (const std::invalid_argument& e) {
-    throw InputError(std::string("pta parameters: ") + e.what());
+}
+
+nlohmann::json ParamsToJson(const ParamBlock& p) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const ParamInfo& i : p.infos()) {
+    const double v = p.Get(i.name);
+    if (i.integer) {
+      j[std::string(i.name)] = static_cast<int>(v);
+    } else {
+      j[std::string(i.name)] = v;
+    }
   }
+  return j;
 }
 
 nlohmann::json ParamsToJson(const AlgorithmParams& params) {
-  return {{"map", ParamsToJson(params.map)}, {"pta", ParamsToJson(params.pta)}};
+  nlohmann::json j = {{"map", ParamsToJson(params.map)}, {"pta", ParamsToJson(params.pta)}};
+  for (const auto& [section, values] : params.methods) j[section] = ParamsToJson(*values);
+  return j;
 }
 
 std::string ParamNames(std::string_view section) {
-  if (section == "map") return Names(RoughnessFields());
-  if (section == "pta") return Names(PtaFields());
-  if (section == "controller") return Names(ControllerFields());
+  if (section == "map") return JoinNames(InfosOfTable(RoughnessFields()));
+  if (section == "pta") return JoinNames(InfosOfTable(PtaFields()));
+  if (section == "controller") return JoinNames(InfosOfTable(ControllerFields()));
   return "";
 }
 

@@ -6,33 +6,33 @@
 #ifndef ROVER_SCENARIOS_PARAMS_TABLE_H_
 #define ROVER_SCENARIOS_PARAMS_TABLE_H_
 
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "rover/core/navigation.h"
+#include "rover/core/param_table.h"
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
+#include "rover/core/terrain_method.h"
 
 namespace rover::scenarios {
 
+// The parameters of every map `rover-bench map` can build: the standing sections and the own
+// sections of the registered methods (rover/core/terrain_method.h), at their defaults for the
+// default rover.
 struct AlgorithmParams {
+  AlgorithmParams();
   RoughnessParams map;
   PtaParams pta;
+  std::map<std::string, ParamValues> methods;  // by section name
 };
 
-// One parameter as files name it. The range is in file units and is the parameter's own; the
-// struct's Validate() adds the limits that depend on other parameters (map.omega < cell_size^2
-// / 12, map.alpha >= 1 / (2K+1)^2, controller.v_min < v_max).
-struct ParamInfo {
-  std::string_view name;
-  bool integer = false;
-  std::string_view unit;  // in files: "m", "deg", "m^2", "s", "m^2/s", "m/s", "m/s^2" or ""
-  double lo = 0, hi = 0;  // the range: lo < or <= value < or <= hi
-  bool lo_open = false, hi_open = false;
-  std::string_view what;  // one line: what it is
-};
+using rover::DegreesFromRadians;
+using rover::ParamInfo;
+using rover::RadiansFromDegrees;
 
 // The parameters of section "map", "pta" or "controller", in documentation order; empty for
 // any other section.
@@ -54,29 +54,24 @@ double ParamValue(const ControllerParams& p, std::string_view name);
 nlohmann::json ParamsToJson(const RoughnessParams& p);
 nlohmann::json ParamsToJson(const PtaParams& p);
 nlohmann::json ParamsToJson(const ControllerParams& p);
+nlohmann::json ParamsToJson(const ParamBlock& p);
 
 // Field-by-field equality (exact), for tests and round trips.
 bool SameParams(const RoughnessParams& a, const RoughnessParams& b);
 bool SameParams(const PtaParams& a, const PtaParams& b);
 bool SameParams(const ControllerParams& a, const ControllerParams& b);
 
-// Degrees in files, radians in structs. DegreesFromRadians picks, among the doubles nearest
-// rad / (pi / 180), one that RadiansFromDegrees maps back to exactly `rad`, so a struct written
-// to a file and read back is identical (plain division can be one ulp off).
-double RadiansFromDegrees(double deg);
-double DegreesFromRadians(double rad);
-
-// ---- `rover-bench map --set` (map and pta only) --------------------------------------------
+// ---- `rover-bench map --set` (map, pta and the methods' own sections) --------------------------------------------
 
 // Sets one parameter from `section.name` (e.g. "map.K", "pta.delta") and its text value.
 // Throws InputError naming the key and what was expected (unknown key, not a number, not an
 // integer). Range checks are the structs' own Validate().
 void SetParam(AlgorithmParams& params, std::string_view dotted_key, std::string_view value);
 
-// Validates both structs; a failure is an InputError that names the offending key.
+// Validates every section; a failure is an InputError that names the offending key.
 void ValidateParams(const AlgorithmParams& params);
 
-// {"map": {...}, "pta": {...}}: every parameter by name, in file units.
+// {"map": {...}, "pta": {...}, <own sections>}: every parameter by name, in file units.
 nlohmann::json ParamsToJson(const AlgorithmParams& params);
 
 // The names accepted after "map." / "pta." / "controller.", comma separated (for messages and

@@ -713,7 +713,21 @@ void ReadTerrain(const MapView& root, sim::TerrainSpec& t, double& physics_resol
   }
 }
 
-// One parameter section (map, pta, controller) onto its struct. `derived` gives the defaults
+// A registered method's own section is a ParamBlock (rover/core/param_table.h): the same
+// reading and validation as the structs of the standing sections.
+const std::vector<ParamInfo>& SectionInfos(const ParamBlock& b, std::string_view) {
+  return b.infos();
+}
+template <typename P>
+const std::vector<ParamInfo>& SectionInfos(const P&, std::string_view section) {
+  return ParamInfos(section);
+}
+bool SetParamValue(ParamBlock& b, std::string_view name, double v) { return b.Set(name, v); }
+double ParamValue(const ParamBlock& b, std::string_view name) { return b.Get(name); }
+using scenarios::ParamValue;
+using scenarios::SetParamValue;
+
+// One parameter section (map, pta, controller, a method's own) onto its struct. `derived` gives the defaults
 // that follow another key (map.delta = rover.limits.obstacle_height); the others are the
 // struct's own.
 struct Derived {
@@ -724,7 +738,7 @@ struct Derived {
 template <typename P>
 void ReadParams(const MapView& root, std::string_view section, P& p,
                 const std::vector<Derived>& derived) {
-  const std::vector<ParamInfo>& infos = ParamInfos(section);
+  const std::vector<ParamInfo>& infos = SectionInfos(p, section);
   std::vector<std::string_view> names;
   for (const ParamInfo& i : infos) names.push_back(i.name);
   const MapView m(root.Get(section), names, "the parameters of " + std::string(section));
@@ -784,8 +798,12 @@ Scenario Build(Node& root, const std::string& source) {
   }
   s.version = kFormatVersion;
 
-  const MapView m(doc, {"version", "name", "description", "seed", "terrain", "rover", "mission",
-                        "lidar", "localization", "map", "pta", "controller"});
+  std::vector<std::string_view> keys = {"version", "name",  "description", "seed",
+                                         "terrain", "rover", "mission",     "lidar",
+                                         "localization", "map", "pta", "controller"};
+  const std::vector<const MethodInfo*> own_sections = MethodsWithOwnSection();
+  for (const MethodInfo* method : own_sections) keys.push_back(method->section);
+  const MapView m(doc, keys);
   const std::string stem = fs::path(source).stem().string();
   s.name = String(m.Get("name"), kNameRule, stem);
   if (!ValidName(s.name)) {
@@ -890,6 +908,25 @@ Scenario Build(Node& root, const std::string& source) {
   ReadParams(m, "controller", s.controller, {{"v_max", s.rover.max_speed}});
   ValidateSection(m, "map", s.map);
   ValidateSection(m, "pta", s.pta);
+  if (s.pta.cell_size != s.map.cell_size) {
+    // Every method's speed map, the ground truth and the pictures share map.cell_size's grid.
+    const Item it = MapView::Checked(m.Get("pta")).Get("cell_size");
+    Fail(it.at, it.path, Fmt(s.map.cell_size) + " (map.cell_size: every map shares one grid)",
+         it.node->text);
+  }
+  {
+    RoverLimits limits;
+    limits.obstacle_height = s.rover.obstacle_height;
+    limits.roll_limit = s.rover.roll_limit;
+    limits.pitch_limit = s.rover.pitch_limit;
+    limits.scan_period = 1.0 / s.lidar.rate_hz;
+    for (const MethodInfo* method : own_sections) {
+      ParamValues values = method->default_params(limits);
+      ReadParams(m, method->section, *values, {});
+      ValidateSection(m, method->section, *values);
+      s.method_params[method->section] = std::move(values);
+    }
+  }
   {
     const MapView c = MapView::Checked(m.Get("controller"));
     const Item v_max = c.Get("v_max");
@@ -935,7 +972,7 @@ ordered_json Pair(double a, double b) { return ordered_json::array({a, b}); }
 template <typename P>
 ordered_json Section(const P& p, std::string_view section) {
   ordered_json j = ordered_json::object();
-  for (const ParamInfo& i : ParamInfos(section)) {
+  for (const ParamInfo& i : SectionInfos(p, section)) {
     const double v = ParamValue(p, i.name);
     if (i.integer) {
       j[std::string(i.name)] = static_cast<int>(v);
@@ -1034,6 +1071,7 @@ ordered_json Expanded(const Scenario& s) {
   j["map"] = Section(s.map, "map");
   j["pta"] = Section(s.pta, "pta");
   j["controller"] = Section(s.controller, "controller");
+  for (const auto& [section, values] : s.method_params) j[section] = Section(*values, section);
   return j;
 }
 
@@ -1139,7 +1177,8 @@ bool operator==(const Scenario& a, const Scenario& b) {
          a.localization.position_noise == b.localization.position_noise &&
          a.localization.attitude_noise == b.localization.attitude_noise &&
          SameParams(a.map, b.map) &&
-         SameParams(a.pta, b.pta) && SameParams(a.controller, b.controller);
+         SameParams(a.pta, b.pta) && SameParams(a.controller, b.controller) &&
+         a.method_params == b.method_params;
 }
 
 Scenario LoadScenario(const fs::path& file, const std::vector<Setting>& sets,

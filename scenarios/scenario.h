@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -25,6 +26,7 @@
 
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
+#include "rover/core/terrain_method.h"
 #include "scenarios/input_error.h"
 #include "scenarios/params_table.h"
 #include "sim/terrain.h"
@@ -133,6 +135,9 @@ struct Scenario {
   RoughnessParams map;          // ALGORITHMS.md §1-6
   PtaParams pta;                // §7
   ControllerParams controller;  // §9
+  // The own sections of the registered methods beyond map and pta (MethodInfo::section, e.g.
+  // `gestalt`), by section name: every such section, at its defaults where the file is silent.
+  std::map<std::string, ParamValues> method_params;
 };
 
 // Exact field-by-field equality (what the expanded round trip must preserve).

@@ -18,8 +18,18 @@
 #include "bench/cli/terrain_command.h"
 #include "bench/common/input_error.h"
 #include "rover/bench/version.h"
+#include "rover/core/terrain_method.h"
 
 namespace {
+
+// "roughness, pta, ...": the registered methods, for --help.
+std::string MethodList() {
+  std::string s;
+  for (const rover::MethodInfo* m : rover::RegisteredMethods()) {
+    s += (s.empty() ? "" : ", ") + m->name;
+  }
+  return s;
+}
 
 // KEY=VALUE of --set.
 std::pair<std::string, std::string> SplitSetting(const std::string& s) {
@@ -67,7 +77,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> map_sets;
   double cell = 0.0;
   CLI::App* map_cmd = app.add_subcommand(
-      "map", "Roughness and PTA maps of a DEM or a point cloud, offline (no simulator)");
+      "map", "The terrain methods' maps (default roughness and PTA) of a DEM or a point cloud, "
+             "offline (no simulator)");
   auto* dem_opt = map_cmd->add_option("--dem", map.dem,
                                       "DEM: 16-bit PNG (height = value * z-scale + z-offset) or "
                                       "32-bit float TIFF in metres; north-up, lower-left corner "
@@ -82,13 +93,17 @@ int main(int argc, char** argv) {
                                          "PLY (ascii, binary), or text 'x y z [t]' per line");
   dem_opt->excludes(points_opt);
   auto* cell_opt = map_cmd->add_option("--cell", cell, "cell size, m (default 0.2)");
+  map_cmd->add_option("--method", map.methods,
+                      "the maps to build, of those that need no simulator (" + MethodList() +
+                          "): a comma-separated list (default roughness,pta)");
   map_cmd->add_option("--set", map_sets,
-                      "KEY=VALUE: any parameter, map.<name> (ALGORITHMS.md 1-6) or pta.<name> "
-                      "(7), e.g. --set map.K=2 --set pta.delta=0.25");
+                      "KEY=VALUE: any parameter, map.<name>, pta.<name> or a method's own "
+                      "section, e.g. --set map.K=2 --set pta.delta=0.25");
   map_cmd->add_option("--layers", map.layers,
-                      "extra roughness layers to write as layers/<name>.tif: 'all' or names "
-                      "(s_center, plane_height, normal_z, residual_quality, coverage, slope, "
-                      "point_count, ...)")->delimiter(',');
+                      "extra layers to write: 'all', NAME, METHOD.NAME or METHOD.all; the first "
+                      "method's go to layers/NAME.tif, the others' to layers/METHOD.NAME.tif "
+                      "(roughness: s_center, plane_height, normal_z, coverage, slope, ...)")
+      ->delimiter(',');
   map_cmd->add_option("--features", map.features,
                       "JSON of named regions to label on the pictures and score in map.json");
   map_cmd->add_option("--out", map.out, "output directory")->required();
@@ -121,8 +136,7 @@ int main(int argc, char** argv) {
              "method, truth.png, roc.png, speed.png, summary.json and summary.md");
   AddScenarioOptions(run_cmd, &run.scenario, &run_args);
   run_cmd->add_option("--method", run.methods,
-                      "roughness, pta, blind, oracle, a comma-separated list, or all "
-                      "(default roughness,pta)");
+                      MethodList() + ", a comma-separated list, or all (default roughness,pta)");
   run_cmd->add_option("--out", run.out, "output directory")->required();
   run_cmd->add_option("--jobs", run.jobs, "methods run at once (default 1)");
   run_cmd->add_flag("--quiet", run.quiet, "no progress and no table");

@@ -22,6 +22,8 @@
 #include "rover/core/grid_index.h"
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
+#include "rover/core/terrain_method.h"
+#include "bench/run/closed_loop.h"
 #include "scenarios/params_table.h"
 
 namespace rover::bench {
@@ -122,10 +124,10 @@ CellBox Union(const CellBox& a, const CellBox& b) {
 struct LayerStats {
   int64_t cells = 0, known = 0;
   double mean = 0, max = 0;
-  int64_t at_least_half = 0;  // known cells with value >= 0.5
+  int64_t hazards = 0;  // known cells with a score >= the method's threshold
 };
 
-LayerStats Stats(const Raster& r) {
+LayerStats Stats(const Raster& r, double threshold) {
   LayerStats s;
   s.cells = r.rows() * r.cols();
   double sum = 0;
@@ -134,39 +136,93 @@ LayerStats Stats(const Raster& r) {
     ++s.known;
     sum += v;
     s.max = std::max(s.max, static_cast<double>(v));
-    s.at_least_half += v >= 0.5f;
+    s.hazards += v >= threshold;
   }
   s.mean = s.known > 0 ? sum / s.known : 0.0;
   return s;
 }
 
-nlohmann::json StatsJson(const LayerStats& s, const char* fraction_name) {
+double HazardPercent(const LayerStats& s) {
+  return 100.0 * static_cast<double>(s.hazards) / static_cast<double>(std::max<int64_t>(1, s.known));
+}
+
+nlohmann::json StatsJson(const LayerStats& s, double threshold) {
   const double known = static_cast<double>(std::max<int64_t>(s.known, 1));
   return {{"known_cells", s.known},
           {"known_fraction", s.cells ? static_cast<double>(s.known) / s.cells : 0.0},
           {"mean", s.mean},
           {"max", s.max},
-          {fraction_name, static_cast<double>(s.at_least_half) / known}};
+          {"hazard_threshold", threshold},
+          {"hazard_fraction", static_cast<double>(s.hazards) / known}};
 }
 
-std::vector<RoughnessLayer> LayersToWrite(const std::vector<std::string>& names) {
-  std::vector<RoughnessLayer> layers;
-  for (const std::string& n : names) {
-    if (n == "all") {
-      for (int l = 0; l < kNumRoughnessLayers; ++l) layers.push_back(static_cast<RoughnessLayer>(l));
-      continue;
+// One map the command builds: the method and its state.
+struct MapRun {
+  const MethodInfo* info = nullptr;
+  std::unique_ptr<TerrainMethod> method;
+  double ingest_s = 0, update_s = 0;
+};
+
+// The methods of --method: each must build its map from points alone.
+std::vector<const MethodInfo*> MapMethods(const std::string& list) {
+  std::vector<const MethodInfo*> methods = ParseMethods(list);
+  for (const MethodInfo* m : methods) {
+    if (!m->has_map || !m->uses_points || m->needs_truth) {
+      throw InputError("--method " + list + ": " + m->name +
+                       " does not build a map from points (it needs the simulator)");
     }
-    const auto layer = ParseRoughnessLayer(n);
-    if (!layer) {
-      std::string known;
-      for (int l = 0; l < kNumRoughnessLayers; ++l) {
-        known += (l ? ", " : "") + std::string(LayerName(static_cast<RoughnessLayer>(l)));
-      }
-      throw InputError("--layers: unknown layer '" + n + "', expected 'all' or one of " + known);
-    }
-    layers.push_back(*layer);
   }
-  return layers;
+  return methods;
+}
+
+// One --layers entry: (method, layer, file name). `all`, `NAME`, `METHOD.NAME`, `METHOD.all`;
+// an unqualified name is the first listed method's that has it. The first method's layers go
+// to layers/NAME.tif, the others' to layers/METHOD.NAME.tif; a method's layer of its own name
+// is METHOD.tif already.
+struct LayerRequest {
+  const MapRun* run = nullptr;
+  std::string layer, file;
+};
+
+std::vector<LayerRequest> LayersToWrite(const std::vector<std::string>& specs,
+                                        const std::vector<MapRun>& runs) {
+  std::vector<LayerRequest> out;
+  auto add = [&](const MapRun& run, const std::string& layer) {
+    if (layer == run.info->name) return;
+    const std::string file = &run == &runs.front() ? layer : run.info->name + "." + layer;
+    for (const LayerRequest& r : out) {
+      if (r.file == "layers/" + file + ".tif") return;
+    }
+    out.push_back({&run, layer, "layers/" + file + ".tif"});
+  };
+  auto known = [&] {
+    std::string s;
+    for (const MapRun& run : runs) {
+      for (const std::string& l : run.method->LayerNames()) s += (s.empty() ? "" : ", ") + run.info->name + "." + l;
+    }
+    return s;
+  };
+  for (const std::string& spec : specs) {
+    const size_t dot = spec.find('.');
+    const std::string method = dot == std::string::npos ? "" : spec.substr(0, dot);
+    const std::string layer = dot == std::string::npos ? spec : spec.substr(dot + 1);
+    bool found = false;
+    for (const MapRun& run : runs) {
+      if (!method.empty() && run.info->name != method) continue;
+      for (const std::string& l : run.method->LayerNames()) {
+        if (layer != "all" && l != layer) continue;
+        add(run, l);
+        found = true;
+      }
+      if (found && layer != "all" && method.empty()) break;  // the first method that has it
+    }
+    if (!found) {
+      throw InputError("--layers: unknown layer '" + spec +
+                       "', expected 'all', METHOD.all or one of " + known() +
+                       " (the method may be left out)");
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -203,28 +259,38 @@ int RunMap(const MapOptions& o) {
                    "smaller --set map.omega\n";
     }
   }
-  const std::vector<RoughnessLayer> extra_layers = LayersToWrite(o.layers);
   const std::vector<Region> regions =
       o.features.empty() ? std::vector<Region>{} : ReadRegions(o.features);
+
+  std::vector<MapRun> runs;
+  for (const MethodInfo* info : MapMethods(o.methods)) {
+    MethodContext context;
+    context.cell_size = cs;
+    context.map = params.map;
+    context.pta = params.pta;
+    if (const auto it = params.methods.find(info->section); it != params.methods.end()) {
+      context.params = it->second;
+    }
+    runs.push_back({info, info->make(context)});
+  }
+  const std::vector<LayerRequest> extra_layers = LayersToWrite(o.layers, runs);
 
   Clock::time_point t = Clock::now();
   Input in = o.dem.empty() ? ReadPointsInput(o) : ReadDemInput(o, cs);
   const double read_s = Seconds(t);
 
-  RoughnessMap roughness(params.map);
-  PtaMap pta(params.pta);
-  t = Clock::now();
-  roughness.AddPoints(in.points);
-  const double ingest_roughness_s = Seconds(t);
-  t = Clock::now();
-  const RoughnessUpdateStats rstats = roughness.Update();
-  const double update_roughness_s = Seconds(t);
-  t = Clock::now();
-  pta.AddPoints(in.points);
-  pta.Update();
-  const double pta_s = Seconds(t);
+  CellBox data_box;
+  for (MapRun& run : runs) {
+    t = Clock::now();
+    run.method->AddPoints(in.points);
+    run.ingest_s = Seconds(t);
+    t = Clock::now();
+    run.method->Finish();
+    run.update_s = Seconds(t);
+    data_box = Union(data_box, run.method->DataBounds());
+  }
 
-  const CellBox box = in.extent ? *in.extent : Union(roughness.DataBounds(), pta.DataBounds());
+  const CellBox box = in.extent ? *in.extent : data_box;
   if (box.empty()) {
     throw InputError((o.dem.empty() ? o.points : o.dem).string() +
                      ": no usable point (every point was NaN, infinite or missing)");
@@ -238,85 +304,87 @@ int RunMap(const MapOptions& o) {
     throw InputError(m.str());
   }
 
-  const Raster r_roughness = roughness.Rasterize(RoughnessLayer::kRoughness, box);
-  const Raster r_pta = pta.Rasterize(PtaLayer::kScore, box);
-  const LayerStats s_rough = Stats(r_roughness);
-  const LayerStats s_pta = Stats(pta.Rasterize(PtaLayer::kObstacle, box));
-
   StagedOutput out(o.out);
   nlohmann::json files = nlohmann::json::object();
   auto tif = [&](const std::string& name, const Raster& r, const std::string& what) {
     WriteGeoTiff(out.Path(name), r, what);
     files[name] = what;
   };
-  tif("roughness.tif", r_roughness, "roughness r in [0, 1] (Loh et al. Eq. 23), NaN unknown");
-  tif("pta.tif", r_pta,
-      "PTA obstacle score in [0, 1]; obstacle where > " + std::to_string(1 - params.pta.alpha));
-  for (RoughnessLayer l : extra_layers) {
-    if (l == RoughnessLayer::kRoughness) continue;
-    const std::string name = "layers/" + std::string(LayerName(l)) + ".tif";
-    tif(name, roughness.Rasterize(l, box), std::string(LayerName(l)));
-  }
-
-  // Pictures in the paper's style, the two methods side by side.
-  PanelStyle rough_style;
-  rough_style.title = "Roughness (Loh et al.)";
-  rough_style.kind = PanelKind::kRoughness;
-  PanelStyle pta_style;
-  pta_style.title = "PTA (Thrun et al.)";
-  pta_style.kind = PanelKind::kPta;
-  pta_style.pta_threshold = 1.0 - params.pta.alpha;
-  PanelLayout rough_layout, pta_layout;
-  cv::Mat rough_png = RenderLayerPanel(r_roughness, rough_style, &rough_layout);
-  cv::Mat pta_png = RenderLayerPanel(r_pta, pta_style, &pta_layout);
-  DrawRegions(rough_png, rough_layout, r_roughness, regions);
-  DrawRegions(pta_png, pta_layout, r_pta, regions);
-  WritePng(out.Path("roughness.png"), rough_png);
-  WritePng(out.Path("pta.png"), pta_png);
+  // Each method's hazard score, its picture in the paper's style, and its statistics; then
+  // the pictures side by side.
+  nlohmann::json j;
+  std::vector<cv::Mat> panels;
+  std::vector<std::pair<std::string, Raster>> scores;
   std::ostringstream caption;
   caption << (o.dem.empty() ? o.points : o.dem).filename().string() << "  |  cell " << cs
-          << " m, K " << params.map.K << ", delta " << params.map.delta << " m  |  "
-          << in.points.size() << " points, " << s_rough.known << " known cells  |  rough (r >= 0.5) "
-          << std::fixed << std::setprecision(1)
-          << 100.0 * s_rough.at_least_half / std::max<int64_t>(1, s_rough.known)
-          << "%, PTA obstacle "
-          << 100.0 * s_pta.at_least_half / std::max<int64_t>(1, s_pta.known) << "%";
-  WritePng(out.Path("comparison.png"), SideBySide({rough_png, pta_png}, caption.str()));
-  files["roughness.png"] = "roughness picture";
-  files["pta.png"] = "PTA picture";
-  files["comparison.png"] = "roughness and PTA side by side";
+          << " m  |  " << in.points.size() << " points" << std::fixed << std::setprecision(1);
+  for (const MapRun& run : runs) {
+    const std::string& name = run.info->name;
+    const double threshold = run.method->hazard_threshold();
+    const Raster score = run.method->Hazard(box);
+    std::ostringstream what;
+    what << run.info->title << ": hazard score in [0, 1], hazard where >= " << threshold
+         << ", NaN unknown";
+    tif(name + ".tif", score, what.str());
+    PanelStyle style;
+    style.title = run.info->title;
+    style.kind = run.info->palette == ScorePalette::kThresholded ? PanelKind::kPta
+                                                                 : PanelKind::kRoughness;
+    style.pta_threshold = threshold;
+    PanelLayout layout;
+    cv::Mat png = RenderLayerPanel(score, style, &layout);
+    DrawRegions(png, layout, score, regions);
+    WritePng(out.Path(name + ".png"), png);
+    files[name + ".png"] = run.info->title + " picture";
+    panels.push_back(png);
+    const LayerStats stats = Stats(score, threshold);
+    caption << "  |  " << name << " hazard " << HazardPercent(stats) << "%";
+    j[name] = StatsJson(stats, threshold);
+    scores.emplace_back(name, score);
+  }
+  for (const LayerRequest& l : extra_layers) {
+    tif(l.file, l.run->method->Layer(l.layer, box), l.run->info->name + " layer " + l.layer);
+  }
+  WritePng(out.Path("comparison.png"), SideBySide(panels, caption.str()));
+  files["comparison.png"] = "the methods' pictures side by side";
 
-  nlohmann::json j;
-  j["origin"] = {r_roughness.origin_x(), r_roughness.origin_y()};
+  j["origin"] = {box.i_min * cs, box.j_min * cs};
   j["cell_size"] = cs;
   j["rows"] = box.rows();
   j["cols"] = box.cols();
   j["cell_box"] = {{"i_min", box.i_min}, {"j_min", box.j_min}, {"i_max", box.i_max},
                    {"j_max", box.j_max}};
+  j["methods"] = nlohmann::json::array();
+  for (const MapRun& run : runs) j["methods"].push_back(run.info->name);
   j["input"] = in.json;
-  j["input"]["points_used"] = roughness.points_added();
+  // Every method is given the same points; the first one's counters speak for them all.
   // Point cloud readers drop non-finite points themselves; the maps drop any others, and the
   // finite ones beyond kMaxMapCoordinate (FLT_MAX markers, a corrupt binary cloud).
-  const int64_t out_of_range = roughness.points_out_of_range();
-  const int64_t dropped = roughness.points_dropped() - out_of_range +
+  const MethodCounters counted = runs.front().method->counters();
+  j["input"]["points_used"] = counted.points_added;
+  const int64_t out_of_range = counted.points_out_of_range;
+  const int64_t dropped = counted.points_dropped - out_of_range +
                           in.json.value("dropped_nonfinite", int64_t{0});
   j["input"]["dropped_nonfinite"] = dropped;
   j["input"]["dropped_out_of_range"] = out_of_range;
   j["params"] = ParamsToJson(params);
-  j["roughness"] = StatsJson(s_rough, "rough_fraction");
-  j["pta"] = StatsJson(s_pta, "obstacle_fraction");
-  if (!regions.empty()) j["features"] = RegionStats(regions, r_roughness, r_pta, 1 - params.pta.alpha);
+  if (!regions.empty()) {
+    std::vector<double> thresholds;
+    for (const MapRun& run : runs) thresholds.push_back(run.method->hazard_threshold());
+    j["features"] = RegionStats(regions, scores, thresholds);
+  }
   j["files"] = files;
-  j["perf"] = {{"read_s", read_s},
-               {"roughness_ingest_s", ingest_roughness_s},
-               {"roughness_update_s", update_roughness_s},
-               {"roughness_cells_fitted", rstats.cells_fitted},
-               {"pta_s", pta_s},
-               {"ingest_points_per_s",
-                ingest_roughness_s > 0 ? static_cast<double>(in.points.size()) / ingest_roughness_s : 0.0},
-               {"roughness_map_mb", static_cast<double>(roughness.MemoryBytes()) / 1e6},
-               {"pta_map_mb", static_cast<double>(pta.MemoryBytes()) / 1e6},
-               {"wall_time_s", Seconds(start)}};
+  nlohmann::json perf = {{"read_s", read_s}};
+  for (const MapRun& run : runs) {
+    const double s = run.ingest_s + run.update_s;
+    perf[run.info->name] = {
+        {"ingest_s", run.ingest_s},
+        {"update_s", run.update_s},
+        {"points_per_s", s > 0 ? static_cast<double>(in.points.size()) / s : 0.0},
+        {"map_mb", static_cast<double>(run.method->counters().memory_bytes) / 1e6}};
+  }
+  perf["wall_time_s"] = Seconds(start);
+  j["perf"] = perf;
   j["version"] = ROVER_BENCH_VERSION;
   j["command"] = o.command_line;
   {
@@ -328,12 +396,13 @@ int RunMap(const MapOptions& o) {
 
   if (!o.quiet) {
     std::cout << std::fixed << std::setprecision(1) << "map: " << in.points.size()
-              << " points -> " << box.cols() << " x " << box.rows() << " cells of " << cs
-              << " m; roughness known " << 100.0 * s_rough.known / s_rough.cells
-              << "%, rough (r >= 0.5) "
-              << 100.0 * s_rough.at_least_half / std::max<int64_t>(1, s_rough.known)
-              << "%; PTA obstacle "
-              << 100.0 * s_pta.at_least_half / std::max<int64_t>(1, s_pta.known) << "%\n";
+              << " points -> " << box.cols() << " x " << box.rows() << " cells of " << cs << " m";
+    for (const auto& [name, score] : scores) {
+      const LayerStats stats = Stats(score, j[name]["hazard_threshold"].get<double>());
+      std::cout << "; " << name << " known " << 100.0 * stats.known / std::max<int64_t>(1, stats.cells)
+                << "%, hazard " << HazardPercent(stats) << "%";
+    }
+    std::cout << "\n";
     if (dropped > 0) std::cout << "map: dropped " << dropped << " non-finite points\n";
     if (out_of_range > 0) {
       std::cout << "map: dropped " << out_of_range << " points with a coordinate beyond +-"

@@ -1,5 +1,5 @@
-// `rover-bench map`: the roughness map and PTA of a DEM or a point cloud, offline, without the
-// simulator (INTERFACE.md).
+// `rover-bench map`: the terrain methods' maps (by default the roughness map and PTA) of a DEM
+// or a point cloud, offline, without the simulator.
 #ifndef ROVER_BENCH_CLI_MAP_COMMAND_H_
 #define ROVER_BENCH_CLI_MAP_COMMAND_H_
 
@@ -19,7 +19,9 @@ struct MapOptions {
   std::filesystem::path points;  // a PCD, PLY or text cloud, or empty
   std::optional<double> cell;    // m; sets map.cell_size and pta.cell_size
   std::vector<std::pair<std::string, std::string>> sets;  // --set KEY=VALUE, in order
-  std::vector<std::string> layers;  // extra roughness layers to write ("all" for every one)
+  std::string methods = "roughness,pta";  // --method: the maps to build (from points alone)
+  // Extra layers to write: "all", NAME, METHOD.NAME or METHOD.all (map_command.cc).
+  std::vector<std::string> layers;
   std::filesystem::path features;   // optional JSON of named regions to label and score
   std::filesystem::path out;
   std::string command_line;         // recorded in map.json

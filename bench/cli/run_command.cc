@@ -52,7 +52,7 @@ ScoredRun Score(const World& world, RunRecord rec) {
   const scenarios::Scenario& s = world.scenario;
   ordered_json j;
   j["scenario"] = rec.scenario;
-  j["method"] = MethodName(rec.method);
+  j["method"] = rec.method;
   j["seed"] = rec.seed;
   j["version"] = ROVER_BENCH_VERSION;
   ordered_json o;
@@ -150,28 +150,17 @@ std::string EventsCsv(const RunRecord& rec) {
   return s.str();
 }
 
-PanelStyle MapStyle(const World& world, Method method) {
+PanelStyle MapStyle(const World& world, const MethodInfo& method) {
   PanelStyle style;
   const std::string& name = world.scenario.name;
-  switch (method) {
-    case Method::kRoughness:
-      style.title = name + ": roughness (Loh et al.) after the run";
-      style.kind = PanelKind::kRoughness;
-      break;
-    case Method::kPta:
-      style.title = name + ": PTA after the run";
-      style.kind = PanelKind::kPta;
-      style.pta_threshold = 1.0 - world.scenario.pta.alpha;
-      break;
-    case Method::kOracle:
-      style.title = name + ": oracle (ground-truth severity as roughness)";
-      style.kind = PanelKind::kRoughness;
-      break;
-    case Method::kBlind:
-      style.title = name + ": ground truth (blind uses no map)";
-      style.kind = PanelKind::kTruthClass;
-      break;
+  if (!method.has_map) {
+    style.title = name + ": ground truth (" + method.name + " uses no map)";
+    style.kind = PanelKind::kTruthClass;
+    return style;
   }
+  style.title = name + ": " + method.title + " after the run";
+  style.kind =
+      method.palette == ScorePalette::kThresholded ? PanelKind::kPta : PanelKind::kRoughness;
   return style;
 }
 
@@ -212,23 +201,22 @@ TrajectoryOverlay OverlayOf(const World& world, const RunRecord& rec) {
 void WriteRunFiles(StagedOutput& out, const fs::path& dir, const World& world,
                    const ScoredRun& run) {
   const RunRecord& rec = run.record;
-  const fs::path m = dir / MethodName(rec.method);
+  const MethodInfo& method = *FindMethod(rec.method);
+  const fs::path m = dir / rec.method;
   WriteText(out.Path(m / "trajectory.csv"), TrajectoryCsv(rec));
   WriteText(out.Path(m / "events.csv"), EventsCsv(rec));
   const std::vector<Region> regions = FeatureRegions(world.terrain);
-  const PanelStyle style = MapStyle(world, rec.method);
+  PanelStyle style = MapStyle(world, method);
+  style.pta_threshold = rec.score_threshold;
   const Raster& map = rec.score.values.size() > 0 ? rec.score : world.truth.terrain_class;
-  if (rec.method != Method::kBlind) {
+  if (method.has_map) {
     PanelLayout layout;
     cv::Mat panel = RenderLayerPanel(map, style, &layout);
     DrawRegions(panel, layout, map, regions);
-    const char* file = rec.method == Method::kPta      ? "pta.png"
-                       : rec.method == Method::kOracle ? "oracle.png"
-                                                       : "roughness.png";
-    WritePng(out.Path(m / file), panel);
+    WritePng(out.Path(m / (rec.method + ".png")), panel);
   }
   PanelStyle trajectory_style = style;
-  trajectory_style.title = world.scenario.name + ": " + MethodName(rec.method) + ", " +
+  trajectory_style.title = world.scenario.name + ": " + rec.method + ", " +
                            std::string(RunStatusName(rec.status)) + " (" + rec.end_reason + ")";
   WritePng(out.Path(m / "trajectory.png"),
            RenderTrajectoryPanel(map, trajectory_style, OverlayOf(world, rec)));
@@ -247,7 +235,7 @@ void WriteComparisonFiles(StagedOutput& out, const fs::path& dir, const World& w
 
   std::vector<PlotSeries> roc, speed;
   for (const ScoredRun* r : runs) {
-    const std::string name = MethodName(r->record.method);
+    const std::string& name = r->record.method;
     if (r->quality && !r->quality->roc.fpr.empty()) {
       std::ostringstream label;
       label << name << " (AUC " << std::fixed << std::setprecision(3) << r->quality->auc << ")";
@@ -291,7 +279,7 @@ void WriteWorld(StagedOutput& out, const fs::path& dir, const World& world,
   }
   WriteComparisonFiles(out, dir, world, of_world);
   for (const ScoredRun& run : runs) {
-    WriteText(out.Path(dir / MethodName(run.record.method) / "run.json"),
+    WriteText(out.Path(dir / run.record.method / "run.json"),
               run.json.dump(2) + "\n");
   }
 }
@@ -304,7 +292,7 @@ bool Interactive(bool quiet) { return !quiet && isatty(STDERR_FILENO); }
 struct WorldPlan {
   scenarios::Scenario scenario;
   fs::path dir;
-  std::vector<Method> methods;
+  std::vector<const MethodInfo*> methods;
   size_t first_run = 0;
 };
 
@@ -351,14 +339,14 @@ void RunWorlds(const std::vector<WorldPlan>& plans, int jobs, bool quiet, const 
         const Task& task = tasks[k];
         const WorldPlan& plan = plans[task.world];
         WorldState& state = states[task.world];
-        const Method method = plan.methods[task.method];
+        const MethodInfo& method = *plan.methods[task.method];
         std::call_once(state.built,
                        [&]() { state.world = std::make_unique<World>(plan.scenario); });
         const World& world = *state.world;
         LoopOptions options;
         options.lidar_threads = lidar_threads;
         const std::string label =
-            world.scenario.name + " " + MethodName(method) + " seed " +
+            world.scenario.name + " " + method.name + " seed " +
             std::to_string(world.scenario.seed);
         if (tty && jobs == 1) {
           options.progress = [&io, label, &world](double t, double x, double y, double v) {
@@ -429,7 +417,7 @@ bool WorldComplete(const fs::path& out, const WorldPlan& plan) {
   const nlohmann::json expanded = scenarios::ExpandedJson(plan.scenario);
   bool roc = false, speed = false;
   for (size_t m = 0; m < plan.methods.size(); ++m) {
-    const std::string method = MethodName(plan.methods[m]);
+    const std::string& method = plan.methods[m]->name;
     nlohmann::json run;
     try {
       run = ReadRunFile(dir / method / "run.json");
@@ -485,7 +473,7 @@ int RunRun(const RunOptions& o) {
               WriteWorld(out, plan.dir, world, runs);
               for (const ScoredRun& run : runs) {
                 run_files.push_back(
-                    out.StagedPath(plan.dir / MethodName(run.record.method) / "run.json"));
+                    out.StagedPath(plan.dir / run.record.method / "run.json"));
               }
             });
   const nlohmann::json summary = SummaryFromRunFiles(run_files, out.StagedPath(""));
@@ -564,7 +552,7 @@ int RunSuite(const SuiteOptions& o) {
           fail(m, where + ".methods", "a method, a list of methods or all");
         }
       }
-      std::vector<Method> method_list;
+      std::vector<const MethodInfo*> method_list;
       try {
         method_list = ParseMethods(methods);
       } catch (const InputError& err) {
@@ -666,8 +654,8 @@ int RunSuite(const SuiteOptions& o) {
                   first_commit = false;
                 }
               }
-              for (Method m : plan.methods) {
-                fs::remove(o.out / plan.dir / MethodName(m) / "run.json");
+              for (const MethodInfo* m : plan.methods) {
+                fs::remove(o.out / plan.dir / m->name / "run.json");
               }
               world_out.Commit();
             });
@@ -675,8 +663,8 @@ int RunSuite(const SuiteOptions& o) {
   // The summary over every world of the shard, those of this command and those kept.
   std::vector<fs::path> run_files;
   for (const WorldPlan& plan : mine) {
-    for (Method m : plan.methods) {
-      run_files.push_back(o.out / plan.dir / MethodName(m) / "run.json");
+    for (const MethodInfo* m : plan.methods) {
+      run_files.push_back(o.out / plan.dir / m->name / "run.json");
     }
   }
   const nlohmann::json summary = SummaryFromRunFiles(run_files, o.out);

@@ -1,6 +1,7 @@
 #include "bench/common/scenario_setup.h"
 
 #include <cmath>
+#include <stdexcept>
 
 namespace rover::bench {
 
@@ -43,6 +44,26 @@ sim::GroundTruthParams TruthParamsFor(const scenarios::Scenario& s) {
   p.roll_limit = s.rover.roll_limit;
   p.pitch_limit = s.rover.pitch_limit;
   return p;
+}
+
+MethodContext MethodContextFor(const scenarios::Scenario& s, const MethodInfo& method,
+                               const sim::GroundTruth* truth) {
+  MethodContext c;
+  c.cell_size = s.map.cell_size;
+  c.map = s.map;
+  c.pta = s.pta;
+  c.controller = s.controller;
+  if (const auto it = s.method_params.find(method.section); it != s.method_params.end()) {
+    c.params = it->second;
+  }
+  if (method.needs_truth) {
+    if (truth == nullptr) {
+      throw std::logic_error("method " + method.name + " needs the ground truth");
+    }
+    c.truth_hazard = truth->hazard;
+    c.truth_severity = truth->severity;
+  }
+  return c;
 }
 
 }  // namespace rover::bench

@@ -5,6 +5,7 @@
 #define ROVER_BENCH_COMMON_SCENARIO_SETUP_H_
 
 #include "rover/core/grid_index.h"
+#include "rover/core/terrain_method.h"
 #include "scenarios/scenario.h"
 #include "sim/ground_truth.h"
 #include "sim/lidar.h"
@@ -30,6 +31,12 @@ CellBox FieldCells(const sim::TerrainSpec& spec, double cell_size);
 
 // Ground truth (ALGORITHMS.md §8) judged against the rover's limits.
 sim::GroundTruthParams TruthParamsFor(const scenarios::Scenario& s);
+
+// What `method` is built from in the scenario: the grid, the standing map and pta sections,
+// the controller, the method's own section and, when the method needs it, the truth's hazard
+// and severity (`truth` may be null for a method that does not).
+MethodContext MethodContextFor(const scenarios::Scenario& s, const MethodInfo& method,
+                               const sim::GroundTruth* truth);
 
 }  // namespace rover::bench
 

@@ -119,27 +119,33 @@ void DrawRegions(cv::Mat& panel, const PanelLayout& layout, const Raster& raster
   }
 }
 
-nlohmann::json RegionStats(const std::vector<Region>& regions, const Raster& roughness,
-                           const Raster& pta_score, double pta_threshold) {
+nlohmann::json RegionStats(const std::vector<Region>& regions,
+                           const std::vector<std::pair<std::string, Raster>>& scores,
+                           const std::vector<double>& thresholds) {
   nlohmann::json out = nlohmann::json::object();
   for (const Region& g : regions) {
-    int64_t cells = 0, r_known = 0, r_rough = 0, p_known = 0, p_obstacle = 0;
-    double r_sum = 0, r_max = 0, p_max = 0;
-    ForCellsIn(roughness, g, [&](int64_t row, int64_t col) {
-      ++cells;
-      const float r = roughness.values(row, col), p = pta_score.values(row, col);
-      if (!std::isnan(r)) ++r_known, r_sum += r, r_max = std::max(r_max, double{r}), r_rough += r >= 0.5f;
-      if (!std::isnan(p)) ++p_known, p_max = std::max(p_max, double{p}), p_obstacle += p > pta_threshold;
-    });
-    const auto frac = [](int64_t a, int64_t b) { return b > 0 ? static_cast<double>(a) / b : 0.0; };
-    out[g.name] = {
-        {"box", {g.x_min, g.y_min, g.x_max, g.y_max}},
-        {"cells", cells},
-        {"roughness", {{"mean", r_known ? r_sum / r_known : 0.0}, {"max", r_max},
-                       {"rough_fraction", frac(r_rough, r_known)},
-                       {"known_fraction", frac(r_known, cells)}}},
-        {"pta", {{"max_score", p_max}, {"obstacle_fraction", frac(p_obstacle, p_known)},
-                 {"known_fraction", frac(p_known, cells)}}}};
+    nlohmann::json region = {{"box", {g.x_min, g.y_min, g.x_max, g.y_max}}};
+    for (size_t k = 0; k < scores.size(); ++k) {
+      const Raster& score = scores[k].second;
+      int64_t cells = 0, known = 0, hazards = 0;
+      double sum = 0, max = 0;
+      ForCellsIn(score, g, [&](int64_t row, int64_t col) {
+        ++cells;
+        const float v = score.values(row, col);
+        if (std::isnan(v)) return;
+        ++known, sum += v, max = std::max(max, double{v});
+        hazards += v >= thresholds[k];
+      });
+      const auto frac = [](int64_t a, int64_t b) {
+        return b > 0 ? static_cast<double>(a) / static_cast<double>(b) : 0.0;
+      };
+      region["cells"] = cells;
+      region[scores[k].first] = {{"mean", known ? sum / static_cast<double>(known) : 0.0},
+                                 {"max", max},
+                                 {"hazard_fraction", frac(hazards, known)},
+                                 {"known_fraction", frac(known, cells)}};
+    }
+    out[g.name] = region;
   }
   return out;
 }

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bench/report/map_image.h"
@@ -30,10 +31,12 @@ void WriteRegions(const std::filesystem::path& path, const std::vector<Region>& 
 void DrawRegions(cv::Mat& panel, const PanelLayout& layout, const Raster& raster,
                  const std::vector<Region>& regions);
 
-// Per region, over the cells whose centre lies inside it: roughness mean / max and the
-// fraction >= 0.5, PTA's max score and obstacle fraction, and each method's known fraction.
-nlohmann::json RegionStats(const std::vector<Region>& regions, const Raster& roughness,
-                           const Raster& pta_score, double pta_threshold);
+// Per region, over the cells whose centre lies inside it, for each method's hazard score (by
+// name, with its threshold at the same index): mean, max, the fraction of known cells at or
+// above the threshold and the known fraction.
+nlohmann::json RegionStats(const std::vector<Region>& regions,
+                           const std::vector<std::pair<std::string, Raster>>& scores,
+                           const std::vector<double>& thresholds);
 
 }  // namespace rover::bench
 

@@ -81,20 +81,6 @@ Pose2 ToPose2(const Eigen::Isometry3d& chassis) {
           std::atan2(x_axis.y(), x_axis.x())};
 }
 
-// The oracle's map: the ground truth as a roughness, hazard = 1, otherwise the severity
-// (clamped to 1), so that the speed map of §9 applies to it as to the roughness map.
-Raster OracleRoughness(const sim::GroundTruth& truth) {
-  Raster r = truth.severity;
-  for (int64_t row = 0; row < r.rows(); ++row) {
-    for (int64_t col = 0; col < r.cols(); ++col) {
-      const float h = truth.hazard.values(row, col);
-      float& v = r.values(row, col);
-      v = h >= 0.5f ? 1.0f : std::min(v, 1.0f);
-    }
-  }
-  return r;
-}
-
 double StraightLength(const scenarios::Scenario& s) {
   double length = 0, x = s.rover.start_x, y = s.rover.start_y;
   for (const scenarios::Waypoint& w : s.mission.waypoints) {
@@ -122,41 +108,25 @@ RoverFootprint FootprintOf(const sim::Rover& rover) {
 
 }  // namespace
 
-const char* MethodName(Method m) {
-  switch (m) {
-    case Method::kRoughness:
-      return "roughness";
-    case Method::kPta:
-      return "pta";
-    case Method::kBlind:
-      return "blind";
-    case Method::kOracle:
-      return "oracle";
-  }
-  return "?";
-}
-
-std::vector<Method> ParseMethods(const std::string& list) {
-  static constexpr Method kAll[] = {Method::kRoughness, Method::kPta, Method::kBlind,
-                                    Method::kOracle};
-  if (list == "all") return {std::begin(kAll), std::end(kAll)};
-  std::vector<Method> methods;
+std::vector<const MethodInfo*> ParseMethods(const std::string& list) {
+  const std::vector<const MethodInfo*> all = RegisteredMethods();
+  if (list == "all") return all;
+  std::vector<const MethodInfo*> methods;
   size_t start = 0;
   while (start <= list.size()) {
     const size_t comma = std::min(list.find(',', start), list.size());
     const std::string name = list.substr(start, comma - start);
-    std::optional<Method> found;
-    for (Method m : kAll) {
-      if (name == MethodName(m)) found = m;
+    const MethodInfo* found = FindMethod(name);
+    if (found == nullptr) {
+      std::string names;
+      for (const MethodInfo* m : all) names += m->name + ", ";
+      throw InputError("--method " + list + ": expected " + names +
+                       "a comma-separated list of them or all, found '" + name + "'");
     }
-    if (!found) {
-      throw InputError("--method " + list + ": expected roughness, pta, blind, oracle, a " +
-                       "comma-separated list of them or all, found '" + name + "'");
-    }
-    if (std::find(methods.begin(), methods.end(), *found) != methods.end()) {
+    if (std::find(methods.begin(), methods.end(), found) != methods.end()) {
       throw InputError("--method " + list + ": '" + name + "' is listed twice");
     }
-    methods.push_back(*found);
+    methods.push_back(found);
     start = comma + 1;
   }
   return methods;
@@ -183,13 +153,13 @@ World::World(const scenarios::Scenario& s)
   truth_wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o) {
+RunRecord RunClosedLoop(const World& world, const MethodInfo& info, const LoopOptions& o) {
   const auto wall0 = Clock::now();
   const double cpu0 = sim::ThreadCpuSeconds();
   const scenarios::Scenario& s = world.scenario;
   RunRecord rec;
   rec.scenario = s.name;
-  rec.method = method;
+  rec.method = info.name;
   rec.seed = s.seed;
   rec.t_opt = OptimalTime(StraightLength(s), s.rover.max_speed);
   LoopPerf& perf = rec.perf;
@@ -213,30 +183,24 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   const double t_start = d->time;
 
   // ---- sensing and mapping ----
-  const bool uses_lidar = method == Method::kRoughness || method == Method::kPta;
+  const bool uses_lidar = info.uses_points;
   const sim::SceneCaster caster(m, d, LidarCasterParams());
   sim::Lidar lidar(LidarParamsFor(s, uses_lidar ? o.lidar_threads : 1));
-  std::optional<RoughnessMap> roughness;
-  std::optional<PtaMap> pta;
-  if (method == Method::kRoughness) roughness.emplace(s.map);
-  if (method == Method::kPta) pta.emplace(s.pta);
+  const std::unique_ptr<TerrainMethod> method = info.make(MethodContextFor(s, info, &world.truth));
   PoseError pose_error(s.localization, s.seed);
 
   // ---- navigation ----
   std::vector<Eigen::Vector2d> waypoints;
   for (const scenarios::Waypoint& w : s.mission.waypoints) waypoints.emplace_back(w.x, w.y);
   Navigator nav(s.controller, FootprintOf(rover), waypoints, s.mission.goal_radius);
-  nav.SetBlind(method == Method::kBlind);
+  nav.SetBlind(!info.has_map);
   // The planner's unknown-aware heuristic (navigation.h): plans of the same time, A* expanding
   // the cells along the way instead of most of an unknown field. Measured: every run.json,
   // trajectory.csv and events.csv of the CI suite, marscape roughness and PTA and the 240 m
   // marscape identical to the distance heuristic's.
   nav.set_unknown_aware_heuristic(true);
-  std::optional<Raster> oracle_r;
-  if (method == Method::kOracle) {
-    oracle_r = OracleRoughness(world.truth);
-    nav.SetSpeedMap(SpeedMapFromRoughness(*oracle_r, s.controller));
-  }
+  // A method that does not use points knows its map from the start (the oracle).
+  if (info.has_map && !uses_lidar) nav.SetSpeedMap(method->SpeedMap(world.box));
   {
     const Eigen::Vector3d mast = rover.LidarPose(d).translation();
     const double height = mast.z() - world.terrain.GroundHeight(mast.x(), mast.y());
@@ -290,36 +254,27 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
         if (pose_error.active()) v = error * v;
         map_points.push_back({v.x(), v.y(), v.z(), q.t});
       }
-      if (roughness) roughness->AddPoints(map_points);
-      if (pta) pta->AddPoints(map_points);
+      method->AddPoints(map_points);
       perf.map_points += static_cast<int64_t>(map_points.size());
     }
     const int64_t rev = revolution_of(step_t1);
     if (rev == revolution) return;
     revolution = rev;
+    // The speed map of the whole field, kept up to date cell by cell: only the cells the
+    // method's update names can have a new speed (TerrainMethod::Update). Before the first
+    // update every cell is unknown.
+    if (!speed_map_started) {
+      nav.SetSpeedMap(Raster::Unknown(world.box, s.map.cell_size));
+      speed_map_started = true;
+    }
     {
       StageTimer timer(&perf.map_update_s, &perf.map_update_cpu_s);
-      if (roughness) roughness->Update();
-      // The navigator needs PTA's obstacles each scan; the scores wait for the end.
-      if (pta) pta->UpdateObstacles();
+      method->Update();
       ++perf.map_updates;
     }
     StageTimer timer(&perf.speed_map_s, &perf.speed_map_cpu_s);
-    // The speed map of the whole field, kept up to date cell by cell: only the cells the map
-    // update re-evaluated can have a new speed (SpeedCellsFromRoughnessMap). Before the first
-    // update every cell is unknown, as the maps' rasters are.
-    if (!speed_map_started) {
-      nav.SetSpeedMap(Raster::Unknown(world.box, roughness ? roughness->params().cell_size
-                                                           : pta->params().cell_size));
-      speed_map_started = true;
-    }
     speed_cells.clear();
-    if (roughness) {
-      // Cells with one scan line are unknown to it (see SpeedMapFromRoughnessMap).
-      SpeedCellsFromRoughnessMap(*roughness, world.box, s.controller, &speed_cells);
-    } else {
-      SpeedCellsFromPtaMap(*pta, world.box, s.controller, &speed_cells);
-    }
+    method->ChangedSpeeds(world.box, &speed_cells);
     nav.UpdateSpeedMap(speed_cells);
   };
   auto ingest_batch = [&]() {
@@ -512,21 +467,14 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
       if (lidar_stage.Collect(&taken_steps, &taken)) ingest_batch();
     }
     StageTimer timer(&perf.map_update_s, &perf.map_update_cpu_s);
-    if (roughness) roughness->Update();
-    if (pta) pta->Update();  // with the scores UpdateObstacles left pending
+    method->Finish();
   }
   perf.lidar_s = lidar_stage.busy_s();
   perf.lidar_cpu_s = lidar.cast_cpu_s();
   perf.lidar_wait_s = lidar_stage.wait_s();
-  if (roughness) {
-    rec.score = roughness->Rasterize(RoughnessLayer::kRoughness, world.box);
-    rec.score_threshold = 0.5;
-  } else if (pta) {
-    rec.score = pta->Rasterize(PtaLayer::kScore, world.box);
-    rec.score_threshold = 1.0 - s.pta.alpha;
-  } else if (oracle_r) {
-    rec.score = *oracle_r;
-    rec.score_threshold = 0.5;
+  if (info.has_map) {
+    rec.score = method->Hazard(world.box);
+    rec.score_threshold = method->hazard_threshold();
   }
   perf.sim_time_s = rec.time_s;
   perf.lidar_rays = lidar.rays_cast();
@@ -535,6 +483,14 @@ RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& o)
   perf.main_cpu_s = sim::ThreadCpuSeconds() - cpu0;
   perf.peak_rss_mb = PeakRssMb();
   return rec;
+}
+
+RunRecord RunClosedLoop(const World& world, std::string_view method, const LoopOptions& o) {
+  const MethodInfo* info = FindMethod(method);
+  if (info == nullptr) {
+    throw std::invalid_argument("no terrain method named '" + std::string(method) + "'");
+  }
+  return RunClosedLoop(world, *info, o);
 }
 
 }  // namespace rover::bench

@@ -13,23 +13,19 @@
 
 #include "bench/score/outcome.h"
 #include "rover/core/raster.h"
+#include "rover/core/terrain_method.h"
 #include "scenarios/scenario.h"
 #include "sim/ground_truth.h"
 #include "sim/terrain.h"
 
 namespace rover::bench {
 
-// What drives the rover (ALGORITHMS.md §9). Every method shares the planner and controller.
-enum class Method {
-  kRoughness,  // the paper's roughness map
-  kPta,        // PTA (Stanley 2006), binary obstacles
-  kBlind,      // no map: straight to the waypoints at top speed
-  kOracle,     // the ground truth as the map: hazard blocked, else r = min(severity, 1)
-};
-const char* MethodName(Method m);
-// "roughness", "pta", "blind", "oracle", a comma-separated list of them, or "all" (every
-// method). Throws InputError naming the bad entry.
-std::vector<Method> ParseMethods(const std::string& list);
+// What drives the rover is a terrain method (rover/core/terrain_method.h), named in the
+// registry; every method shares the planner and controller.
+//
+// "roughness", "pta", ... (any registered method), a comma-separated list of them, or "all"
+// (every registered method, in registry order). Throws InputError naming the bad entry.
+std::vector<const MethodInfo*> ParseMethods(const std::string& list);
 
 struct LoopOptions {
   double control_period = 0.05;  // s: navigator control and trajectory.csv rows (20 Hz)
@@ -97,7 +93,7 @@ struct LoopPerf {
 
 struct RunRecord {
   std::string scenario;
-  Method method = Method::kRoughness;
+  std::string method;  // MethodInfo::name
   uint64_t seed = 0;
   RunStatus status = RunStatus::kTimeout;
   std::string end_reason;  // a sentence: why the run ended
@@ -112,8 +108,9 @@ struct RunRecord {
   std::vector<TrajectoryRow> trajectory;
   std::vector<RunEvent> events;
   std::vector<std::vector<Eigen::Vector2d>> paths;  // planned paths, every path_record_period
-  // The method's map at the end over the ground truth's cells: roughness r, PTA score, the
-  // oracle's r; empty for blind.
+  // The method's hazard score at the end over the ground truth's cells
+  // (TerrainMethod::Hazard: roughness r, PTA score, the oracle's r, ...); empty for a method
+  // without a map (blind).
   Raster score;
   double score_threshold = 0.5;  // score >= this: the method calls the cell a hazard
   LoopPerf perf;
@@ -132,7 +129,11 @@ struct World {
 
 // Runs one method through the scenario. Throws std::runtime_error only on internal failures;
 // a divergence ends the run as kDiverged.
-RunRecord RunClosedLoop(const World& world, Method method, const LoopOptions& options = {});
+RunRecord RunClosedLoop(const World& world, const MethodInfo& method,
+                        const LoopOptions& options = {});
+// The same by the method's registered name; throws std::invalid_argument for an unknown one.
+RunRecord RunClosedLoop(const World& world, std::string_view method,
+                        const LoopOptions& options = {});
 
 }  // namespace rover::bench
 

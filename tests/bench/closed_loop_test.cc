@@ -23,9 +23,9 @@ std::string ScenarioFile(const std::string& name) {
 
 TEST(ParseMethodsTest, NamesListsAndAll) {
   EXPECT_EQ(ParseMethods("roughness,pta"),
-            (std::vector<Method>{Method::kRoughness, Method::kPta}));
-  EXPECT_EQ(ParseMethods("oracle"), (std::vector<Method>{Method::kOracle}));
-  EXPECT_EQ(ParseMethods("all").size(), 4u);
+            (std::vector<const MethodInfo*>{FindMethod("roughness"), FindMethod("pta")}));
+  EXPECT_EQ(ParseMethods("oracle"), (std::vector<const MethodInfo*>{FindMethod("oracle")}));
+  EXPECT_EQ(ParseMethods("all"), RegisteredMethods());
   try {
     ParseMethods("roughness,ptaa");
     FAIL() << "no error";
@@ -123,8 +123,8 @@ TEST(ClosedLoopTest, SameSeedSameRunBitForBitWhateverTheThreads) {
   serial_two_threads.pipeline_lidar = false;
   serial_two_threads.lidar_threads = 2;
   // Both maps: pipelined, the LiDAR casts beside the physics; serial, on the main thread.
-  for (const Method method : {Method::kRoughness, Method::kPta}) {
-    SCOPED_TRACE(MethodName(method));
+  for (const char* method : {"roughness", "pta"}) {
+    SCOPED_TRACE(method);
     const RunRecord a = RunClosedLoop(world, method, pipelined);
     const RunRecord b = RunClosedLoop(world, method, serial_two_threads);
     EXPECT_EQ(a.status, RunStatus::kTimeout);
@@ -138,7 +138,7 @@ TEST(ClosedLoopTest, SameSeedSameRunBitForBitWhateverTheThreads) {
 TEST(ClosedLoopTest, PerfCountsCpuSecondsBesideWallSeconds) {
   const World world(Load("ci/ci_flat_straight.yaml", {{"mission.timeout", "3"}}));
   LoopOptions o;  // pipelined, 2 casting threads
-  const RunRecord r = RunClosedLoop(world, Method::kRoughness, o);
+  const RunRecord r = RunClosedLoop(world, "roughness", o);
   const LoopPerf& p = r.perf;
   // A thread's CPU time over an interval is at most the interval (plus the clocks' grain).
   constexpr double kGrain = 0.02;
@@ -163,7 +163,7 @@ TEST(ClosedLoopTest, ADivergenceEndsTheRunAsDivergedNotACrash) {
   const World world(Load("ci/ci_flat_straight.yaml"));
   LoopOptions o;
   o.inject_divergence_at_s = 2.0;
-  const RunRecord r = RunClosedLoop(world, Method::kPta, o);
+  const RunRecord r = RunClosedLoop(world, "pta", o);
   EXPECT_EQ(r.status, RunStatus::kDiverged);
   EXPECT_FALSE(r.reached_goal);
   EXPECT_NEAR(r.time_s, 2.0, 0.01);
@@ -178,7 +178,7 @@ TEST(ClosedLoopTest, AnUnreachableGoalEndsAsStuckOrTimeout) {
         "[{type: step, name: plateau, center: [8, 0], size: [6, 8], height: 0.8, yaw: 10}]"},
        {"mission.waypoints", "[[8, 0]]"},
        {"mission.timeout", "30"}}));
-  const RunRecord r = RunClosedLoop(world, Method::kOracle);
+  const RunRecord r = RunClosedLoop(world, "oracle");
   EXPECT_TRUE(r.status == RunStatus::kStuck || r.status == RunStatus::kTimeout)
       << RunStatusName(r.status) << ": " << r.end_reason;
   EXPECT_FALSE(r.reached_goal);
@@ -201,7 +201,7 @@ TEST(ClosedLoopTest, RoughnessDrivesThroughTheGapInTheRockWallOnEverySeed) {
   for (const char* seed : {"1", "3", "6", "7"}) {
     SCOPED_TRACE(std::string("seed ") + seed);
     const World world(Load("ci/ci_gap_in_rock_wall.yaml", {{"seed", seed}}));
-    const RunRecord r = RunClosedLoop(world, Method::kRoughness);
+    const RunRecord r = RunClosedLoop(world, "roughness");
     EXPECT_EQ(r.status, RunStatus::kGoal) << r.end_reason;
     EXPECT_EQ(r.collisions, 0);
     EXPECT_EQ(r.wheel_strikes, 0);
@@ -243,19 +243,19 @@ TEST(ClosedLoopTest, RecoveryGetsOutOfADeadEndPocket) {
                           {"rover.start", "[-1, 0, 0]"},
                           {"mission.waypoints", "[[10, 0]]"},
                           {"mission.timeout", "90"}}));
-  for (Method method : {Method::kOracle, Method::kRoughness}) {
+  for (const char* method : {"oracle", "roughness"}) {
     const RunRecord r = RunClosedLoop(world, method);
-    EXPECT_EQ(r.status, RunStatus::kGoal) << MethodName(method) << ": " << r.end_reason;
-    EXPECT_EQ(r.collisions, 0) << MethodName(method);
-    EXPECT_GE(r.recoveries, 1) << MethodName(method);
+    EXPECT_EQ(r.status, RunStatus::kGoal) << method << ": " << r.end_reason;
+    EXPECT_EQ(r.collisions, 0) << method;
+    EXPECT_GE(r.recoveries, 1) << method;
   }
 }
 
 TEST(ClosedLoopTest, BlindHitsTheRockAndRoughnessGoesAround) {
   const World world(Load("ci/ci_rock_in_path.yaml"));
-  const RunRecord blind = RunClosedLoop(world, Method::kBlind);
+  const RunRecord blind = RunClosedLoop(world, "blind");
   EXPECT_GE(blind.collisions + blind.wheel_strikes, 1) << blind.end_reason;
-  const RunRecord rough = RunClosedLoop(world, Method::kRoughness);
+  const RunRecord rough = RunClosedLoop(world, "roughness");
   EXPECT_EQ(rough.status, RunStatus::kGoal) << rough.end_reason;
   EXPECT_EQ(rough.collisions, 0);
   EXPECT_EQ(rough.wheel_strikes, 0);

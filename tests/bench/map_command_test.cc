@@ -472,6 +472,22 @@ TEST_F(MapCommandTest, LayersAllWritesEveryLayer) {
       EXPECT_LT(raster.values.minCoeff(), 0.5f);  // at the rock
     }
   }
+  // The second method's layers are named by it: layers/pta.<name>.tif.
+  PtaMap pta(PtaParams{});
+  pta.AddPoints(points);
+  pta.Update();
+  const std::pair<PtaLayer, const char*> pta_layers[] = {{PtaLayer::kScore, "score"},
+                                                         {PtaLayer::kObstacle, "obstacle"},
+                                                         {PtaLayer::kMinZ, "min_z"},
+                                                         {PtaLayer::kMaxZ, "max_z"},
+                                                         {PtaLayer::kPointCount, "point_count"}};
+  for (const auto& [layer, name] : pta_layers) {
+    const std::string file = "layers/pta." + std::string(name) + ".tif";
+    expected_files.insert(file);
+    EXPECT_TRUE(j["files"].contains(file)) << file;
+    ASSERT_TRUE(fs::exists(out / file)) << file;
+    EXPECT_TRUE(RastersNear(pta.Rasterize(layer, box), ReadGeoTiff(out / file), 0.0)) << file;
+  }
   EXPECT_EQ(Listing(out), expected_files);
 }
 
@@ -577,11 +593,13 @@ TEST_F(MapCommandTest, FeaturesAreScoredInMapJson) {
   ASSERT_TRUE(j.contains("features")) << j.dump(2);
   const nlohmann::json& rock = j["features"]["rock"];
   EXPECT_GE(rock["roughness"]["max"].get<double>(), 0.9);
-  EXPECT_GT(rock["pta"]["obstacle_fraction"].get<double>(), 0.0);
+  EXPECT_GT(rock["pta"]["hazard_fraction"].get<double>(), 0.0);
+  EXPECT_GE(rock["roughness"]["hazard_fraction"].get<double>(), 0.1);
   EXPECT_GT(rock["cells"].get<int>(), 0);
   const nlohmann::json& flat = j["features"]["flat"];
   EXPECT_LT(flat["roughness"]["max"].get<double>(), 0.05);
-  EXPECT_EQ(flat["pta"]["obstacle_fraction"].get<double>(), 0.0);
+  EXPECT_EQ(flat["pta"]["hazard_fraction"].get<double>(), 0.0);
+  EXPECT_EQ(flat["roughness"]["hazard_fraction"].get<double>(), 0.0);
   EXPECT_GT(flat["cells"].get<int>(), 0);
 }
 

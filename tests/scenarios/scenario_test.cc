@@ -553,13 +553,23 @@ TEST(ScenarioDefaultsTest, DerivedDefaultsFollowTheKeysTheyDependOn) {
   // Given explicitly, they stand.
   const Scenario t =
       ParseScenario(std::string(kMinimal) +
-                        "rover: {limits: {obstacle_height: 0.25}}\nmap: {delta: 0.4}\n"
-                        "pta: {delta: 0.2, cell_size: 0.3}\ncontroller: {v_max: 1.5}\n",
+                        "rover: {limits: {obstacle_height: 0.25}}\n"
+                        "map: {delta: 0.4, cell_size: 0.3}\npta: {delta: 0.2, cell_size: 0.3}\n"
+                        "controller: {v_max: 1.5}\n",
                     "t.yaml");
   EXPECT_EQ(t.map.delta, 0.4);
   EXPECT_EQ(t.pta.delta, 0.2);
   EXPECT_EQ(t.pta.cell_size, 0.3);
   EXPECT_EQ(t.controller.v_max, 1.5);
+  // Every map's speed cells, the truth and the pictures share one grid: a PTA of another cell
+  // size is refused at its key.
+  try {
+    ParseScenario(std::string(kMinimal) + "pta: {cell_size: 0.3}\n", "u.yaml");
+    FAIL() << "no error";
+  } catch (const ScenarioError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("u.yaml:"));
+    EXPECT_THAT(e.what(), HasSubstr("pta.cell_size: expected 0.2 (map.cell_size"));
+  }
 }
 
 TEST(ScenarioDefaultsTest, FeatureDefaults) {

@@ -1,0 +1,62 @@
+// The paper's roughness map (roughness.h) as a terrain method: the speed map of §9 from r,
+// cells without coverage unknown (SpeedMapFromRoughnessMap); hazard = r, threshold 0.5.
+#include <string>
+
+#include "methods/builtin_methods.h"
+#include "rover/core/roughness.h"
+
+namespace rover::methods {
+namespace {
+
+class Roughness : public TerrainMethod {
+ public:
+  explicit Roughness(const MethodContext& c) : map_(c.map), controller_(c.controller) {}
+
+  void AddPoints(std::span<const Point> points) override { map_.AddPoints(points); }
+  void Update() override { map_.Update(); }
+  void ChangedSpeeds(const CellBox& box, std::vector<SpeedCell>* changed) const override {
+    SpeedCellsFromRoughnessMap(map_, box, controller_, changed);
+  }
+  Raster SpeedMap(const CellBox& box) const override {
+    return SpeedMapFromRoughnessMap(map_, box, controller_);
+  }
+  Raster Hazard(const CellBox& box) const override {
+    return map_.Rasterize(RoughnessLayer::kRoughness, box);
+  }
+  double hazard_threshold() const override { return 0.5; }
+  std::vector<std::string> LayerNames() const override {
+    std::vector<std::string> names;
+    for (int l = 0; l < kNumRoughnessLayers; ++l) {
+      names.emplace_back(LayerName(static_cast<RoughnessLayer>(l)));
+    }
+    return names;
+  }
+  Raster Layer(std::string_view name, const CellBox& box) const override {
+    const std::optional<RoughnessLayer> layer = ParseRoughnessLayer(name);
+    if (!layer) return TerrainMethod::Layer(name, box);
+    return map_.Rasterize(*layer, box);
+  }
+  CellBox DataBounds() const override { return map_.DataBounds(); }
+  MethodCounters counters() const override {
+    return {map_.points_added(), map_.points_dropped(), map_.points_out_of_range(),
+            map_.MemoryBytes()};
+  }
+
+ private:
+  RoughnessMap map_;
+  ControllerParams controller_;
+};
+
+}  // namespace
+
+MethodInfo RoughnessMethod() {
+  MethodInfo m;
+  m.name = "roughness";
+  m.title = "Roughness (Loh et al.)";
+  m.what = "the paper's roughness map: plane fits per cell, r in [0, 1], speed from r";
+  m.section = "map";
+  m.make = [](const MethodContext& c) { return std::make_unique<Roughness>(c); };
+  return m;
+}
+
+}  // namespace rover::methods
