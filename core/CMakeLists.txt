@@ -12,6 +12,7 @@ add_library(rover_core
   src/terrain_method.cc
   src/methods/pta_method.cc
   src/methods/reference_methods.cc
+  src/methods/roughness_hazard_method.cc
   src/methods/roughness_method.cc
 )
 add_library(rover::core ALIAS rover_core)

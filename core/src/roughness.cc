@@ -16,10 +16,12 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr double kPi = 3.14159265358979323846;
 
 constexpr std::array<std::string_view, kNumRoughnessLayers> kLayerNames = {
-    "point_count", "plane_height",     "plane_a",  "plane_b",   "normal_x",
-    "normal_y",    "normal_z",         "residual", "residual_quality", "coverage",
-    "slope",       "slope_smoothness", "beta",     "gamma",     "normal_agreement",
-    "s_center",    "smoothness",       "roughness"};
+    "point_count",  "plane_height",     "plane_a",      "plane_b",
+    "normal_x",     "normal_y",         "normal_z",     "height_range",
+    "residual",     "residual_quality", "coverage",     "slope",
+    "slope_smoothness", "beta",         "gamma",        "normal_agreement",
+    "max_step",     "window_slope",     "s_center",     "smoothness",
+    "roughness"};
 
 // x^e for x >= 0; the paper's integer exponents (eta = 4, psi = 2) by multiplication, which
 // is exact where std::pow is merely close, and several times faster.
@@ -41,10 +43,11 @@ inline void Prefetch(const void* p) {
 #endif
 }
 
-// The same for a cell's sums: 96 bytes, two lines.
+// The same for a cell's sums: 104 bytes, two lines (three for some cells).
 inline void PrefetchSums(const void* sums) {
   Prefetch(sums);
   Prefetch(static_cast<const char*>(sums) + 64);
+  Prefetch(static_cast<const char*>(sums) + 103);
 }
 
 // nb.ForEachInWindow(offset, k, f), with the window of the paper's K = 1 (the default) known
@@ -100,10 +103,12 @@ std::optional<RoughnessLayer> ParseRoughnessLayer(std::string_view name) {
   return std::nullopt;
 }
 
-RoughnessMap::RoughnessMap(const RoughnessParams& params) : params_(params) {
+RoughnessMap::RoughnessMap(const RoughnessParams& params, bool hazard_evidence)
+    : params_(params), hazard_evidence_(hazard_evidence) {
   params_.Validate();
   tan_roll_limit_ = std::tan(params_.roll_limit);
   tan_pitch_limit_ = std::tan(params_.pitch_limit);
+  inv_tan_slope_limit_ = 1.0 / std::min(tan_roll_limit_, tan_pitch_limit_);
   const double uniform_var = params_.cell_size * params_.cell_size / 12.0;
   min_det_ = params_.singular_tolerance * uniform_var * uniform_var;
   well_fit_residual_ = std::pow(10.0, -params_.residual_scale);
@@ -146,10 +151,14 @@ inline void RoughnessMap::Accumulate(const Target& target, const Point& p) {
     s.n *= f, s.sx *= f, s.sy *= f, s.sz *= f, s.sxx *= f;
     s.sxy *= f, s.syy *= f, s.sxz *= f, s.syz *= f, s.szz *= f;
     s.t_last = p.t;
+    // A range cannot decay: once the older points weigh less than half, it starts again.
+    if (f < 0.5) s.z_lo = s.z_hi = static_cast<float>(p.z - s.z0);
   }
   const double x = target.x;
   const double y = target.y;
   const double z = p.z - s.z0;
+  s.z_lo = std::min(s.z_lo, static_cast<float>(z));
+  s.z_hi = std::max(s.z_hi, static_cast<float>(z));
   s.n += 1.0;
   s.sx += x, s.sy += y, s.sz += z;
   s.sxx += x * x, s.sxy += x * y, s.syy += y * y;
@@ -260,8 +269,11 @@ void RoughnessMap::ScoreCell(const Grid::Neighborhood& nb, int o) const {
   if (!d.has_plane.Test(o)) {
     Stored(d, RoughnessLayer::kSCenter, o) = kNaN;
     Stored(d, RoughnessLayer::kNormalAgreement, o) = kNaN;
+    Stored(d, RoughnessLayer::kMaxStep, o) = kNaN;
+    Stored(d, RoughnessLayer::kWindowSlope, o) = kNaN;
     return;
   }
+  if (hazard_evidence_) ScoreHazardEvidence(nb, o);
   const double cs = params_.cell_size;
   const NeighborTerms& c = d.terms[o];
   const double a = d.a[o], b = d.b[o];
@@ -296,6 +308,39 @@ void RoughnessMap::ScoreCell(const Grid::Neighborhood& nb, int o) const {
       beta_star > 0.0 ? static_cast<float>(gamma * weighted / beta_star) : kNaN;
   Stored(d, RoughnessLayer::kNormalAgreement, o) =
       normal_count > 0 ? static_cast<float>(normal_sum / normal_count) : kNaN;
+}
+
+void RoughnessMap::ScoreHazardEvidence(const Grid::Neighborhood& nb, int o) const {
+  ChunkData& d = nb.at(0, 0)->data;
+  const double cs = params_.cell_size;
+  const NeighborTerms& c = d.terms[o];
+  const double a = d.a[o], b = d.b[o];
+  // The window's plane h = p x + q y + r through the cell heights at the cells' centres
+  // (metres from the centre cell's centre; heights relative to its own), by least squares.
+  double n = 1, sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0, sh = 0, sxh = 0, syh = 0;
+  double max_step = 0.0;
+  ForEachInWindow(nb, o, params_.K, [&](const ChunkData& e, int no, int di, int dj) {
+    const NeighborTerms& t = e.terms[no];
+    if (!(t.nz > 0.0f)) return;  // no plane
+    const double x = di * cs, y = dj * cs, h = t.height - c.height;
+    max_step = std::max(max_step, std::abs(a * x + b * y - h));  // Eq. 12-15's difference
+    n += 1, sx += x, sy += y, sxx += x * x, sxy += x * y, syy += y * y;
+    sh += h, sxh += x * h, syh += y * h;
+  });
+  Stored(d, RoughnessLayer::kMaxStep, o) = static_cast<float>(max_step);
+  // Centred normal equations for p and q (r eliminated).
+  const double cxx = sxx - sx * sx / n, cxy = sxy - sx * sy / n, cyy = syy - sy * sy / n;
+  const double cxh = sxh - sx * sh / n, cyh = syh - sy * sh / n;
+  const double det = cxx * cyy - cxy * cxy;
+  // Heights on a line (or fewer than 3) do not fix a plane: a determinant that vanishes
+  // against a full window's (36 cs^4 at K = 1).
+  if (!(det > 1e-9 * cs * cs * cs * cs)) {
+    Stored(d, RoughnessLayer::kWindowSlope, o) = kNaN;
+    return;
+  }
+  const double p = (cyy * cxh - cxy * cyh) / det, q = (cxx * cyh - cxy * cxh) / det;
+  Stored(d, RoughnessLayer::kWindowSlope, o) =
+      static_cast<float>(std::hypot(p, q) * inv_tan_slope_limit_);
 }
 
 void RoughnessMap::SmoothCell(const Grid::Neighborhood& nb, int o) const {
@@ -379,8 +424,21 @@ double RoughnessMap::Value(RoughnessLayer layer, CellIndex cell) const {
   return ValueAt(layer, chunk->data, LocalOffset(LocalOf(cell.i), LocalOf(cell.j)));
 }
 
+void RoughnessMap::Values(std::span<const RoughnessLayer> layers, CellIndex cell,
+                          std::span<double> out) const {
+  const Grid::Chunk* chunk = grid_.Find(ChunkOf(cell.i), ChunkOf(cell.j));
+  const int o = LocalOffset(LocalOf(cell.i), LocalOf(cell.j));
+  for (size_t k = 0; k < layers.size() && k < out.size(); ++k) {
+    out[k] = chunk == nullptr ? (layers[k] == RoughnessLayer::kPointCount ? 0.0 : kNaN)
+                              : ValueAt(layers[k], chunk->data, o);
+  }
+}
+
 double RoughnessMap::ValueAt(RoughnessLayer layer, const ChunkData& d, int o) const {
   if (layer == RoughnessLayer::kPointCount) return d.sums[o].n;
+  if (layer == RoughnessLayer::kHeightRange) {
+    return d.has_points.Test(o) ? static_cast<double>(d.sums[o].z_hi) - d.sums[o].z_lo : kNaN;
+  }
   if (static_cast<int>(layer) >= kFirstStored) return Stored(d, layer, o);
   if (!d.has_plane.Test(o)) return kNaN;
   switch (layer) {

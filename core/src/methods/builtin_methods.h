@@ -13,10 +13,11 @@ MethodInfo RoughnessMethod();  // roughness_method.cc: the paper's roughness map
 MethodInfo PtaMethod();        // pta_method.cc: PTA (Stanley 2006)
 MethodInfo BlindMethod();      // reference_methods.cc: no map
 MethodInfo OracleMethod();     // reference_methods.cc: the ground truth as the map
+MethodInfo RoughnessHazardMethod();  // roughness_hazard_method.cc: roughness, hazard-aware
 
 // In the order `--method all` runs them.
 inline std::vector<MethodInfo> BuiltinMethods() {
-  return {RoughnessMethod(), PtaMethod(), BlindMethod(), OracleMethod()};
+  return {RoughnessMethod(), PtaMethod(), BlindMethod(), OracleMethod(), RoughnessHazardMethod()};
 }
 
 }  // namespace rover::methods

@@ -61,6 +61,10 @@ enum class RoughnessLayer : int {
   kNormalX,           // unit normal (Eq. 3)
   kNormalY,
   kNormalZ,
+  // m, highest minus lowest point of the cell (NaN without points). With forgetting on, of
+  // the points since the cell last went without one for forget_time_constant ln 2 (the sums
+  // then weigh the older ones less than half).
+  kHeightRange,
   kResidual,          // m^2, mean squared vertical error of the plane fit (§2)
   kResidualQuality,   // residualCost of Eq. 7 (1 = well fit)
   kCoverage,          // 0 or 1 (Eq. 9)
@@ -69,6 +73,16 @@ enum class RoughnessLayer : int {
   kBeta,              // confidence of the cell as a neighbour (Eq. 19)
   kGamma,             // confidence of the cell as a centre (Eq. 17)
   kNormalAgreement,   // Eq. 5: mean |N_c . N_nbr| over neighbours with a plane (diagnostic)
+  // The hazard evidence the bench's roughness_hazard method reads, computed only by a map made
+  // with `hazard_evidence` (NaN otherwise, and where the cell has no plane):
+  // m, the largest |mu_proj - mu_nbr| of Eq. 12-15 over the window's neighbours with a plane:
+  // the step Eq. 16's average dilutes (a grid-aligned ledge is one side of the window).
+  kMaxStep,
+  // The slope of the plane through the window's cell heights (the cell's and its neighbours'
+  // with a plane, at their centres; (2K+1) cells across, rover scale rather than one cell's),
+  // as a ratio to tan of the smaller of roll_limit and pitch_limit (1 = at the limit, any
+  // heading). NaN when those heights do not fix a plane.
+  kWindowSlope,
   kSCenter,           // s_center (Eq. 16)
   kSmoothness,        // s after neighbour smoothing (Eq. 20-21)
   kRoughness,         // r = 1 - s^psi (Eq. 22-23)
@@ -89,7 +103,9 @@ struct RoughnessUpdateStats {
 
 class RoughnessMap {
  public:
-  explicit RoughnessMap(const RoughnessParams& params);
+  // `hazard_evidence`: also compute kMaxStep and kWindowSlope (a few per cent more update
+  // time; the other layers are the same either way).
+  explicit RoughnessMap(const RoughnessParams& params, bool hazard_evidence = false);
 
   const RoughnessParams& params() const { return params_; }
 
@@ -112,6 +128,8 @@ class RoughnessMap {
   // One layer's value at one cell (NaN, or 0 for kPointCount, where the cell has no data).
   // The value is as of the last Update().
   double Value(RoughnessLayer layer, CellIndex cell) const;
+  // Several layers of one cell in one lookup: out[k] = Value(layers[k], cell).
+  void Values(std::span<const RoughnessLayer> layers, CellIndex cell, std::span<double> out) const;
   // One layer over a box of cells, north-up.
   Raster Rasterize(RoughnessLayer layer, const CellBox& box) const;
   // The smallest box holding every cell with at least one point (empty if none).
@@ -138,6 +156,7 @@ class RoughnessMap {
     double sxx = 0, sxy = 0, syy = 0, sxz = 0, syz = 0, szz = 0;
     double z0 = 0;
     double t_last = 0;  // time of the newest point (forgetting only)
+    float z_lo = 0, z_hi = 0;  // m, lowest and highest point relative to z0 (kHeightRange)
   };
   // What the s_center of a neighbour reads of a cell, packed in one 32-byte record so that a
   // window visit touches one cache line per neighbour.
@@ -190,10 +209,13 @@ class RoughnessMap {
   double ValueAt(RoughnessLayer layer, const ChunkData& d, int offset) const;
   void FitCell(ChunkData& d, int offset) const;                      // §2-3
   void ScoreCell(const Grid::Neighborhood& nb, int offset) const;    // §4-5
+  void ScoreHazardEvidence(const Grid::Neighborhood& nb, int offset) const;  // kMaxStep, ...
   void SmoothCell(const Grid::Neighborhood& nb, int offset) const;   // §5
 
   RoughnessParams params_;
+  bool hazard_evidence_ = false;
   double tan_roll_limit_ = 0, tan_pitch_limit_ = 0;
+  double inv_tan_slope_limit_ = 0;  // 1 / tan(min(roll_limit, pitch_limit)) (kWindowSlope)
   double min_det_ = 0;            // m^4, det(cov) below which a cell has no plane
   double well_fit_residual_ = 0;  // m^2, residuals up to this have quality 1 (Eq. 6-7)
   double inv_delta_ = 0;          // 1 / delta (Eq. 15)
