@@ -220,6 +220,28 @@ TEST(ClosedLoopTest, RoughnessDrivesThroughTheGapInTheRockWallOnEverySeed) {
   }
 }
 
+// The only way to the goal crosses a band of 0.15 m bumps (passable) between 0.6 m walls:
+// roughness_hazard crosses it, slowly, without touching anything. (The paper's roughness
+// scores the bumps near r_stop and finds no path: the finding roughness_hazard answers.)
+TEST(ClosedLoopTest, RoughnessHazardCrossesPassableRoughGroundSlowly) {
+  for (const char* seed : {"2", "3"}) {
+    SCOPED_TRACE(std::string("seed ") + seed);
+    const World world(Load("ci/ci_bump_corridor.yaml", {{"seed", seed}}));
+    const RunRecord r = RunClosedLoop(world, "roughness_hazard");
+    EXPECT_EQ(r.status, RunStatus::kGoal) << r.end_reason;
+    EXPECT_EQ(r.collisions, 0);
+    EXPECT_EQ(r.hazard_cells_entered, 0);
+    // The band is x in [-1.5, 1.5]; the smooth corridor before it, x in [-8, -3].
+    double band = 0, smooth = 0;
+    for (const TrajectoryRow& row : r.trajectory) {
+      if (row.x >= -1.5 && row.x <= 1.5) band = std::max(band, row.speed);
+      if (row.x >= -8.0 && row.x <= -3.0) smooth = std::max(smooth, row.speed);
+    }
+    EXPECT_GT(band, 0.2) << "it drove over the bumps";
+    EXPECT_LT(band, 0.5 * smooth) << "slower than on the smooth ground";
+  }
+}
+
 // A dead-end pocket: the rover starts inside a U of 0.5 m rocks facing its closed end, the
 // goal beyond it. The way out is behind; the arms leave no room to turn forward. It backs up,
 // turns in place toward the way out, drives round the U and reaches the goal.

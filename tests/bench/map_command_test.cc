@@ -444,6 +444,8 @@ TEST_F(MapCommandTest, LayersAllWritesEveryLayer) {
   expected_files.insert("layers");
   for (int l = 0; l < kNumRoughnessLayers; ++l) {
     const auto layer = static_cast<RoughnessLayer>(l);
+    // roughness_hazard's evidence, which the roughness method's map does not compute.
+    if (layer == RoughnessLayer::kMaxStep || layer == RoughnessLayer::kWindowSlope) continue;
     const std::string name = std::string(LayerName(layer));
     // The roughness itself is roughness.tif; every other layer goes to layers/.
     const fs::path file = layer == RoughnessLayer::kRoughness

@@ -27,7 +27,10 @@ class Roughness : public TerrainMethod {
   std::vector<std::string> LayerNames() const override {
     std::vector<std::string> names;
     for (int l = 0; l < kNumRoughnessLayers; ++l) {
-      names.emplace_back(LayerName(static_cast<RoughnessLayer>(l)));
+      const auto layer = static_cast<RoughnessLayer>(l);
+      // The hazard evidence is roughness_hazard's; this map does not compute it.
+      if (layer == RoughnessLayer::kMaxStep || layer == RoughnessLayer::kWindowSlope) continue;
+      names.emplace_back(LayerName(layer));
     }
     return names;
   }
