@@ -153,336 +153,425 @@ World::World(const scenarios::Scenario& s)
   truth_wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-RunRecord RunClosedLoop(const World& world, const MethodInfo& info, const LoopOptions& o) {
-  const auto wall0 = Clock::now();
-  const double cpu0 = sim::ThreadCpuSeconds();
-  const scenarios::Scenario& s = world.scenario;
-  RunRecord rec;
-  rec.scenario = s.name;
-  rec.method = info.name;
-  rec.seed = s.seed;
-  rec.t_opt = OptimalTime(StraightLength(s), s.rover.max_speed);
-  LoopPerf& perf = rec.perf;
+namespace {
 
-  // ---- the world in MuJoCo, the rover settled at its start ----
-  sim::Scene scene = sim::LoadScene(world.terrain, SceneParamsFor(s));
-  const mjModel* m = scene.model.get();
-  sim::DataPtr data = sim::MakeData(m);
-  mjData* d = data.get();
-  sim::Rover& rover = *scene.rover;
-  const double dt = m->opt.timestep;
-  const int root_dof = m->jnt_dofadr[m->body_jntadr[rover.root_body()]];
-  rover.SetCommand(d, 0.0, 0.0);
-  for (int k = 0, n = static_cast<int>(std::lround(o.settle_s / dt)); k < n; ++k) {
-    if (rover.Step(d).diverged) {
-      rec.status = RunStatus::kDiverged;
-      rec.end_reason = "the simulation diverged while the rover settled";
-      return rec;
+// One run as an object whose stages each fit on a screen: Settle, then per physics step
+// Control (with Plan at the replan rate), Physics, Sense (the LiDAR stage; its points reach
+// Map one batch later) and Score (the true state against the truth and the end conditions),
+// then Finish. The order of the stages within a step is the loop's contract: the same order,
+// the same run, bit for bit.
+class ClosedLoop {
+ public:
+  ClosedLoop(const World& world, const MethodInfo& info, const LoopOptions& o);
+  RunRecord Run();
+
+ private:
+  bool Settle();
+  void Control(int64_t step, double t0);
+  void Plan(const Pose2& estimate, double t0);
+  bool Physics(double t0);  // false: the simulation diverged (rec_ says so)
+  void Sense(double t0, double t1);
+  void MapStep(const LidarStep& step);  // one step's points, and the update a revolution
+  void MapTaken();                      // every step of the batch the stage handed back
+  void Score(int64_t step, double t1);
+  void RecordRecoveries(double t, bool run_ended);
+  void Finish();
+  int64_t RevolutionOf(double t) const {
+    return static_cast<int64_t>(std::floor(t * rate_hz_ + 1e-9));
+  }
+
+  const World& world_;
+  const scenarios::Scenario& s_;
+  const MethodInfo& info_;
+  const LoopOptions& o_;
+  Clock::time_point wall0_;
+  double cpu0_;
+  RunRecord rec_;
+  LoopPerf& perf_;
+
+  // The world in MuJoCo.
+  sim::Scene scene_;
+  const mjModel* m_;
+  sim::DataPtr data_;
+  mjData* d_;
+  sim::Rover& rover_;
+  double dt_;
+  int root_dof_;
+  double t_start_ = 0;
+
+  // Sensing and mapping.
+  bool uses_lidar_;
+  std::optional<sim::SceneCaster> caster_;
+  std::optional<sim::Lidar> lidar_;
+  std::unique_ptr<TerrainMethod> method_;
+  PoseError pose_error_;
+  std::optional<LidarStage> lidar_stage_;
+  int lidar_batch_steps_ = 1;
+  std::vector<LidarStep> batch_, taken_steps_;
+  std::vector<sim::LidarPoint> taken_;
+  std::vector<Point> map_points_;
+  std::vector<SpeedCell> speed_cells_;
+  bool speed_map_started_ = false;
+  double rate_hz_;
+  int64_t revolution_ = 0;  // the revolution being filled
+  Eigen::Isometry3d lidar_before_;
+
+  // Navigation.
+  std::vector<Eigen::Vector2d> waypoints_;
+  std::optional<Navigator> nav_;
+  NavCommand cmd_;
+  int control_steps_ = 1;
+  double next_replan_ = 0.0, next_path_record_ = 0.0, next_progress_ = 1.0;
+  size_t recoveries_recorded_ = 0;
+  std::vector<double> recovery_start_t_;
+
+  // Scoring on the true state.
+  std::set<std::pair<int64_t, int64_t>> hazard_cells_;
+  size_t truth_waypoint_ = 0;  // the next waypoint on the true track
+  int vibration_steps_ = 1;
+  double last_vz_ = 0.0, vib_sum_ = 0.0;
+  int64_t vib_n_ = 0;
+  std::deque<std::pair<double, Eigen::Vector2d>> recent_;  // (t, true xy) for the stuck test
+  Eigen::Vector2d last_xy_;
+  bool done_ = false;
+};
+
+ClosedLoop::ClosedLoop(const World& world, const MethodInfo& info, const LoopOptions& o)
+    : world_(world),
+      s_(world.scenario),
+      info_(info),
+      o_(o),
+      wall0_(Clock::now()),
+      cpu0_(sim::ThreadCpuSeconds()),
+      perf_(rec_.perf),
+      scene_(sim::LoadScene(world.terrain, SceneParamsFor(world.scenario))),
+      m_(scene_.model.get()),
+      data_(sim::MakeData(m_)),
+      d_(data_.get()),
+      rover_(*scene_.rover),
+      dt_(m_->opt.timestep),
+      root_dof_(m_->jnt_dofadr[m_->body_jntadr[rover_.root_body()]]),
+      uses_lidar_(info.uses_points),
+      pose_error_(world.scenario.localization, world.scenario.seed),
+      rate_hz_(world.scenario.lidar.rate_hz) {
+  rec_.scenario = s_.name;
+  rec_.method = info.name;
+  rec_.seed = s_.seed;
+  rec_.t_opt = OptimalTime(StraightLength(s_), s_.rover.max_speed);
+}
+
+bool ClosedLoop::Settle() {
+  rover_.SetCommand(d_, 0.0, 0.0);
+  for (int k = 0, n = static_cast<int>(std::lround(o_.settle_s / dt_)); k < n; ++k) {
+    if (rover_.Step(d_).diverged) {
+      rec_.status = RunStatus::kDiverged;
+      rec_.end_reason = "the simulation diverged while the rover settled";
+      return false;
     }
   }
-  const double t_start = d->time;
+  t_start_ = d_->time;
 
-  // ---- sensing and mapping ----
-  const bool uses_lidar = info.uses_points;
-  const sim::SceneCaster caster(m, d, LidarCasterParams());
-  sim::Lidar lidar(LidarParamsFor(s, uses_lidar ? o.lidar_threads : 1));
-  const std::unique_ptr<TerrainMethod> method = info.make(MethodContextFor(s, info, &world.truth));
-  PoseError pose_error(s.localization, s.seed);
+  // Sensing and mapping: the caster sees the settled world.
+  caster_.emplace(m_, d_, LidarCasterParams());
+  lidar_.emplace(LidarParamsFor(s_, uses_lidar_ ? o_.lidar_threads : 1));
+  method_ = info_.make(MethodContextFor(s_, info_, &world_.truth));
 
-  // ---- navigation ----
-  std::vector<Eigen::Vector2d> waypoints;
-  for (const scenarios::Waypoint& w : s.mission.waypoints) waypoints.emplace_back(w.x, w.y);
-  Navigator nav(s.controller, FootprintOf(rover), waypoints, s.mission.goal_radius);
-  nav.SetBlind(!info.has_map);
+  // Navigation.
+  for (const scenarios::Waypoint& w : s_.mission.waypoints) waypoints_.emplace_back(w.x, w.y);
+  nav_.emplace(s_.controller, FootprintOf(rover_), waypoints_, s_.mission.goal_radius);
+  nav_->SetBlind(!info_.has_map);
   // The planner's unknown-aware heuristic (navigation.h): plans of the same time, A* expanding
   // the cells along the way instead of most of an unknown field. Measured: every run.json,
   // trajectory.csv and events.csv of the CI suite, marscape roughness and PTA and the 240 m
   // marscape identical to the distance heuristic's.
-  nav.set_unknown_aware_heuristic(true);
+  nav_->set_unknown_aware_heuristic(true);
   // A method that does not use points knows its map from the start (the oracle).
-  if (info.has_map && !uses_lidar) nav.SetSpeedMap(method->SpeedMap(world.box));
+  if (info_.has_map && !uses_lidar_) nav_->SetSpeedMap(method_->SpeedMap(world_.box));
   {
-    const Eigen::Vector3d mast = rover.LidarPose(d).translation();
-    const double height = mast.z() - world.terrain.GroundHeight(mast.x(), mast.y());
+    const Eigen::Vector3d mast = rover_.LidarPose(d_).translation();
+    const double height = mast.z() - world_.terrain.GroundHeight(mast.x(), mast.y());
     const double blind = height / std::tan(-sim::Hdl32eElevation(0));
-    nav.MarkDrivenDisc(mast.head<2>(), blind + kStartKnownMargin);
+    nav_->MarkDrivenDisc(mast.head<2>(), blind + kStartKnownMargin);
   }
 
-  const Raster& hazard = world.truth.hazard;
-  std::set<std::pair<int64_t, int64_t>> hazard_cells;
-  size_t truth_waypoint = 0;  // the next waypoint on the true track
-  const double cs = s.map.cell_size;
+  control_steps_ = std::max(1, static_cast<int>(std::lround(o_.control_period / dt_)));
+  vibration_steps_ = std::max(1, static_cast<int>(std::lround(o_.vibration_period / dt_)));
+  lidar_before_ = rover_.LidarPose(d_);
+  last_xy_ = Eigen::Vector2d(rover_.Pose(d_).x, rover_.Pose(d_).y);
+  perf_.setup_s = std::chrono::duration<double>(Clock::now() - wall0_).count();
+  lidar_stage_.emplace(&*lidar_, &*caster_, uses_lidar_ && o_.pipeline_lidar);
+  lidar_batch_steps_ = std::max(1, static_cast<int>(std::lround(o_.lidar_batch_period / dt_)));
+  return true;
+}
 
-  const int control_steps = std::max(1, static_cast<int>(std::lround(o.control_period / dt)));
-  const int vibration_steps = std::max(1, static_cast<int>(std::lround(o.vibration_period / dt)));
-  const double replan_period = s.controller.replan_period;
-  double next_replan = 0.0, next_path_record = 0.0, next_progress = 1.0;
-  // The revolution a time (s since the start) falls in; a step [t0, t1) is fired in
-  // revolution_of(t0), and a step whose t1 reaches a new revolution completes one.
-  const double rate_hz = s.lidar.rate_hz;
-  auto revolution_of = [rate_hz](double t) {
-    return static_cast<int64_t>(std::floor(t * rate_hz + 1e-9));
-  };
-  int64_t revolution = 0;  // the revolution being filled
-  double last_vz = 0.0, vib_sum = 0.0;
-  int64_t vib_n = 0;
-  std::deque<std::pair<double, Eigen::Vector2d>> recent;  // (t, true xy) for the stuck test
-  NavCommand cmd;
-  std::vector<Point> map_points;
-  Eigen::Isometry3d lidar_before = rover.LidarPose(d);
-  Eigen::Vector2d last_xy(rover.Pose(d).x, rover.Pose(d).y);
-  perf.setup_s = std::chrono::duration<double>(Clock::now() - wall0).count();
+// Control at its rate, from the estimated pose.
+void ClosedLoop::Control(int64_t step, double t0) {
+  if (step % control_steps_ != 0) return;
+  const Eigen::Isometry3d chassis = rover_.ChassisFrame(d_);
+  StageTimer timer(&perf_.control_s);
+  const Pose2 estimate = ToPose2(pose_error_.error() * chassis);
+  nav_->MarkDriven(estimate);
+  if (t0 >= next_replan_ - 1e-9) Plan(estimate, t0);
+  cmd_ = nav_->Control(estimate, rover_.Speed(d_), control_steps_ * dt_);
+  if (cmd_.turn_in_place) {
+    rover_.SetTurnInPlaceCommand(d_, cmd_.yaw_rate);
+  } else {
+    rover_.SetCommand(d_, cmd_.speed, cmd_.curvature);
+  }
+  RecordRecoveries(t0, false);
+  const sim::ChassisPose p = rover_.Pose(d_);
+  rec_.trajectory.push_back({t0, p.x, p.y, p.z, p.roll * kDegreesPerRadian,
+                             p.pitch * kDegreesPerRadian, p.yaw * kDegreesPerRadian,
+                             rover_.Speed(d_), cmd_.speed, cmd_.speed_limit});
+}
 
-  // One step's points into the map (with that step's pose error); then, when that step
-  // completed a revolution, the map update and the navigator's new speed map.
-  LidarStage lidar_stage(&lidar, &caster, uses_lidar && o.pipeline_lidar);
-  const int lidar_batch_steps =
-      std::max(1, static_cast<int>(std::lround(o.lidar_batch_period / dt)));
-  std::vector<LidarStep> batch, taken_steps;
-  std::vector<sim::LidarPoint> taken;
-  bool speed_map_started = false;
-  std::vector<SpeedCell> speed_cells;
-  auto ingest_step = [&](const LidarStep& step) {
-    const Eigen::Isometry3d& error = step.pose_error;
-    const double step_t1 = step.t1;
-    {
-      StageTimer timer(&perf.map_ingest_s, &perf.map_ingest_cpu_s);
-      map_points.clear();
-      for (size_t k = step.begin; k < step.end; ++k) {
-        const sim::LidarPoint& q = taken[k];
-        Eigen::Vector3d v(q.x, q.y, q.z);
-        if (pose_error.active()) v = error * v;
-        map_points.push_back({v.x(), v.y(), v.z(), q.t});
-      }
-      method->AddPoints(map_points);
-      perf.map_points += static_cast<int64_t>(map_points.size());
-    }
-    const int64_t rev = revolution_of(step_t1);
-    if (rev == revolution) return;
-    revolution = rev;
-    // The speed map of the whole field, kept up to date cell by cell: only the cells the
-    // method's update names can have a new speed (TerrainMethod::Update). Before the first
-    // update every cell is unknown.
-    if (!speed_map_started) {
-      nav.SetSpeedMap(Raster::Unknown(world.box, s.map.cell_size));
-      speed_map_started = true;
-    }
-    {
-      StageTimer timer(&perf.map_update_s, &perf.map_update_cpu_s);
-      method->Update();
-      ++perf.map_updates;
-    }
-    StageTimer timer(&perf.speed_map_s, &perf.speed_map_cpu_s);
-    speed_cells.clear();
-    method->ChangedSpeeds(world.box, &speed_cells);
-    nav.UpdateSpeedMap(speed_cells);
-  };
-  auto ingest_batch = [&]() {
-    for (const LidarStep& step : taken_steps) ingest_step(step);
-  };
+void ClosedLoop::Plan(const Pose2& estimate, double t0) {
+  StageTimer plan_timer(&perf_.planner_s, &perf_.planner_cpu_s);
+  nav_->Replan(estimate, rover_.Speed(d_));
+  ++perf_.plans;
+  next_replan_ += s_.controller.replan_period;
+  if (t0 >= next_path_record_ - 1e-9) {
+    rec_.paths.push_back(nav_->path());
+    next_path_record_ += o_.path_record_period;
+  }
+}
 
-  // Each recovery of the navigator as an event at its start, written once it has ended (or
-  // when the run ends with it under way).
-  size_t recoveries_recorded = 0;
-  std::vector<double> recovery_start_t;
-  auto record_recoveries = [&](double t, bool run_ended) {
-    const std::vector<RecoveryRecord>& log = nav.recovery_log();
-    while (recovery_start_t.size() < log.size()) recovery_start_t.push_back(t);
-    while (recoveries_recorded < log.size()) {
-      const RecoveryRecord& r = log[recoveries_recorded];
-      if (r.end_step < 0 && !run_ended) break;
-      std::string what = "attempt " + std::to_string(r.attempt) + " (" + ToString(r.reason) +
-                         "): backed up " + Fixed(r.reversed_m, 2) + " m, turned " +
-                         Fixed(r.turned_rad * kDegreesPerRadian, 0) + " deg, ";
-      what += r.end_step < 0 ? std::string("under way when the run ended")
-                             : std::string("then plan ") + ToString(r.plan_after);
-      rec.events.push_back({EventKind::kRecovery, recovery_start_t[recoveries_recorded],
-                            r.start.x, r.start.y, what});
-      ++recoveries_recorded;
-    }
-  };
+bool ClosedLoop::Physics(double t0) {
+  if (o_.inject_divergence_at_s >= 0 && t0 >= o_.inject_divergence_at_s) {
+    d_->qvel[root_dof_] = std::numeric_limits<double>::quiet_NaN();
+  }
+  sim::StepEvents events;
+  {
+    StageTimer timer(&perf_.physics_s, &perf_.physics_cpu_s);
+    events = rover_.Step(d_);
+    ++perf_.physics_steps;
+  }
+  if (events.diverged) {  // MuJoCo has reset the state (and the clock): end here
+    rec_.status = RunStatus::kDiverged;
+    rec_.time_s = t0 + dt_;
+    rec_.end_reason = "the simulation diverged at t = " + Fixed(rec_.time_s, 3) + " s (" +
+                      rover_.outcome().warnings + ")";
+    return false;
+  }
+  const double t1 = d_->time - t_start_;
+  const sim::ChassisPose pose = rover_.Pose(d_);
+  for (const sim::ContactOnset& c : rover_.last_onsets()) {
+    const bool collision = c.kind == sim::ContactKind::kCollision;
+    rec_.events.push_back({collision ? EventKind::kCollision : EventKind::kWheelStrike, t1,
+                           pose.x, pose.y,
+                           GeomName(m_, c.rover_geom) + " / " + GeomName(m_, c.world_geom)});
+  }
+  const Eigen::Vector2d xy(pose.x, pose.y);
+  rec_.distance_m += (xy - last_xy_).norm();
+  last_xy_ = xy;
+  pose_error_.Update(rover_.ChassisFrame(d_).translation(), RevolutionOf(t0));
+  return true;
+}
 
-  bool done = false;
-  for (int64_t step = 0; !done; ++step) {
-    const double t0 = d->time - t_start;
-
-    // Control at its rate, from the estimated pose.
-    const Eigen::Isometry3d chassis = rover.ChassisFrame(d);
-    if (step % control_steps == 0) {
-      StageTimer timer(&perf.control_s);
-      const Pose2 estimate = ToPose2(pose_error.error() * chassis);
-      nav.MarkDriven(estimate);
-      if (t0 >= next_replan - 1e-9) {
-        StageTimer plan_timer(&perf.planner_s, &perf.planner_cpu_s);
-        nav.Replan(estimate, rover.Speed(d));
-        ++perf.plans;
-        next_replan += replan_period;
-        if (t0 >= next_path_record - 1e-9) {
-          rec.paths.push_back(nav.path());
-          next_path_record += o.path_record_period;
-        }
-      }
-      cmd = nav.Control(estimate, rover.Speed(d), control_steps * dt);
-      if (cmd.turn_in_place) {
-        rover.SetTurnInPlaceCommand(d, cmd.yaw_rate);
-      } else {
-        rover.SetCommand(d, cmd.speed, cmd.curvature);
-      }
-      record_recoveries(t0, false);
-      const sim::ChassisPose p = rover.Pose(d);
-      rec.trajectory.push_back({t0, p.x, p.y, p.z, p.roll * kDegreesPerRadian,
-                                p.pitch * kDegreesPerRadian, p.yaw * kDegreesPerRadian,
-                                rover.Speed(d), cmd.speed, cmd.speed_limit});
-    }
-
-    // Physics.
-    if (o.inject_divergence_at_s >= 0 && t0 >= o.inject_divergence_at_s) {
-      d->qvel[root_dof] = std::numeric_limits<double>::quiet_NaN();
-    }
-    sim::StepEvents events;
-    {
-      StageTimer timer(&perf.physics_s, &perf.physics_cpu_s);
-      events = rover.Step(d);
-      ++perf.physics_steps;
-    }
-    if (events.diverged) {  // MuJoCo has reset the state (and the clock): end here
-      rec.status = RunStatus::kDiverged;
-      rec.time_s = t0 + dt;
-      rec.end_reason = "the simulation diverged at t = " + Fixed(rec.time_s, 3) + " s (" +
-                       rover.outcome().warnings + ")";
-      break;
-    }
-    const double t1 = d->time - t_start;
-    const sim::ChassisPose pose = rover.Pose(d);
-    for (const sim::ContactOnset& c : rover.last_onsets()) {
-      const bool collision = c.kind == sim::ContactKind::kCollision;
-      rec.events.push_back({collision ? EventKind::kCollision : EventKind::kWheelStrike, t1,
-                            pose.x, pose.y,
-                            GeomName(m, c.rover_geom) + " / " + GeomName(m, c.world_geom)});
-    }
-    const Eigen::Vector2d xy(pose.x, pose.y);
-    rec.distance_m += (xy - last_xy).norm();
-    last_xy = xy;
-    pose_error.Update(rover.ChassisFrame(d).translation(), revolution_of(t0));
-
-    // Sensing. The lasers due in [t0, t1) are cast from the sensor pose interpolated over the
-    // step, on the LiDAR stage's thread while the next step integrates; their points reach the
-    // map one step later, with the pose error of the step they were taken in.
-    const Eigen::Isometry3d lidar_after = rover.LidarPose(d);
-    if (uses_lidar) {
-      batch.push_back({t0, t1, lidar_before, lidar_after, pose_error.error(), 0, 0});
-      if (static_cast<int>(batch.size()) >= lidar_batch_steps) {
-        // The previous batch's points, then this batch's cast starts before they go into
-        // the map.
-        const bool have = lidar_stage.Collect(&taken_steps, &taken);
-        lidar_stage.Submit(std::move(batch));
-        batch.clear();
-        if (have) ingest_batch();
-      }
-    }
-    lidar_before = lidar_after;
-
-    // Vibration, hazards entered and progress on the true state.
-    if (step % vibration_steps == 0) {
-      const double vz = d->qvel[root_dof + 2];  // the free joint's world-frame z velocity
-      if (step > 0) {
-        const double a = (vz - last_vz) / (vibration_steps * dt);
-        vib_sum += a * a;
-        ++vib_n;
-      }
-      last_vz = vz;
-      const Eigen::Isometry3d frame = rover.ChassisFrame(d);
-      for (int k = 0; k < sim::kNumWheels; ++k) {
-        const Eigen::Vector2d& w = rover.wheel_positions()[k];
-        const Eigen::Vector3d p = frame * Eigen::Vector3d(w.x(), w.y(), 0.0);
-        const CellIndex c{AxisIndex(p.x(), cs), AxisIndex(p.y(), cs)};
-        if (!hazard.box.Contains(c) || !(hazard.at(c) >= 0.5f)) continue;
-        if (hazard_cells.insert({c.i, c.j}).second) {
-          rec.events.push_back({EventKind::kHazardEntered, t1, p.x(), p.y(),
-                                std::string("wheel_") + sim::kWheelSuffixes[k]});
-        }
-      }
-    }
-    while (truth_waypoint < waypoints.size() &&
-           (xy - waypoints[truth_waypoint]).norm() <= s.mission.goal_radius) {
-      ++truth_waypoint;
-    }
-    recent.emplace_back(t1, xy);
-    while (recent.front().first < t1 - o.stuck_window_s) recent.pop_front();
-
-    const Eigen::Matrix3d rot = rover.ChassisFrame(d).linear();
-    if (truth_waypoint == waypoints.size()) {
-      rec.status = RunStatus::kGoal;
-      rec.reached_goal = true;
-      rec.end_reason = "reached the goal";
-      done = true;
-    } else if (std::acos(std::clamp(rot(2, 2), -1.0, 1.0)) > o.tipover_tilt) {
-      rec.status = RunStatus::kTipover;
-      rec.end_reason = "tipped over: the chassis tilted more than " +
-                       std::to_string(std::lround(o.tipover_tilt * kDegreesPerRadian)) + " deg";
-      done = true;
-    } else if (t1 >= s.mission.timeout - 1e-9) {
-      rec.status = RunStatus::kTimeout;
-      rec.end_reason = "the timeout passed";
-      done = true;
-    } else if (t1 >= o.stuck_window_s && recent.front().first <= t1 - o.stuck_window_s + dt &&
-               (xy - recent.front().second).norm() < o.stuck_distance &&
-               std::all_of(recent.begin(), recent.end(), [&](const auto& r) {
-                 return (r.second - recent.front().second).norm() < o.stuck_distance;
-               })) {
-      rec.status = RunStatus::kStuck;
-      rec.end_reason = "stayed within " + Fixed(o.stuck_distance, 2) + " m for " +
-                       Fixed(o.stuck_window_s, 1) + " s (" +
-                       (nav.goal_reached() ? "the navigator believes it reached the goal"
-                                           : std::string("last plan: ") +
-                                                 ToString(nav.last_plan_status())) +
-                       ", " + std::to_string(nav.recoveries()) + " recoveries)";
-      done = true;
-    }
-    if (done) rec.time_s = t1;
-    if (o.progress && t1 >= next_progress) {
-      o.progress(t1, pose.x, pose.y, rover.Speed(d));
-      next_progress += 1.0;
+// The lasers due in [t0, t1) are cast from the sensor pose interpolated over the step, on the
+// LiDAR stage's threads while the next steps integrate; a batch's points reach the map one
+// batch later, with the pose error of the step they were taken in.
+void ClosedLoop::Sense(double t0, double t1) {
+  const Eigen::Isometry3d lidar_after = rover_.LidarPose(d_);
+  if (uses_lidar_) {
+    batch_.push_back({t0, t1, lidar_before_, lidar_after, pose_error_.error(), 0, 0});
+    if (static_cast<int>(batch_.size()) >= lidar_batch_steps_) {
+      // The previous batch's points, then this batch's cast starts before they go into the
+      // map.
+      const bool have = lidar_stage_->Collect(&taken_steps_, &taken_);
+      lidar_stage_->Submit(std::move(batch_));
+      batch_.clear();
+      if (have) MapTaken();
     }
   }
+  lidar_before_ = lidar_after;
+}
 
-  // ---- the outcome ----
-  record_recoveries(rec.time_s, true);
-  rec.recoveries = nav.recoveries();
-  const sim::RoverOutcome& out = rover.outcome();
-  rec.collisions = out.collisions;
-  rec.wheel_strikes = out.wheel_strikes;
-  rec.hazard_cells_entered = static_cast<int>(hazard_cells.size());
-  rec.max_roll_deg = out.max_abs_roll * kDegreesPerRadian;
-  rec.max_pitch_deg = out.max_abs_pitch * kDegreesPerRadian;
-  rec.vibration_rms = vib_n > 0 ? std::sqrt(vib_sum / static_cast<double>(vib_n)) : 0.0;
-  rec.mean_speed = rec.time_s > 0 ? rec.distance_m / rec.time_s : 0.0;
-  rec.final_yaw_error_deg = pose_error.yaw_error() * kDegreesPerRadian;
-  rec.final_position_error_m = pose_error.position_error().norm();
-  // The points of the last steps, then the map as it stands at the end.
-  if (uses_lidar) {
-    if (lidar_stage.Collect(&taken_steps, &taken)) ingest_batch();
-    if (!batch.empty()) {  // the steps since the last full batch
-      lidar_stage.Submit(std::move(batch));
-      if (lidar_stage.Collect(&taken_steps, &taken)) ingest_batch();
+// One step's points into the map (with that step's pose error); then, when that step
+// completed a revolution, the map update and the navigator's new speed cells.
+void ClosedLoop::MapStep(const LidarStep& step) {
+  {
+    StageTimer timer(&perf_.map_ingest_s, &perf_.map_ingest_cpu_s);
+    map_points_.clear();
+    for (size_t k = step.begin; k < step.end; ++k) {
+      const sim::LidarPoint& q = taken_[k];
+      Eigen::Vector3d v(q.x, q.y, q.z);
+      if (pose_error_.active()) v = step.pose_error * v;
+      map_points_.push_back({v.x(), v.y(), v.z(), q.t});
     }
-    StageTimer timer(&perf.map_update_s, &perf.map_update_cpu_s);
-    method->Finish();
+    method_->AddPoints(map_points_);
+    perf_.map_points += static_cast<int64_t>(map_points_.size());
   }
-  perf.lidar_s = lidar_stage.busy_s();
-  perf.lidar_cpu_s = lidar.cast_cpu_s();
-  perf.lidar_wait_s = lidar_stage.wait_s();
-  if (info.has_map) {
-    rec.score = method->Hazard(world.box);
-    rec.score_threshold = method->hazard_threshold();
+  const int64_t rev = RevolutionOf(step.t1);
+  if (rev == revolution_) return;
+  revolution_ = rev;
+  // The speed map of the whole field, kept up to date cell by cell: only the cells the
+  // method's update names can have a new speed (TerrainMethod::ChangedSpeeds). Before the
+  // first update every cell is unknown.
+  if (!speed_map_started_) {
+    nav_->SetSpeedMap(Raster::Unknown(world_.box, s_.map.cell_size));
+    speed_map_started_ = true;
   }
-  perf.sim_time_s = rec.time_s;
-  perf.lidar_rays = lidar.rays_cast();
-  perf.lidar_hits = lidar.hits();
-  perf.wall_time_s = std::chrono::duration<double>(Clock::now() - wall0).count();
-  perf.main_cpu_s = sim::ThreadCpuSeconds() - cpu0;
-  perf.peak_rss_mb = PeakRssMb();
-  return rec;
+  {
+    StageTimer timer(&perf_.map_update_s, &perf_.map_update_cpu_s);
+    method_->Update();
+    ++perf_.map_updates;
+  }
+  StageTimer timer(&perf_.speed_map_s, &perf_.speed_map_cpu_s);
+  speed_cells_.clear();
+  method_->ChangedSpeeds(world_.box, &speed_cells_);
+  nav_->UpdateSpeedMap(speed_cells_);
+}
+
+void ClosedLoop::MapTaken() {
+  for (const LidarStep& step : taken_steps_) MapStep(step);
+}
+
+// Each recovery of the navigator as an event at its start, written once it has ended (or
+// when the run ends with it under way).
+void ClosedLoop::RecordRecoveries(double t, bool run_ended) {
+  const std::vector<RecoveryRecord>& log = nav_->recovery_log();
+  while (recovery_start_t_.size() < log.size()) recovery_start_t_.push_back(t);
+  while (recoveries_recorded_ < log.size()) {
+    const RecoveryRecord& r = log[recoveries_recorded_];
+    if (r.end_step < 0 && !run_ended) break;
+    std::string what = "attempt " + std::to_string(r.attempt) + " (" + ToString(r.reason) +
+                       "): backed up " + Fixed(r.reversed_m, 2) + " m, turned " +
+                       Fixed(r.turned_rad * kDegreesPerRadian, 0) + " deg, ";
+    what += r.end_step < 0 ? std::string("under way when the run ended")
+                           : std::string("then plan ") + ToString(r.plan_after);
+    rec_.events.push_back({EventKind::kRecovery, recovery_start_t_[recoveries_recorded_],
+                           r.start.x, r.start.y, what});
+    ++recoveries_recorded_;
+  }
+}
+
+// Vibration, hazards entered, progress and the end conditions, on the true state.
+void ClosedLoop::Score(int64_t step, double t1) {
+  const sim::ChassisPose pose = rover_.Pose(d_);
+  const Eigen::Vector2d xy(pose.x, pose.y);
+  if (step % vibration_steps_ == 0) {
+    const double vz = d_->qvel[root_dof_ + 2];  // the free joint's world-frame z velocity
+    if (step > 0) {
+      const double a = (vz - last_vz_) / (vibration_steps_ * dt_);
+      vib_sum_ += a * a;
+      ++vib_n_;
+    }
+    last_vz_ = vz;
+    const Raster& hazard = world_.truth.hazard;
+    const double cs = s_.map.cell_size;
+    const Eigen::Isometry3d frame = rover_.ChassisFrame(d_);
+    for (int k = 0; k < sim::kNumWheels; ++k) {
+      const Eigen::Vector2d& w = rover_.wheel_positions()[k];
+      const Eigen::Vector3d p = frame * Eigen::Vector3d(w.x(), w.y(), 0.0);
+      const CellIndex c{AxisIndex(p.x(), cs), AxisIndex(p.y(), cs)};
+      if (!hazard.box.Contains(c) || !(hazard.at(c) >= 0.5f)) continue;
+      if (hazard_cells_.insert({c.i, c.j}).second) {
+        rec_.events.push_back({EventKind::kHazardEntered, t1, p.x(), p.y(),
+                               std::string("wheel_") + sim::kWheelSuffixes[k]});
+      }
+    }
+  }
+  while (truth_waypoint_ < waypoints_.size() &&
+         (xy - waypoints_[truth_waypoint_]).norm() <= s_.mission.goal_radius) {
+    ++truth_waypoint_;
+  }
+  recent_.emplace_back(t1, xy);
+  while (recent_.front().first < t1 - o_.stuck_window_s) recent_.pop_front();
+
+  const Eigen::Matrix3d rot = rover_.ChassisFrame(d_).linear();
+  if (truth_waypoint_ == waypoints_.size()) {
+    rec_.status = RunStatus::kGoal;
+    rec_.reached_goal = true;
+    rec_.end_reason = "reached the goal";
+    done_ = true;
+  } else if (std::acos(std::clamp(rot(2, 2), -1.0, 1.0)) > o_.tipover_tilt) {
+    rec_.status = RunStatus::kTipover;
+    rec_.end_reason = "tipped over: the chassis tilted more than " +
+                      std::to_string(std::lround(o_.tipover_tilt * kDegreesPerRadian)) + " deg";
+    done_ = true;
+  } else if (t1 >= s_.mission.timeout - 1e-9) {
+    rec_.status = RunStatus::kTimeout;
+    rec_.end_reason = "the timeout passed";
+    done_ = true;
+  } else if (t1 >= o_.stuck_window_s && recent_.front().first <= t1 - o_.stuck_window_s + dt_ &&
+             (xy - recent_.front().second).norm() < o_.stuck_distance &&
+             std::all_of(recent_.begin(), recent_.end(), [&](const auto& r) {
+               return (r.second - recent_.front().second).norm() < o_.stuck_distance;
+             })) {
+    rec_.status = RunStatus::kStuck;
+    rec_.end_reason = "stayed within " + Fixed(o_.stuck_distance, 2) + " m for " +
+                      Fixed(o_.stuck_window_s, 1) + " s (" +
+                      (nav_->goal_reached() ? "the navigator believes it reached the goal"
+                                            : std::string("last plan: ") +
+                                                  ToString(nav_->last_plan_status())) +
+                      ", " + std::to_string(nav_->recoveries()) + " recoveries)";
+    done_ = true;
+  }
+  if (done_) rec_.time_s = t1;
+  if (o_.progress && t1 >= next_progress_) {
+    o_.progress(t1, pose.x, pose.y, rover_.Speed(d_));
+    next_progress_ += 1.0;
+  }
+}
+
+// The outcome, the points of the last steps and the map as it stands at the end.
+void ClosedLoop::Finish() {
+  RecordRecoveries(rec_.time_s, true);
+  rec_.recoveries = nav_->recoveries();
+  const sim::RoverOutcome& out = rover_.outcome();
+  rec_.collisions = out.collisions;
+  rec_.wheel_strikes = out.wheel_strikes;
+  rec_.hazard_cells_entered = static_cast<int>(hazard_cells_.size());
+  rec_.max_roll_deg = out.max_abs_roll * kDegreesPerRadian;
+  rec_.max_pitch_deg = out.max_abs_pitch * kDegreesPerRadian;
+  rec_.vibration_rms = vib_n_ > 0 ? std::sqrt(vib_sum_ / static_cast<double>(vib_n_)) : 0.0;
+  rec_.mean_speed = rec_.time_s > 0 ? rec_.distance_m / rec_.time_s : 0.0;
+  rec_.final_yaw_error_deg = pose_error_.yaw_error() * kDegreesPerRadian;
+  rec_.final_position_error_m = pose_error_.position_error().norm();
+  if (uses_lidar_) {
+    if (lidar_stage_->Collect(&taken_steps_, &taken_)) MapTaken();
+    if (!batch_.empty()) {  // the steps since the last full batch
+      lidar_stage_->Submit(std::move(batch_));
+      if (lidar_stage_->Collect(&taken_steps_, &taken_)) MapTaken();
+    }
+    StageTimer timer(&perf_.map_update_s, &perf_.map_update_cpu_s);
+    method_->Finish();
+  }
+  perf_.lidar_s = lidar_stage_->busy_s();
+  perf_.lidar_cpu_s = lidar_->cast_cpu_s();
+  perf_.lidar_wait_s = lidar_stage_->wait_s();
+  if (info_.has_map) {
+    rec_.score = method_->Hazard(world_.box);
+    rec_.score_threshold = method_->hazard_threshold();
+  }
+  perf_.sim_time_s = rec_.time_s;
+  perf_.lidar_rays = lidar_->rays_cast();
+  perf_.lidar_hits = lidar_->hits();
+  perf_.wall_time_s = std::chrono::duration<double>(Clock::now() - wall0_).count();
+  perf_.main_cpu_s = sim::ThreadCpuSeconds() - cpu0_;
+  perf_.peak_rss_mb = PeakRssMb();
+}
+
+RunRecord ClosedLoop::Run() {
+  if (!Settle()) return std::move(rec_);
+  for (int64_t step = 0; !done_; ++step) {
+    const double t0 = d_->time - t_start_;
+    Control(step, t0);
+    if (!Physics(t0)) break;
+    const double t1 = d_->time - t_start_;
+    Sense(t0, t1);
+    Score(step, t1);
+  }
+  Finish();
+  return std::move(rec_);
+}
+
+}  // namespace
+
+RunRecord RunClosedLoop(const World& world, const MethodInfo& info, const LoopOptions& o) {
+  ClosedLoop loop(world, info, o);
+  return loop.Run();
 }
 
 RunRecord RunClosedLoop(const World& world, std::string_view method, const LoopOptions& o) {
