@@ -9,12 +9,13 @@
 #include <vector>
 
 #include "rover/core/param_check.h"
+#include "rover/core/units.h"
 
 namespace rover::sim {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+constexpr double kRadToDeg = kDegreesPerRadian;
 
 // Runs fn(begin, end) over [0, n) split into `threads` contiguous parts.
 template <typename Fn>

@@ -1,4 +1,5 @@
 #include "sim/terrain.h"
+#include "rover/core/units.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,7 +12,7 @@ namespace rover::sim {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180.0;
+constexpr double kDeg = kRadiansPerDegree;
 
 // SplitMix64: a tiny, portable generator, so the same seed gives the same terrain on every
 // platform (std:: distributions are implementation-defined).

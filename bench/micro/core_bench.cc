@@ -13,11 +13,11 @@
 #include "rover/core/navigation.h"
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
+#include "rover/core/units.h"
 
 namespace rover {
 namespace {
 
-constexpr double kRadiansPerDegree = std::numbers::pi / 180.0;
 constexpr int kLasers = 32;
 constexpr int kFirings = 2170;  // per revolution: 69,440 points
 

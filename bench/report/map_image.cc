@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "bench/report/draw_internal.h"
+#include "rover/core/units.h"
 
 namespace rover::bench {
 namespace {
@@ -123,7 +124,7 @@ RasterValues Reduce(const RasterValues& values, int k, PanelKind kind) {
 RasterValues Hillshade(const RasterValues& z, double spacing) {
   const Eigen::Index rows = z.rows(), cols = z.cols();
   RasterValues shade(rows, cols);
-  const double el = 45.0 * 3.14159265358979 / 180.0, az = 315.0 * 3.14159265358979 / 180.0;
+  const double el = 45.0 * kRadiansPerDegree, az = 315.0 * kRadiansPerDegree;
   const double lx = std::cos(el) * std::sin(az), ly = std::cos(el) * std::cos(az);
   const double lz = std::sin(el);
   auto at = [&](Eigen::Index r, Eigen::Index c, float fallback) {

@@ -21,6 +21,7 @@
 #include "rover/core/navigation.h"
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
+#include "rover/core/units.h"
 #include "sim/lidar.h"
 #include "sim/mujoco_model.h"
 #include "sim/ray_caster.h"
@@ -31,8 +32,6 @@ namespace rover::bench {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-constexpr double kDegreesPerRadian = 180.0 / std::numbers::pi;
 
 // The start area taken as known and drivable: the lowest laser (-30.67 deg from the 2 m mast)
 // first meets flat ground 3.4 m from the mast, so a rover that has just been put down knows

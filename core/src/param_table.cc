@@ -5,16 +5,17 @@
 #include <limits>
 #include <numbers>
 
+#include "rover/core/units.h"
+
 namespace rover {
 namespace {
-constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 }  // namespace
 
-double RadiansFromDegrees(double deg) { return deg * kRadPerDeg; }
+double RadiansFromDegrees(double deg) { return deg * kRadiansPerDegree; }
 
 double DegreesFromRadians(double rad) {
-  const double guess = rad / kRadPerDeg;
+  const double guess = rad / kRadiansPerDegree;
   if (!std::isfinite(guess)) return guess;
   // The degrees the radians came from are within an ulp or two of the quotient; of those that
   // map back exactly, the one with the shortest decimal form (30, not 29.999999999999996).
