@@ -6,6 +6,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 add_library(rover_core
   src/chunked_grid.cc
   src/navigation.cc
+  src/gestalt.cc
   src/roughness.cc
   src/pta.cc
 )
