@@ -1,15 +1,19 @@
 // Micro-benchmarks of core/: point ingest, the update after one LiDAR revolution, a full
-// recompute, how the cost scales, and the navigator's Replan (A* over 400 x 400 cells) and
-// Control step. Run: build/bin/rover_micro_bench
-// (--benchmark_filter=... to pick; counters report points/s and cells touched).
+// recompute and how the cost scales (roughness, GESTALT and PTA maps on the same points), and
+// the navigator's Replan (A* over 400 x 400 cells) and Control step.
+// Run: build/bin/rover_micro_bench (--benchmark_filter=... to pick; counters report points/s
+// and cells touched).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
+#include "rover/core/gestalt.h"
 #include "rover/core/navigation.h"
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
@@ -73,10 +77,12 @@ std::vector<Point> Dem(double side) {
   return pts;
 }
 
-void BM_RoughnessIngest(benchmark::State& state) {
+// One revolution's AddPoints, in firing order (arg 0) or shuffled (arg 1).
+template <typename Map>
+void Ingest(benchmark::State& state) {
   std::vector<Point> pts = Revolution(0, 0, 0);
   if (state.range(0) == 1) std::shuffle(pts.begin(), pts.end(), std::mt19937(1));
-  RoughnessMap map({});
+  Map map({});
   for (auto _ : state) {
     map.AddPoints(pts);
     benchmark::ClobberMemory();
@@ -86,7 +92,11 @@ void BM_RoughnessIngest(benchmark::State& state) {
   state.counters["x_hdl32e_rate"] = benchmark::Counter(
       static_cast<double>(state.iterations()) * pts.size() / 694400.0, benchmark::Counter::kIsRate);
 }
+void BM_RoughnessIngest(benchmark::State& state) { Ingest<RoughnessMap>(state); }
+// GESTALT on the same points: the roughness map's sums plus each cell's z range.
+void BM_GestaltIngest(benchmark::State& state) { Ingest<GestaltMap>(state); }
 BENCHMARK(BM_RoughnessIngest)->Arg(0)->Arg(1);
+BENCHMARK(BM_GestaltIngest)->Arg(0)->Arg(1);
 
 // The steady state of a rover at 2 m/s: each revolution is taken 0.2 m further along x; the
 // timed part is the Update() after AddPoints() of one revolution.
@@ -99,8 +109,7 @@ template <typename Map, typename UpdateFn>
 void UpdateAfterRevolution(benchmark::State& state, UpdateFn update) {
   const bool marscape = state.range(0) == 2;
   const bool hills = state.range(0) == 1;
-  typename std::conditional_t<std::is_same_v<Map, RoughnessMap>, RoughnessParams, PtaParams>
-      params;
+  std::remove_cvref_t<decltype(std::declval<const Map&>().params())> params;
   Map map(params);
   std::vector<std::vector<Point>> revs;
   for (int k = 0; k < 20; ++k) {
@@ -130,6 +139,9 @@ void UpdateAfterRevolution(benchmark::State& state, UpdateFn update) {
       touched += stats.cells_fitted;
       scored += stats.cells_scored;
       smoothed += stats.cells_smoothed;
+    } else if constexpr (std::is_same_v<Map, GestaltMap>) {
+      touched += stats.cells_summarized;
+      scored += stats.cells_assessed;
     } else {
       touched += stats.cells_evaluated;
     }
@@ -141,6 +153,9 @@ void UpdateAfterRevolution(benchmark::State& state, UpdateFn update) {
         benchmark::Counter(static_cast<double>(scored) / state.iterations());
     state.counters["cells_smoothed"] =
         benchmark::Counter(static_cast<double>(smoothed) / state.iterations());
+  } else if constexpr (std::is_same_v<Map, GestaltMap>) {
+    state.counters["cells_assessed"] =
+        benchmark::Counter(static_cast<double>(scored) / state.iterations());
   }
   state.counters["points"] = static_cast<double>(revs[0].size());
   state.SetLabel(marscape ? "marscape-like: ground lasers, 3 m/s, 2 cm noise"
@@ -149,6 +164,11 @@ void UpdateAfterRevolution(benchmark::State& state, UpdateFn update) {
 }
 void BM_RoughnessUpdateAfterRevolution(benchmark::State& state) {
   UpdateAfterRevolution<RoughnessMap>(state, [](RoughnessMap& m) { return m.Update(); });
+}
+// GESTALT on the same revolutions: each new point's cell reassesses the 7 x 7 window around it
+// (29-cell patches at the defaults).
+void BM_GestaltUpdateAfterRevolution(benchmark::State& state) {
+  UpdateAfterRevolution<GestaltMap>(state, [](GestaltMap& m) { return m.Update(); });
 }
 void BM_PtaUpdateAfterRevolution(benchmark::State& state) {
   UpdateAfterRevolution<PtaMap>(state, [](PtaMap& m) { return m.Update(); });
@@ -159,6 +179,7 @@ void BM_PtaUpdateObstaclesAfterRevolution(benchmark::State& state) {
   UpdateAfterRevolution<PtaMap>(state, [](PtaMap& m) { return m.UpdateObstacles(); });
 }
 BENCHMARK(BM_RoughnessUpdateAfterRevolution)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GestaltUpdateAfterRevolution)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PtaUpdateAfterRevolution)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PtaUpdateObstaclesAfterRevolution)
     ->DenseRange(0, 2)
@@ -166,9 +187,10 @@ BENCHMARK(BM_PtaUpdateObstaclesAfterRevolution)
 
 // Full recompute of a side x side m map at 0.2 m cells (side 100: 250,000 cells). Cost per
 // cell should stay flat across sizes: linear in the number of cells.
-void BM_RoughnessRecomputeAll(benchmark::State& state) {
+template <typename Map>
+void RecomputeAll(benchmark::State& state) {
   const double side = static_cast<double>(state.range(0));
-  RoughnessMap map({});
+  Map map({});
   map.AddPoints(Dem(side));
   map.Update();
   for (auto _ : state) map.RecomputeAll();
@@ -178,8 +200,12 @@ void BM_RoughnessRecomputeAll(benchmark::State& state) {
       cells * state.iterations() * 1e-9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["map_MB"] = static_cast<double>(map.MemoryBytes()) / 1e6;
 }
+void BM_RoughnessRecomputeAll(benchmark::State& state) { RecomputeAll<RoughnessMap>(state); }
+// GESTALT's cells (those with points) and the fringe its patches reach.
+void BM_GestaltRecomputeAll(benchmark::State& state) { RecomputeAll<GestaltMap>(state); }
 BENCHMARK(BM_RoughnessRecomputeAll)->Arg(12)->Arg(25)->Arg(50)->Arg(100)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GestaltRecomputeAll)->Arg(25)->Arg(100)->Unit(benchmark::kMillisecond);
 
 // An incremental update of a fixed patch of n x n cells inside maps of growing size: the cost
 // follows the cells touched, not the map size. Args: {patch cells per side, map side in m}.
