@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 
@@ -88,13 +89,15 @@ GestaltMap::GestaltMap(const GestaltParams& params) : params_(params) {
   // The disc in cells, with the same rounding allowance as the window.
   const double r = params_.patch_radius / params_.cell_size;
   const double r2 = r * r * (1.0 + 2e-9);
-  disc_.push_back({0, 0});
+  const int w = static_cast<int>(kChunkSide) + 2 * window_;
+  disc_.push_back({0, 0, 0});
   for (int dj = -window_; dj <= window_; ++dj) {
     for (int di = -window_; di <= window_; ++di) {
-      if ((di != 0 || dj != 0) && di * di + dj * dj <= r2) disc_.push_back({di, dj});
+      if ((di != 0 || dj != 0) && di * di + dj * dj <= r2) disc_.push_back({di, dj, dj * w + di});
     }
   }
-  patch_.reserve(disc_.size());
+  patch_.resize(disc_.size());
+  halo_.resize(static_cast<size_t>(w) * w);
   const double disc_var = 0.25 * params_.patch_radius * params_.patch_radius;
   min_det_ = params_.singular_tolerance * disc_var * disc_var;
   min_lambda_ = params_.min_spread * params_.min_spread;
@@ -193,47 +196,52 @@ void GestaltMap::MarkWindow(const Grid::Chunk& chunk, std::vector<Grid::Chunk*>&
   }
 }
 
-void GestaltMap::GatherPatch(const Grid::Neighborhood& nb, int o) {
-  patch_.clear();
-  const int side = static_cast<int>(kChunkSide);
-  const int li = o & (side - 1), lj = o >> kChunkShift;
-  const int k = window_;
-  const bool inside = li >= k && li < side - k && lj >= k && lj < side - k;
-  const ChunkData& centre = nb.at(0, 0)->data;
-  const double cs = params_.cell_size;
-  for (const DiscOffset& q : disc_) {
-    const CellMoments* m = nullptr;
-    if (inside) {
-      m = &centre.moments[o + q.dj * side + q.di];
-    } else {
-      auto [chunk, qo] = nb.Resolve(li + q.di, lj + q.dj);
-      if (chunk == nullptr) continue;
-      m = &chunk->data.moments[qo];
+void GestaltMap::BuildHalo(const Grid::Chunk& chunk) {
+  const Grid::Neighborhood nb = grid_.NeighborhoodOf(chunk);
+  const int k = window_, w = static_cast<int>(kChunkSide) + 2 * k;
+  for (int hj = 0; hj < w; ++hj) {
+    for (int hi = 0; hi < w; ++hi) {
+      auto [c, o] = nb.Resolve(hi - k, hj - k);
+      halo_[static_cast<size_t>(hj * w + hi)] = c == nullptr ? &no_points_ : &c->data.moments[o];
     }
-    if (m->n > 0.0) patch_.push_back({m, q.di * cs, q.dj * cs, 0.0});
   }
-  if (patch_.empty()) return;
-  // The reference height: the first cell's z0 (c's own when it has points).
-  const double z_ref = patch_.front().m->z0;
-  for (PatchCell& p : patch_) p.dz = p.m->z0 - z_ref;
 }
 
-GestaltMap::PatchFit GestaltMap::FitPatch() const {
-  PatchFit fit;
-  if (patch_.empty()) return fit;
-  fit.z_ref = patch_.front().m->z0;
-  // The mean, then the centred moments about it (parallel-axis rule), in the patch frame.
-  double sx = 0, sy = 0, sz = 0;
-  for (const PatchCell& p : patch_) {
-    const CellMoments& m = *p.m;
-    fit.n += m.n;
-    sx += m.n * (m.mx + p.dx), sy += m.n * (m.my + p.dy), sz += m.n * (m.mz + p.dz);
+GestaltMap::PatchFit GestaltMap::GatherPatch(int o) {
+  const int k = window_, w = static_cast<int>(kChunkSide) + 2 * k;
+  const CellMoments* const* halo =
+      halo_.data() + ((o >> kChunkShift) + k) * w + (o & (static_cast<int>(kChunkSide) - 1)) + k;
+  const double cs = params_.cell_size;
+  // Locals, not members, in the loop: stores to members could alias the halo for the compiler.
+  PatchCell* out = patch_.data();
+  size_t count = 0;
+  double n = 0, sx = 0, sy = 0, sz = 0, z_ref = 0;
+  for (const DiscOffset& q : disc_) {
+    const CellMoments* m = halo[q.halo];
+    if (m->n == 0.0) continue;
+    // The reference height: the first cell's z0 (c's own when it has points).
+    if (count == 0) z_ref = m->z0;
+    const PatchCell p{m, q.di * cs, q.dj * cs, m->z0 - z_ref};
+    out[count++] = p;
+    n += m->n;
+    sx += m->n * (m->mx + p.dx), sy += m->n * (m->my + p.dy), sz += m->n * (m->mz + p.dz);
   }
+  patch_size_ = count;
+  PatchFit fit;
+  fit.n = n;
+  fit.z_ref = z_ref;
+  if (n > 0.0) fit.mx = sx / n, fit.my = sy / n, fit.mz = sz / n;
+  return fit;
+}
+
+void GestaltMap::FitPatch(PatchFit* fit_ptr) const {
+  PatchFit& fit = *fit_ptr;
   const double n = fit.n;
-  if (n < params_.min_points) return fit;
-  const double mx = sx / n, my = sy / n, mz = sz / n;
+  if (n < params_.min_points) return;
+  // The centred moments about the mean (parallel-axis rule), in the patch frame.
+  const double mx = fit.mx, my = fit.my, mz = fit.mz;
   double cxx = 0, cxy = 0, cyy = 0, cxz = 0, cyz = 0, czz = 0;
-  for (const PatchCell& p : patch_) {
+  for (const PatchCell& p : std::span(patch_.data(), patch_size_)) {
     const CellMoments& m = *p.m;
     const double ex = m.mx + p.dx - mx, ey = m.my + p.dy - my, ez = m.mz + p.dz - mz;
     cxx += m.cxx + m.n * ex * ex, cxy += m.cxy + m.n * ex * ey, cyy += m.cyy + m.n * ey * ey;
@@ -241,12 +249,12 @@ GestaltMap::PatchFit GestaltMap::FitPatch() const {
   }
   cxx /= n, cxy /= n, cyy /= n, cxz /= n, cyz /= n, czz /= n;
   const double det = cxx * cyy - cxy * cxy;
-  if (!(det > min_det_)) return fit;
+  if (!(det > min_det_)) return;
   // The smaller eigenvalue as det / the larger: no cancellation when it is small.
   const double half_trace = 0.5 * (cxx + cyy);
   const double lambda_min =
       det / (half_trace + std::sqrt(std::max(0.0, half_trace * half_trace - det)));
-  if (lambda_min < min_lambda_) return fit;
+  if (lambda_min < min_lambda_) return;
   fit.known = true;
   fit.a = (cyy * cxz - cxy * cyz) / det;
   fit.b = (cxx * cyz - cxy * cxz) / det;
@@ -257,19 +265,17 @@ GestaltMap::PatchFit GestaltMap::FitPatch() const {
   const double spread = 0.5 * params_.cell_size * (std::abs(fit.a) + std::abs(fit.b));
   double hi = -std::numeric_limits<double>::infinity();
   double lo = std::numeric_limits<double>::infinity();
-  for (const PatchCell& p : patch_) {
+  for (const PatchCell& p : std::span(patch_.data(), patch_size_)) {
     const double offset = p.dz - (fit.a * p.dx + fit.b * p.dy + fit.h);
     hi = std::max(hi, p.m->z_max + offset + spread);
     lo = std::min(lo, p.m->z_min + offset - spread);
   }
   fit.step = hi - lo;
-  return fit;
 }
 
-void GestaltMap::AssessCell(const Grid::Neighborhood& nb, int o) {
-  ChunkData& d = nb.at(0, 0)->data;
-  GatherPatch(nb, o);
-  const PatchFit fit = FitPatch();
+void GestaltMap::AssessCell(ChunkData& d, int o) {
+  PatchFit fit = GatherPatch(o);
+  FitPatch(&fit);
   auto set = [&](GestaltLayer l, double v) { Stored(d, l, o) = static_cast<float>(v); };
   set(GestaltLayer::kPatchPoints, fit.n);
   if (!fit.known) {
@@ -280,7 +286,7 @@ void GestaltMap::AssessCell(const Grid::Neighborhood& nb, int o) {
     return;
   }
   const GestaltParams& p = params_;
-  const double tilt = std::atan(std::hypot(fit.a, fit.b));
+  const double tilt = std::atan(std::sqrt(fit.a * fit.a + fit.b * fit.b));
   const double g_step = Goodness(fit.step, p.step_safe, p.step_unsafe);
   const double g_tilt = Goodness(tilt, p.tilt_safe, p.tilt_unsafe);
   const double g_rough = Goodness(fit.rms, p.roughness_safe, p.roughness_unsafe);
@@ -315,9 +321,11 @@ GestaltUpdateStats GestaltMap::Update() {
     Grid::Release(*c, &ChunkData::dirty, &ChunkData::queued_dirty);
   }
   dirty_chunks_.clear();
-  stats.cells_assessed = grid_.VisitMarked(
-      assess_queue, &ChunkData::assess_mark,
-      [&](const Grid::Neighborhood& nb, int o) { AssessCell(nb, o); });
+  for (Grid::Chunk* c : assess_queue) {
+    BuildHalo(*c);
+    c->data.assess_mark.ForEach([&](int o) { AssessCell(c->data, o); });
+    stats.cells_assessed += c->data.assess_mark.Count();
+  }
   last_updated_.clear();
   for (Grid::Chunk* c : assess_queue) {
     last_updated_.push_back({c->ci, c->cj, c->data.assess_mark});
@@ -362,7 +370,7 @@ CellBox GestaltMap::AssessedBounds() const {
 
 size_t GestaltMap::MemoryBytes() const {
   return grid_.size() * sizeof(Grid::Chunk) + dirty_chunks_.capacity() * sizeof(void*) +
-         patch_.capacity() * sizeof(PatchCell);
+         patch_.capacity() * sizeof(PatchCell) + halo_.capacity() * sizeof(void*);
 }
 
 }  // namespace rover

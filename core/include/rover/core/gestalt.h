@@ -241,14 +241,16 @@ class GestaltMap {
   };
   // The fit of one patch and its hazards.
   struct PatchFit {
-    double n = 0;       // points
+    double n = 0;                  // points
+    double mx = 0, my = 0, mz = 0;  // their mean, in the patch frame
+    double z_ref = 0;              // the patch frame's reference height, world
     bool known = false;
-    double a = 0, b = 0, h = 0;  // plane, in the patch frame (h: at the centre, from the reference)
-    double z_ref = 0;            // the reference height, world
+    double a = 0, b = 0, h = 0;  // plane, in the patch frame (h: at the centre)
     double rms = 0, step = 0;
   };
   struct DiscOffset {
     int di = 0, dj = 0;
+    int halo = 0;  // the index step to it in halo_
   };
 
   static float& Stored(ChunkData& d, GestaltLayer layer, int offset) {
@@ -263,9 +265,16 @@ class GestaltMap {
   static void Summarize(ChunkData& d, int offset);
   // Marks the window around the chunk's dirty cells for assessment, creating missing chunks.
   void MarkWindow(const Grid::Chunk& chunk, std::vector<Grid::Chunk*>& queue);
-  void GatherPatch(const Grid::Neighborhood& nb, int offset);
-  PatchFit FitPatch() const;
-  void AssessCell(const Grid::Neighborhood& nb, int offset);
+  // Points halo_ at the moments of the chunk's cells and of the window's width of cells around
+  // it (no_points_ where no chunk is): what the patches of the chunk's cells read, found once
+  // for all of them instead of once per patch cell.
+  void BuildHalo(const Grid::Chunk& chunk);
+  // Collects the patch's cells with points into patch_; returns their count, mean and frame.
+  PatchFit GatherPatch(int offset);
+  // The plane, its hazards and whether the patch is known, from patch_ and the mean.
+  void FitPatch(PatchFit* fit) const;
+  // Assesses cell `offset` of the chunk of `d`, whose halo is built.
+  void AssessCell(ChunkData& d, int offset);
   double ValueAt(GestaltLayer layer, const ChunkData& d, int offset) const;
 
   GestaltParams params_;
@@ -276,7 +285,11 @@ class GestaltMap {
   Grid grid_;
   std::vector<Grid::Chunk*> dirty_chunks_;
   std::vector<std::pair<ChunkData*, int>> scratch_cells_;
-  std::vector<PatchCell> patch_;  // the patch being assessed
+  // Rows of kChunkSide + 2 window_ cells, the chunk's own from (window_, window_).
+  std::vector<const CellMoments*> halo_;
+  CellMoments no_points_;         // n = 0
+  std::vector<PatchCell> patch_;  // the patch being assessed: its first patch_size_ cells
+  size_t patch_size_ = 0;
   std::vector<ChunkCells> last_updated_;
   int64_t points_added_ = 0;
   DroppedPoints dropped_;
