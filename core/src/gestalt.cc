@@ -327,10 +327,8 @@ GestaltUpdateStats GestaltMap::Update() {
     stats.cells_assessed += c->data.assess_mark.Count();
   }
   last_updated_.clear();
-  for (Grid::Chunk* c : assess_queue) {
-    last_updated_.push_back({c->ci, c->cj, c->data.assess_mark});
-    Grid::Release(*c, &ChunkData::assess_mark, &ChunkData::queued_assess);
-  }
+  Grid::HandOver(assess_queue, &ChunkData::assess_mark, &ChunkData::queued_assess,
+                 &last_updated_);
   return stats;
 }
 

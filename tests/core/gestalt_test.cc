@@ -22,6 +22,7 @@ namespace {
 
 using ::rover::testing::Box;
 using ::rover::testing::Bumps;
+using ::rover::testing::ChangesAreListed;
 using ::rover::testing::HeightFn;
 using ::rover::testing::IngestInBlocksAndSingly;
 using ::rover::testing::LidarRing;
@@ -465,23 +466,9 @@ TEST(GestaltIncrementalTest, LastUpdatedHoldsEveryCellThatChanged) {
   for (size_t k = 0; k < batches.size(); ++k) {
     map.AddPoints(batches[k]);
     map.Update();
-    Raster listed = Raster::Unknown(box, kCs);
-    for (const ChunkCells& chunk : map.last_updated()) {
-      chunk.ForEachCell([&](CellIndex c) {
-        if (box.Contains(c)) listed.at(c) = 1.0f;
-      });
-    }
     const std::vector<Raster> after = layers();
     int changed = 0;
-    for (size_t l = 0; l < after.size(); ++l) {
-      for (Eigen::Index q = 0; q < listed.values.size(); ++q) {
-        const float x = before[l].values.data()[q], y = after[l].values.data()[q];
-        const bool differs = !(x == y || (std::isnan(x) && std::isnan(y)));
-        changed += differs;
-        ASSERT_TRUE(!differs || listed.values.data()[q] == 1.0f) << "batch " << k << " layer "
-                                                                  << l;
-      }
-    }
+    ASSERT_TRUE(ChangesAreListed(before, after, map.last_updated(), &changed)) << "batch " << k;
     EXPECT_GT(changed, 0);
     before = after;
   }

@@ -103,6 +103,32 @@ std::vector<std::pair<size_t, size_t>> SpansAroundIngestBlock(size_t n) {
   return spans;
 }
 
+::testing::AssertionResult ChangesAreListed(const std::vector<Raster>& before,
+                                            const std::vector<Raster>& after,
+                                            const std::vector<ChunkCells>& listed, int* changed) {
+  *changed = 0;
+  if (before.empty()) return ::testing::AssertionSuccess();
+  const CellBox& box = before.front().box;
+  Raster in_list = Raster::Unknown(box, before.front().cell_size);
+  for (const ChunkCells& chunk : listed) {
+    chunk.ForEachCell([&](CellIndex c) {
+      if (box.Contains(c)) in_list.at(c) = 1.0f;
+    });
+  }
+  for (size_t l = 0; l < after.size(); ++l) {
+    for (Eigen::Index q = 0; q < in_list.values.size(); ++q) {
+      const float x = before[l].values.data()[q], y = after[l].values.data()[q];
+      if (x == y || (std::isnan(x) && std::isnan(y))) continue;
+      ++*changed;
+      if (in_list.values.data()[q] != 1.0f) {
+        return ::testing::AssertionFailure() << "layer " << l << ": a cell changed from " << x
+                                             << " to " << y << " but is not listed";
+      }
+    }
+  }
+  return ::testing::AssertionSuccess();
+}
+
 ::testing::AssertionResult RastersNear(const Raster& expected, const Raster& actual,
                                        double tolerance) {
   if (!(expected.box == actual.box)) {

@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "rover/core/chunked_grid.h"
 #include "rover/core/point.h"
 #include "rover/core/raster.h"
 
@@ -74,6 +75,13 @@ void IngestInBlocksAndSingly(Map& blocks, Map& single, std::span<const Point> po
     after_span(k);
   }
 }
+
+// Whether every cell whose value differs between before[l] and after[l] (rasters of the same
+// box, layer by layer; NaN equals NaN) is in `listed`, the cells a map's last_updated() gave:
+// how tests check that an update lists every cell it changed. *changed counts the differences.
+::testing::AssertionResult ChangesAreListed(const std::vector<Raster>& before,
+                                            const std::vector<Raster>& after,
+                                            const std::vector<ChunkCells>& listed, int* changed);
 
 // Equal shape, equal NaN positions, and finite values within `tolerance`.
 ::testing::AssertionResult RastersNear(const Raster& expected, const Raster& actual,

@@ -187,6 +187,16 @@ class ChunkedGrid {
     chunk.data.*queued = false;
   }
 
+  // Appends the `mark` cells of each chunk of `queue` to *cells, then releases the chunk: the
+  // end of an update's last stage, handing over the cells it recomputed (last_updated()).
+  static void HandOver(const std::vector<Chunk*>& queue, ChunkMask Data::*mark,
+                       bool Data::*queued, std::vector<ChunkCells>* cells) {
+    for (Chunk* c : queue) {
+      cells->push_back({c->ci, c->cj, c->data.*mark});
+      Release(*c, mark, queued);
+    }
+  }
+
   // Calls f(neighborhood, offset) for every cell set in `mark` of each chunk of `queue`, and
   // returns how many there were: one stage of an update over the cells it marked.
   template <typename F>
