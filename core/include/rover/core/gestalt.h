@@ -101,7 +101,7 @@ struct GestaltParams {
   // 0.05 m they stay under 0.125 m, a third of the clearance.
   double roughness_safe = 0.05;
   double roughness_unsafe = 0.15;
-  // A patch with fewer points is unknown. 10: the RMS residual of 3-parameter fit is then known
+  // A patch with fewer points is unknown. 10: the RMS residual of a 3-parameter fit is then known
   // to about 1 / sqrt(2 (10 - 3)) = 27%, the tilt under 2 cm noise to about 1.2 deg.
   int min_points = 10;
   // m, in [0, patch_radius / 2): a patch whose points' (x, y) standard deviation across their
