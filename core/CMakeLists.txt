@@ -7,6 +7,7 @@ add_library(rover_core
   src/chunked_grid.cc
   src/param_table.cc
   src/navigation.cc
+  src/gestalt.cc
   src/roughness.cc
   src/pta.cc
   src/terrain_method.cc
