@@ -11,6 +11,7 @@ add_library(rover_core
   src/roughness.cc
   src/pta.cc
   src/terrain_method.cc
+  src/methods/gestalt_method.cc
   src/methods/pta_method.cc
   src/methods/reference_methods.cc
   src/methods/roughness_hazard_method.cc

@@ -920,6 +920,7 @@ Scenario Build(Node& root, const std::string& source) {
     limits.roll_limit = s.rover.roll_limit;
     limits.pitch_limit = s.rover.pitch_limit;
     limits.scan_period = 1.0 / s.lidar.rate_hz;
+    limits.cell_size = s.map.cell_size;
     for (const MethodInfo* method : own_sections) {
       ParamValues values = method->default_params(limits);
       ReadParams(m, method->section, *values, {});

@@ -271,7 +271,11 @@ int RunMap(const MapOptions& o) {
     if (const auto it = params.methods.find(info->section); it != params.methods.end()) {
       context.params = it->second;
     }
-    runs.push_back({info, info->make(context)});
+    try {
+      runs.push_back({info, info->make(context)});
+    } catch (const std::invalid_argument& e) {  // a parameter bad only with this grid
+      throw InputError(info->section + " parameters: " + e.what());
+    }
   }
   const std::vector<LayerRequest> extra_layers = LayersToWrite(o.layers, runs);
 

@@ -194,6 +194,34 @@ TEST(TerrainMethodRegistryTest, TheScenarioReadsTheMethodsOwnSection) {
   }
 }
 
+// The built-in gestalt's own section: defaults from the rover's limits, values checked with
+// the grid the scenario gives.
+TEST(TerrainMethodRegistryTest, GestaltsSectionFollowsTheRoverAndIsChecked) {
+  const std::string base = "version: 1\nmission: {waypoints: [[10, 0]]}\n";
+  const scenarios::Scenario s = scenarios::ParseScenario(
+      base + "rover: {limits: {obstacle_height: 0.4, roll: 20, pitch: 25}}\n", "t.yaml");
+  const ParamValues& g = s.method_params.at("gestalt");
+  EXPECT_EQ(g->Get("step_unsafe"), 0.4);
+  EXPECT_EQ(g->Get("step_safe"), 0.2);
+  EXPECT_EQ(g->Get("tilt_unsafe"), 20.0);  // the smaller limit, in degrees as files give it
+  EXPECT_EQ(g->Get("tilt_safe"), 10.0);
+  try {  // a patch 17 cells wide at 0.05 m cells is too wide for the update window
+    scenarios::ParseScenario(base + "map: {cell_size: 0.05, omega: 0.0001}\n"
+                             "gestalt: {patch_radius: 0.9}\n", "t.yaml");
+    FAIL() << "no error";
+  } catch (const scenarios::ScenarioError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("t.yaml:4:25: gestalt.patch_radius: expected cell_size / 2 = 0.025 <= patch_radius < 17 cells = 0.85 m"));
+  }
+  try {
+    scenarios::ParseScenario(base + "gestalt: {step_safe: 0.5}\n", "t.yaml");
+    FAIL() << "no error";
+  } catch (const scenarios::ScenarioError& e) {
+    // The relation is reported at the default it breaks, named as such.
+    EXPECT_THAT(e.what(), HasSubstr("t.yaml:3:10: gestalt.step_unsafe: expected step_safe = 0.5 < "
+                                    "step_unsafe <= 1000, found 0.3 (the default)"));
+  }
+}
+
 // The whole bench for the new method: a run of the rock scenario beside the paper's method,
 // with run.json, map quality, its picture and the summary.
 TEST(TerrainMethodRegistryTest, ARegisteredMethodGetsAFullRunAndSummary) {

@@ -14,10 +14,12 @@ MethodInfo PtaMethod();        // pta_method.cc: PTA (Stanley 2006)
 MethodInfo BlindMethod();      // reference_methods.cc: no map
 MethodInfo OracleMethod();     // reference_methods.cc: the ground truth as the map
 MethodInfo RoughnessHazardMethod();  // roughness_hazard_method.cc: roughness, hazard-aware
+MethodInfo GestaltMethod();          // gestalt_method.cc: GESTALT (JPL, MER/MSL)
 
 // In the order `--method all` runs them.
 inline std::vector<MethodInfo> BuiltinMethods() {
-  return {RoughnessMethod(), PtaMethod(), BlindMethod(), OracleMethod(), RoughnessHazardMethod()};
+  return {RoughnessMethod(), PtaMethod(), BlindMethod(), OracleMethod(), RoughnessHazardMethod(),
+          GestaltMethod()};
 }
 
 }  // namespace rover::methods

@@ -38,12 +38,14 @@
 
 namespace rover {
 
-// The rover's own limits, which a method's defaults may follow (a scenario's rover.limits).
+// What a method's defaults may follow: the rover's own limits (a scenario's rover.limits),
+// its sensor and the bench's grid.
 struct RoverLimits {
-  double obstacle_height = 0.3;                    // m
-  double roll_limit = 0.5235987755982988;          // rad
-  double pitch_limit = 0.5235987755982988;         // rad
-  double scan_period = 0.1;                        // s, one LiDAR revolution
+  double obstacle_height = 0.3;            // m
+  double roll_limit = 0.5235987755982988;  // rad
+  double pitch_limit = 0.5235987755982988; // rad
+  double scan_period = 0.1;                // s, one LiDAR revolution
+  double cell_size = 0.2;                  // m, the grid (map.cell_size)
 };
 
 // What a method is built from.
