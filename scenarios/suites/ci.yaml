@@ -5,8 +5,9 @@
 version: 1
 name: ci
 runs:
-  - {scenario: ../ci/ci_flat_straight.yaml, methods: [roughness, pta, blind]}
+  - {scenario: ../ci/ci_flat_straight.yaml, methods: [roughness, pta, blind, roughness_hazard, gestalt]}
   - {scenario: ../ci/ci_rock_in_path.yaml, methods: all}
   - {scenario: ../ci/ci_bumps.yaml, methods: all}
   - {scenario: ../ci/ci_gap_in_rock_wall.yaml, methods: all}
   - {scenario: ../ci/ci_ledge.yaml, methods: all}
+  - {scenario: ../ci/ci_bump_corridor.yaml, methods: all}
