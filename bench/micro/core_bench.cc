@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -17,6 +18,7 @@
 #include "rover/core/navigation.h"
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
+#include "rover/core/terrain_method.h"
 #include "rover/core/units.h"
 
 namespace rover {
@@ -454,4 +456,62 @@ BENCHMARK(BM_NavigationControl)->Unit(benchmark::kMicrosecond);
 }  // namespace
 }  // namespace rover
 
-BENCHMARK_MAIN();
+// Every registered method that reads points, through the interface the loop uses, on the
+// marscape-like revolutions of UpdateAfterRevolution (arg 2): per revolution, AddPoints
+// ("ingest_ms") and then Update and ChangedSpeeds over an 80 m field ("update_ms"), the
+// loop's map_ingest and map_update + speed_map stages. Names: BM_Method/<method>.
+namespace rover {
+namespace {
+
+void MethodRevolution(benchmark::State& state, const MethodInfo* info) {
+  MethodContext context;
+  const std::unique_ptr<TerrainMethod> method = info->make(context);
+  const CellBox field{-200, -200, 200, 200};
+  std::vector<SpeedCell> changed;
+  for (int k = 0; k < 20; ++k) {  // 2 s of driving first
+    method->AddPoints(Revolution(0.3 * k, 0.0, 0.1 * k, false, 0.02));
+    method->Update();
+    changed.clear();
+    method->ChangedSpeeds(field, &changed);
+  }
+  int k = 20;
+  double ingest_s = 0, update_s = 0;
+  size_t cells = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    const std::vector<Point> rev = Revolution(0.3 * k, 0.0, 0.1 * k, false, 0.02);
+    ++k;
+    state.ResumeTiming();
+    const auto t0 = std::chrono::steady_clock::now();
+    method->AddPoints(rev);
+    const auto t1 = std::chrono::steady_clock::now();
+    method->Update();
+    changed.clear();
+    method->ChangedSpeeds(field, &changed);
+    const auto t2 = std::chrono::steady_clock::now();
+    ingest_s += std::chrono::duration<double>(t1 - t0).count();
+    update_s += std::chrono::duration<double>(t2 - t1).count();
+    cells += changed.size();
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["ingest_ms"] = 1e3 * ingest_s / n;
+  state.counters["update_ms"] = 1e3 * update_s / n;
+  state.counters["speed_cells"] = static_cast<double>(cells) / n;
+}
+
+}  // namespace
+}  // namespace rover
+
+int main(int argc, char** argv) {
+  for (const rover::MethodInfo* info : rover::RegisteredMethods()) {
+    if (!info->uses_points) continue;
+    benchmark::RegisterBenchmark(("BM_Method/" + info->name).c_str(), rover::MethodRevolution,
+                                 info)
+        ->Unit(benchmark::kMillisecond);
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -194,6 +194,36 @@ TEST(TerrainMethodRegistryTest, TheScenarioReadsTheMethodsOwnSection) {
   }
 }
 
+// Every method that reads points builds from a context made by hand (no section values: its
+// defaults) and maps a plane: drivable everywhere it knows, no hazard.
+TEST(TerrainMethodRegistryTest, EveryMethodBuildsFromADefaultContextAndMapsAPlane) {
+  for (const MethodInfo* info : RegisteredMethods()) {
+    if (!info->uses_points || info->name == "span_test") continue;
+    SCOPED_TRACE(info->name);
+    const std::unique_ptr<TerrainMethod> m = info->make(MethodContext{});
+    std::vector<Point> plane;
+    for (int i = 0; i < 160; ++i) {
+      for (int j = 0; j < 160; ++j) {
+        const double x = -2.0 + 0.025 * (i + 0.5), y = -2.0 + 0.025 * (j + 0.5);
+        plane.push_back({x, y, 0.1 * x + 0.05 * y, 0.0});
+      }
+    }
+    m->AddPoints(plane);
+    m->Update();
+    const CellBox inner{-5, -5, 5, 5};
+    std::vector<SpeedCell> changed;
+    m->ChangedSpeeds(inner, &changed);
+    EXPECT_FALSE(changed.empty());
+    m->Finish();
+    const Raster speed = m->SpeedMap(inner), hazard = m->Hazard(inner);
+    for (Eigen::Index k = 0; k < speed.values.size(); ++k) {
+      EXPECT_GT(speed.values.data()[k], 0.0f) << k;
+      EXPECT_LT(hazard.values.data()[k], m->hazard_threshold()) << k;
+    }
+    EXPECT_EQ(m->counters().points_added, static_cast<int64_t>(plane.size()));
+  }
+}
+
 // The built-in gestalt's own section: defaults from the rover's limits, values checked with
 // the grid the scenario gives.
 TEST(TerrainMethodRegistryTest, GestaltsSectionFollowsTheRoverAndIsChecked) {

@@ -47,8 +47,12 @@ const std::vector<Field<GestaltParams>>& GestaltFields() {
 
 class Gestalt : public TerrainMethod {
  public:
+  // Without its section's values (a context built by hand) the defaults.
   explicit Gestalt(const MethodContext& c)
-      : map_(WithGrid(*c.params.As<GestaltParams>(), c.cell_size)), controller_(c.controller) {}
+      : map_(WithGrid(c.params.As<GestaltParams>() ? *c.params.As<GestaltParams>()
+                                                   : GestaltParams{},
+                      c.cell_size)),
+        controller_(c.controller) {}
 
   void AddPoints(std::span<const Point> points) override { map_.AddPoints(points); }
   void Update() override { map_.Update(); }
