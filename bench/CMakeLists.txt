@@ -27,6 +27,7 @@ add_library(rover_bench_lib
   cli/scan_command.cc
   cli/scene_command.cc
   cli/terrain_command.cc
+  common/atomic_file.cc
   common/output_dir.cc
   common/scenario_setup.cc
   io/point_cloud.cc

@@ -23,6 +23,7 @@
 #include <system_error>
 #include <vector>
 
+#include "bench/common/atomic_file.h"
 #include "bench/common/input_error.h"
 
 namespace rover::bench {
@@ -1196,10 +1197,11 @@ PointCloud ReadPointCloud(const std::filesystem::path& path) {
   return cloud;
 }
 
-void WritePcd(const std::filesystem::path& path, std::span<const PcdPoint> points,
-              const PcdViewpoint& viewpoint) {
-  fs::path tmp = path;
-  tmp += ".tmp";
+namespace {
+
+// The whole of WritePcd but the rename: the file at `tmp`.
+void WritePcdTo(const fs::path& tmp, std::span<const PcdPoint> points,
+                const PcdViewpoint& viewpoint) {
   std::FILE* file = std::fopen(tmp.c_str(), "wb");
   if (file == nullptr) {
     throw std::runtime_error("cannot create PCD file " + tmp.string() + ": " +
@@ -1208,8 +1210,6 @@ void WritePcd(const std::filesystem::path& path, std::span<const PcdPoint> point
   auto fail = [&](const std::string& what) {
     const int err = errno;
     if (file != nullptr) std::fclose(file);
-    std::error_code ec;
-    fs::remove(tmp, ec);
     throw std::runtime_error("cannot write PCD file " + tmp.string() + ": " + what + " (" +
                              std::strerror(err) + ")");
   };
@@ -1257,14 +1257,13 @@ void WritePcd(const std::filesystem::path& path, std::span<const PcdPoint> point
   const int closed = std::fclose(file);
   file = nullptr;
   if (closed != 0) fail("close");
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    const std::string reason = ec.message();
-    fs::remove(tmp, ec);
-    throw std::runtime_error("cannot rename " + tmp.string() + " to " + path.string() + ": " +
-                             reason);
-  }
+}
+
+}  // namespace
+
+void WritePcd(const std::filesystem::path& path, std::span<const PcdPoint> points,
+              const PcdViewpoint& viewpoint) {
+  WriteFileAtomically(path, [&](const fs::path& tmp) { WritePcdTo(tmp, points, viewpoint); });
 }
 
 }  // namespace rover::bench

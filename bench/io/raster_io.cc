@@ -29,6 +29,7 @@
 #include <tiffio.h>
 // clang-format on
 
+#include "bench/common/atomic_file.h"
 #include "bench/common/input_error.h"
 
 namespace rover::bench {
@@ -426,12 +427,6 @@ int64_t GridIndexOf(const fs::path& path, const char* what, double coordinate, d
 
 // ---- writing ------------------------------------------------------------------------------
 
-fs::path TemporaryPathBeside(const fs::path& path) {
-  static std::atomic<uint64_t> counter{0};
-  return path.parent_path() / ("." + path.filename().string() + ".tmp-" +
-                               std::to_string(::getpid()) + "-" + std::to_string(++counter));
-}
-
 // Sets the tags and writes the pixels; false on any libtiff failure.
 bool WriteGeoTiffContents(TIFF* tif, const Raster& raster, const std::string& description) {
   const auto width = static_cast<uint32_t>(raster.cols());
@@ -525,24 +520,20 @@ void WriteGeoTiff(const fs::path& path, const Raster& raster, const std::string&
   const uint64_t bytes = static_cast<uint64_t>(raster.values.size()) * sizeof(float);
   const char* mode = bytes > (uint64_t{7} << 29) ? "w8" : "w";
 
-  const fs::path temporary = TemporaryPathBeside(path);
-  std::string errors;
-  bool ok = false;
-  {
-    TiffHandle tif = OpenTiff(temporary, mode, &errors);
-    if (tif != nullptr) {
-      ok = WriteGeoTiffContents(tif.get(), raster, description) && TIFFFlush(tif.get()) == 1;
+  WriteFileAtomically(path, [&](const fs::path& temporary) {
+    std::string errors;
+    bool ok = false;
+    {
+      TiffHandle tif = OpenTiff(temporary, mode, &errors);
+      if (tif != nullptr) {
+        ok = WriteGeoTiffContents(tif.get(), raster, description) && TIFFFlush(tif.get()) == 1;
+      }
+    }  // closed here
+    if (!ok || !errors.empty()) {
+      throw std::runtime_error("cannot write GeoTIFF " + path.string() + ": " +
+                               (errors.empty() ? "libtiff failed" : errors));
     }
-  }  // closed here
-  std::error_code ec;
-  if (ok && errors.empty()) {
-    fs::rename(temporary, path, ec);
-    if (!ec) return;
-    errors = "cannot rename " + temporary.string() + " to it: " + ec.message();
-  }
-  fs::remove(temporary, ec);
-  throw std::runtime_error("cannot write GeoTIFF " + path.string() + ": " +
-                           (errors.empty() ? "libtiff failed" : errors));
+  });
 }
 
 Raster ReadGeoTiff(const fs::path& path) {

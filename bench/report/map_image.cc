@@ -17,6 +17,7 @@
 #include <system_error>
 #include <vector>
 
+#include "bench/common/atomic_file.h"
 #include "bench/report/draw_internal.h"
 #include "rover/core/units.h"
 
@@ -532,28 +533,16 @@ void WritePng(const fs::path& path, const cv::Mat& image) {
   } catch (const cv::Exception& e) {
     throw std::runtime_error("cannot encode PNG " + path.string() + ": " + e.what());
   }
-  static std::atomic<uint64_t> counter{0};
-  const fs::path temporary =
-      path.parent_path() / ("." + path.filename().string() + ".tmp-" + std::to_string(::getpid()) +
-                            "-" + std::to_string(++counter));
-  std::error_code ec;
-  {
+  WriteFileAtomically(path, [&](const fs::path& temporary) {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
     out.write(reinterpret_cast<const char*>(bytes.data()),
               static_cast<std::streamsize>(bytes.size()));
     out.close();
     if (!out) {
-      fs::remove(temporary, ec);
-      throw std::runtime_error("cannot write PNG " + path.string() + " (via " + temporary.string() +
-                               ")");
+      throw std::runtime_error("cannot write PNG " + path.string() + " (via " +
+                               temporary.string() + ")");
     }
-  }
-  fs::rename(temporary, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(temporary, ignored);
-    throw std::runtime_error("cannot write PNG " + path.string() + ": " + ec.message());
-  }
+  });
 }
 
 }  // namespace rover::bench
