@@ -727,9 +727,9 @@ double ParamValue(const ParamBlock& b, std::string_view name) { return b.Get(nam
 using scenarios::ParamValue;
 using scenarios::SetParamValue;
 
-// One parameter section (map, pta, controller, a method's own) onto its struct. `derived` gives the defaults
-// that follow another key (map.delta = rover.limits.obstacle_height); the others are the
-// struct's own.
+// One parameter section (map, pta, controller, a method's own) onto its struct. `derived`
+// gives the defaults that follow another key (map.delta = rover.limits.obstacle_height); the
+// others are the struct's own.
 struct Derived {
   std::string_view name;
   double value;  // file units

@@ -143,7 +143,8 @@ LayerStats Stats(const Raster& r, double threshold) {
 }
 
 double HazardPercent(const LayerStats& s) {
-  return 100.0 * static_cast<double>(s.hazards) / static_cast<double>(std::max<int64_t>(1, s.known));
+  return 100.0 * static_cast<double>(s.hazards) /
+         static_cast<double>(std::max<int64_t>(1, s.known));
 }
 
 nlohmann::json StatsJson(const LayerStats& s, double threshold) {
@@ -198,7 +199,9 @@ std::vector<LayerRequest> LayersToWrite(const std::vector<std::string>& specs,
   auto known = [&] {
     std::string s;
     for (const MapRun& run : runs) {
-      for (const std::string& l : run.method->LayerNames()) s += (s.empty() ? "" : ", ") + run.info->name + "." + l;
+      for (const std::string& l : run.method->LayerNames()) {
+        s += (s.empty() ? "" : ", ") + run.info->name + "." + l;
+      }
     }
     return s;
   };
@@ -403,7 +406,9 @@ int RunMap(const MapOptions& o) {
               << " points -> " << box.cols() << " x " << box.rows() << " cells of " << cs << " m";
     for (const auto& [name, score] : scores) {
       const LayerStats stats = Stats(score, j[name]["hazard_threshold"].get<double>());
-      std::cout << "; " << name << " known " << 100.0 * stats.known / std::max<int64_t>(1, stats.cells)
+      std::cout << "; " << name << " known "
+                << 100.0 * static_cast<double>(stats.known) /
+                       static_cast<double>(std::max<int64_t>(1, stats.cells))
                 << "%, hazard " << HazardPercent(stats) << "%";
     }
     std::cout << "\n";

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "rover/core/param_check.h"
+#include "rover/core/point_ingest.h"
 
 namespace rover {
 namespace {
@@ -26,22 +27,6 @@ RecordId MakeRecordId(int window_pos, int slot) {
   return static_cast<RecordId>(window_pos * kMaxScans + slot);
 }
 uint32_t PackWitness(RecordId a, RecordId b) { return (uint32_t{a} << 16) | b; }
-
-// Asks for the cache line of `p`, to be written soon.
-inline void PrefetchForWrite(const void* p) {
-#if defined(__GNUC__) || defined(__clang__)
-  __builtin_prefetch(p, 1);
-#else
-  (void)p;
-#endif
-}
-
-// PrefetchForWrite of every cache line of [p, p + bytes).
-inline void PrefetchRange(const void* p, size_t bytes) {
-  const auto* first = static_cast<const char*>(p);
-  for (size_t b = 0; b < bytes; b += 64) PrefetchForWrite(first + b);
-  PrefetchForWrite(first + bytes - 1);
-}
 
 double NormalCdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
 
@@ -347,13 +332,7 @@ PtaMap::PtaMap(const PtaParams& params) : params_(params) {
 }
 
 inline bool PtaMap::Locate(const Point& p, Target* target) {
-  if (!InMapDomain(p.x, p.y, p.z, p.t)) {
-    ++points_dropped_;
-    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.t)) {
-      ++points_out_of_range_;
-    }
-    return false;
-  }
+  if (!TakePoint(p, &dropped_)) return false;
   if (!have_t0_) {
     t0_ = p.t;
     have_t0_ = true;
@@ -416,29 +395,23 @@ void PtaMap::AddPoint(const Point& p) {
 }
 
 void PtaMap::AddPoints(std::span<const Point> points) {
-  // A block at a time, as RoughnessMap::AddPoints: every point's cell first, with a prefetch
-  // of what the point will read of it, then the points in input order.
-  constexpr size_t kBlock = 64;
-  std::array<Target, kBlock> targets;
-  std::array<uint32_t, kBlock> index;
+  // A block at a time, as RoughnessMap::AddPoints (point_ingest.h): every point's cell first,
+  // with a prefetch of what the point will read of it, then the points in input order.
   const size_t slot_bytes = static_cast<size_t>(params_.M) * sizeof(Extremes);
-  for (size_t begin = 0; begin < points.size(); begin += kBlock) {
-    const size_t end = std::min(points.size(), begin + kBlock);
-    size_t n = 0;
-    for (size_t k = begin; k < end; ++k) {
-      Target& target = targets[n];
-      if (!Locate(points[k], &target)) continue;
-      const ChunkData& d = target.chunk->data;
-      const int o = target.offset;
-      PrefetchForWrite(&d.z0[o]);
-      PrefetchForWrite(&d.used[o]);
-      PrefetchForWrite(&d.newest[o]);
-      PrefetchForWrite(&d.count[o]);
-      PrefetchRange(&d.slots[static_cast<size_t>(o) * params_.M], slot_bytes);
-      index[n++] = static_cast<uint32_t>(k - begin);
-    }
-    for (size_t m = 0; m < n; ++m) Accumulate(targets[m], points[begin + index[m]]);
-  }
+  IngestInBlocks<Target>(
+      points,
+      [&](const Point& p, Target* t) {
+        if (!Locate(p, t)) return false;
+        const ChunkData& d = t->chunk->data;
+        const int o = t->offset;
+        PrefetchForWrite(&d.z0[o], sizeof d.z0[o]);
+        PrefetchForWrite(&d.used[o], sizeof d.used[o]);
+        PrefetchForWrite(&d.newest[o], sizeof d.newest[o]);
+        PrefetchForWrite(&d.count[o], sizeof d.count[o]);
+        PrefetchForWrite(&d.slots[static_cast<size_t>(o) * params_.M], slot_bytes);
+        return true;
+      },
+      [&](const Target& t, const Point& p) { Accumulate(t, p); });
 }
 
 void PtaMap::Summarize(ChunkData& d, int o) const {

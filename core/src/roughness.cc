@@ -8,6 +8,7 @@
 #include <string>
 
 #include "rover/core/param_check.h"
+#include "rover/core/point_ingest.h"
 
 namespace rover {
 namespace {
@@ -119,13 +120,7 @@ RoughnessMap::RoughnessMap(const RoughnessParams& params, bool hazard_evidence)
 }
 
 inline bool RoughnessMap::Locate(const Point& p, Target* target) {
-  if (!InMapDomain(p.x, p.y, p.z, p.t)) {
-    ++points_dropped_;
-    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.t)) {
-      ++points_out_of_range_;
-    }
-    return false;
-  }
+  if (!TakePoint(p, &dropped_)) return false;
   const double cs = params_.cell_size;
   const int64_t i = AxisIndex(p.x, cs);
   const int64_t j = AxisIndex(p.y, cs);
@@ -173,23 +168,16 @@ void RoughnessMap::AddPoint(const Point& p) {
 }
 
 void RoughnessMap::AddPoints(std::span<const Point> points) {
-  // A block at a time: first every point's cell (and a prefetch of its sums), then the sums
-  // in input order. A revolution's points land in cells far apart, so most sums are a cache
-  // miss; found ahead, the misses overlap instead of stalling one point at a time. The points
-  // go into their sums in the same order as one by one, so every sum is the same.
-  constexpr size_t kBlock = 64;
-  std::array<Target, kBlock> targets;
-  std::array<uint32_t, kBlock> index;
-  for (size_t begin = 0; begin < points.size(); begin += kBlock) {
-    const size_t end = std::min(points.size(), begin + kBlock);
-    size_t n = 0;
-    for (size_t k = begin; k < end; ++k) {
-      if (!Locate(points[k], &targets[n])) continue;
-      PrefetchSums(&targets[n].chunk->data.sums[targets[n].offset]);
-      index[n++] = static_cast<uint32_t>(k - begin);
-    }
-    for (size_t m = 0; m < n; ++m) Accumulate(targets[m], points[begin + index[m]]);
-  }
+  // A block at a time (point_ingest.h): every point's cell first, with a prefetch of its sums,
+  // then the sums in input order, so every sum is the same as one point at a time.
+  IngestInBlocks<Target>(
+      points,
+      [&](const Point& p, Target* t) {
+        if (!Locate(p, t)) return false;
+        PrefetchSums(&t->chunk->data.sums[t->offset]);
+        return true;
+      },
+      [&](const Target& t, const Point& p) { Accumulate(t, p); });
 }
 
 void RoughnessMap::FitCell(ChunkData& d, int o) const {

@@ -240,7 +240,8 @@ TEST(TerrainMethodRegistryTest, GestaltsSectionFollowsTheRoverAndIsChecked) {
                              "gestalt: {patch_radius: 0.9}\n", "t.yaml");
     FAIL() << "no error";
   } catch (const scenarios::ScenarioError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("t.yaml:4:25: gestalt.patch_radius: expected cell_size / 2 = 0.025 <= patch_radius < 17 cells = 0.85 m"));
+    EXPECT_THAT(e.what(), HasSubstr("t.yaml:4:25: gestalt.patch_radius: expected cell_size / 2 = "
+                                    "0.025 <= patch_radius < 17 cells = 0.85 m"));
   }
   try {
     scenarios::ParseScenario(base + "gestalt: {step_safe: 0.5}\n", "t.yaml");

@@ -87,10 +87,7 @@ class Gestalt : public TerrainMethod {
     return map_.Rasterize(*layer, box);
   }
   CellBox DataBounds() const override { return map_.AssessedBounds(); }
-  MethodCounters counters() const override {
-    return {map_.points_added(), map_.points_dropped(), map_.points_out_of_range(),
-            map_.MemoryBytes()};
-  }
+  MethodCounters counters() const override { return CountersOf(map_); }
 
  private:
   static GestaltParams WithGrid(GestaltParams p, double cell_size) {

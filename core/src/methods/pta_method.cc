@@ -49,10 +49,7 @@ class Pta : public TerrainMethod {
     return TerrainMethod::Layer(name, box);
   }
   CellBox DataBounds() const override { return map_.DataBounds(); }
-  MethodCounters counters() const override {
-    return {map_.points_added(), map_.points_dropped(), map_.points_out_of_range(),
-            map_.MemoryBytes()};
-  }
+  MethodCounters counters() const override { return CountersOf(map_); }
 
  private:
   PtaMap map_;

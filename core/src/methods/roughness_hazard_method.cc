@@ -57,10 +57,7 @@ class RoughnessHazard : public TerrainMethod {
   }
   double hazard_threshold() const override { return 0.5; }
   std::vector<std::string> LayerNames() const override {
-    std::vector<std::string> names;
-    for (int l = 0; l < kNumRoughnessLayers; ++l) {
-      names.emplace_back(LayerName(static_cast<RoughnessLayer>(l)));
-    }
+    std::vector<std::string> names = RoughnessLayerNames(true);
     names.emplace_back("hazard_evidence");
     return names;
   }
@@ -68,15 +65,10 @@ class RoughnessHazard : public TerrainMethod {
     if (name == "hazard_evidence") {
       return Fill(box, [](const Verdict& v) { return v.evidence; });
     }
-    const std::optional<RoughnessLayer> layer = ParseRoughnessLayer(name);
-    if (!layer) return TerrainMethod::Layer(name, box);
-    return map_.Rasterize(*layer, box);
+    return RoughnessLayerRaster(map_, name, box);
   }
   CellBox DataBounds() const override { return map_.DataBounds(); }
-  MethodCounters counters() const override {
-    return {map_.points_added(), map_.points_dropped(), map_.points_out_of_range(),
-            map_.MemoryBytes()};
-  }
+  MethodCounters counters() const override { return CountersOf(map_); }
 
  private:
   struct Verdict {

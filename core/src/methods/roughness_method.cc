@@ -1,5 +1,7 @@
 // The paper's roughness map (roughness.h) as a terrain method: the speed map of §9 from r,
 // cells without coverage unknown (SpeedMapFromRoughnessMap); hazard = r, threshold 0.5.
+#include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "methods/builtin_methods.h"
@@ -24,26 +26,12 @@ class Roughness : public TerrainMethod {
     return map_.Rasterize(RoughnessLayer::kRoughness, box);
   }
   double hazard_threshold() const override { return 0.5; }
-  std::vector<std::string> LayerNames() const override {
-    std::vector<std::string> names;
-    for (int l = 0; l < kNumRoughnessLayers; ++l) {
-      const auto layer = static_cast<RoughnessLayer>(l);
-      // The hazard evidence is roughness_hazard's; this map does not compute it.
-      if (layer == RoughnessLayer::kMaxStep || layer == RoughnessLayer::kWindowSlope) continue;
-      names.emplace_back(LayerName(layer));
-    }
-    return names;
-  }
+  std::vector<std::string> LayerNames() const override { return RoughnessLayerNames(false); }
   Raster Layer(std::string_view name, const CellBox& box) const override {
-    const std::optional<RoughnessLayer> layer = ParseRoughnessLayer(name);
-    if (!layer) return TerrainMethod::Layer(name, box);
-    return map_.Rasterize(*layer, box);
+    return RoughnessLayerRaster(map_, name, box);
   }
   CellBox DataBounds() const override { return map_.DataBounds(); }
-  MethodCounters counters() const override {
-    return {map_.points_added(), map_.points_dropped(), map_.points_out_of_range(),
-            map_.MemoryBytes()};
-  }
+  MethodCounters counters() const override { return CountersOf(map_); }
 
  private:
   RoughnessMap map_;
@@ -51,6 +39,24 @@ class Roughness : public TerrainMethod {
 };
 
 }  // namespace
+
+std::vector<std::string> RoughnessLayerNames(bool with_evidence) {
+  std::vector<std::string> names;
+  for (int l = 0; l < kNumRoughnessLayers; ++l) {
+    const auto layer = static_cast<RoughnessLayer>(l);
+    const bool evidence =
+        layer == RoughnessLayer::kMaxStep || layer == RoughnessLayer::kWindowSlope;
+    if (evidence && !with_evidence) continue;  // computed only by a map with hazard_evidence
+    names.emplace_back(LayerName(layer));
+  }
+  return names;
+}
+
+Raster RoughnessLayerRaster(const RoughnessMap& map, std::string_view name, const CellBox& box) {
+  const std::optional<RoughnessLayer> layer = ParseRoughnessLayer(name);
+  if (!layer) throw std::out_of_range("no layer named '" + std::string(name) + "'");
+  return map.Rasterize(*layer, box);
+}
 
 MethodInfo RoughnessMethod() {
   MethodInfo m;

@@ -13,6 +13,7 @@
 #include "rover/core/chunked_grid.h"
 #include "rover/core/grid_index.h"
 #include "rover/core/point.h"
+#include "rover/core/point_ingest.h"
 #include "rover/core/raster.h"
 
 namespace rover {
@@ -98,9 +99,9 @@ class PtaMap {
   CellBox DataBounds() const;
 
   int64_t points_added() const { return points_added_; }
-  int64_t points_dropped() const { return points_dropped_; }
+  int64_t points_dropped() const { return dropped_.total; }
   // Of those, the finite ones beyond kMaxMapCoordinate.
-  int64_t points_out_of_range() const { return points_out_of_range_; }
+  int64_t points_out_of_range() const { return dropped_.out_of_range; }
   size_t chunk_count() const { return grid_.size(); }
   size_t MemoryBytes() const;
 
@@ -182,8 +183,7 @@ class PtaMap {
   std::vector<Grid::Chunk*> pending_chunks_;
   std::vector<ChunkCells> last_updated_;
   int64_t points_added_ = 0;
-  int64_t points_dropped_ = 0;
-  int64_t points_out_of_range_ = 0;
+  DroppedPoints dropped_;
 };
 
 }  // namespace rover

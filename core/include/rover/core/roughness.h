@@ -23,6 +23,7 @@
 #include "rover/core/chunked_grid.h"
 #include "rover/core/grid_index.h"
 #include "rover/core/point.h"
+#include "rover/core/point_ingest.h"
 #include "rover/core/raster.h"
 
 namespace rover {
@@ -136,9 +137,9 @@ class RoughnessMap {
   CellBox DataBounds() const;
 
   int64_t points_added() const { return points_added_; }
-  int64_t points_dropped() const { return points_dropped_; }
+  int64_t points_dropped() const { return dropped_.total; }
   // Of those, the finite ones beyond kMaxMapCoordinate.
-  int64_t points_out_of_range() const { return points_out_of_range_; }
+  int64_t points_out_of_range() const { return dropped_.out_of_range; }
   int64_t cells_with_points() const { return cells_with_points_; }
   size_t chunk_count() const { return grid_.size(); }
   // Bytes held by the map's chunks (not counting the hash table's own overhead).
@@ -224,8 +225,7 @@ class RoughnessMap {
   std::vector<std::pair<ChunkData*, int>> scratch_cells_;  // Update's dirty cells
   std::vector<ChunkCells> last_updated_;
   int64_t points_added_ = 0;
-  int64_t points_dropped_ = 0;
-  int64_t points_out_of_range_ = 0;
+  DroppedPoints dropped_;
   int64_t cells_with_points_ = 0;
 };
 
