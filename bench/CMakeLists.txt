@@ -47,7 +47,7 @@ add_library(rover_bench_lib
   score/summary.cc
 )
 target_include_directories(rover_bench_lib PUBLIC
-  ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
+  ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(rover_bench_lib
   PUBLIC rover::core rover_scenarios nlohmann_json::nlohmann_json
          opencv::core  # pictures are cv::Mat

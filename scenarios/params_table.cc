@@ -1,4 +1,4 @@
-#include "scenarios/params_table.h"
+#include "rover/scenarios/params_table.h"
 
 #include <charconv>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include "rover/core/grid_index.h"
 #include "rover/core/param_check.h"
-#include "scenarios/input_error.h"
+#include "rover/scenarios/input_error.h"
 
 namespace rover::scenarios {
 namespace {

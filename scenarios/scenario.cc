@@ -1,4 +1,4 @@
-#include "scenarios/scenario.h"
+#include "rover/scenarios/scenario.h"
 
 #include <yaml-cpp/yaml.h>
 

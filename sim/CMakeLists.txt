@@ -1,7 +1,8 @@
 # sim/: the world the maps are tested in. rover_terrain (the terrain generator and its exact
 # geometry) does not need MuJoCo; the simulator proper builds on it.
 add_library(rover_terrain terrain.cc ground_truth.cc)
-target_include_directories(rover_terrain PUBLIC ${CMAKE_SOURCE_DIR})
+# Headers: include/rover/sim/ (the terrain's and the simulator's, one module).
+target_include_directories(rover_terrain PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rover_terrain PUBLIC rover::core)
 rover_warnings(rover_terrain)
 
@@ -32,9 +33,9 @@ file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/sim/rover_xml.inc
      CONTENT "R\"rover_xml(@ROVER_XML_TEXT@)rover_xml\"\n" @ONLY)
 set_source_files_properties(scene.cc PROPERTIES
                             INCLUDE_DIRECTORIES ${CMAKE_CURRENT_BINARY_DIR}/generated)
-# The wheels' analytic heightfield collider (sim/wheel_contact.h) for models that do not say:
+# The wheels' analytic heightfield collider (rover/sim/wheel_contact.h) for models that do not say:
 # OFF = MuJoCo's own.
-option(ROVER_WHEEL_CONTACT_DEFAULT "Wheel-heightfield contacts by sim/wheel_contact.h unless a model says otherwise" OFF)
+option(ROVER_WHEEL_CONTACT_DEFAULT "Wheel-heightfield contacts by rover/sim/wheel_contact.h unless a model says otherwise" OFF)
 set_source_files_properties(wheel_contact.cc PROPERTIES COMPILE_DEFINITIONS
                             ROVER_WHEEL_CONTACT_DEFAULT=$<BOOL:${ROVER_WHEEL_CONTACT_DEFAULT}>)
 rover_warnings(rover_sim)

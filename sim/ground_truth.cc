@@ -1,4 +1,4 @@
-#include "sim/ground_truth.h"
+#include "rover/sim/ground_truth.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "sim/lidar.h"
+#include "rover/sim/lidar.h"
 
 #include <algorithm>
 #include <cmath>

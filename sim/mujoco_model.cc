@@ -1,4 +1,4 @@
-#include "sim/mujoco_model.h"
+#include "rover/sim/mujoco_model.h"
 
 #include <algorithm>
 #include <stdexcept>

@@ -1,4 +1,4 @@
-#include "sim/ray_caster.h"
+#include "rover/sim/ray_caster.h"
 
 #include <algorithm>
 #include <atomic>
@@ -11,7 +11,7 @@
 #include <thread>
 #include <utility>
 
-#include "sim/mujoco_model.h"
+#include "rover/sim/mujoco_model.h"
 
 // MuJoCo's box and triangle tests are repeated here operation for operation, so that rays
 // through edges and vertices fall on the same side as in MuJoCo (a single different rounding

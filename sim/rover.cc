@@ -1,12 +1,12 @@
-#include "sim/rover.h"
+#include "rover/sim/rover.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
-#include "sim/mujoco_model.h"
-#include "sim/wheel_contact.h"
+#include "rover/sim/mujoco_model.h"
+#include "rover/sim/wheel_contact.h"
 
 namespace rover::sim {
 namespace {

@@ -1,4 +1,4 @@
-#include "sim/scene.h"
+#include "rover/sim/scene.h"
 
 #include <algorithm>
 #include <charconv>
@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <system_error>
 
-#include "sim/wheel_contact.h"
+#include "rover/sim/wheel_contact.h"
 
 namespace rover::sim {
 namespace {

@@ -1,5 +1,5 @@
-#include "sim/terrain.h"
 #include "rover/core/units.h"
+#include "rover/sim/terrain.h"
 
 #include <algorithm>
 #include <cmath>

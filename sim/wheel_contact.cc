@@ -1,4 +1,4 @@
-#include "sim/wheel_contact.h"
+#include "rover/sim/wheel_contact.h"
 
 #include <algorithm>
 #include <cmath>

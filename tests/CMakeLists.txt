@@ -7,7 +7,7 @@ endif()
 include(GoogleTest)
 
 add_library(rover_test_support STATIC support/analytic_terrain.cc)
-target_include_directories(rover_test_support PUBLIC ${CMAKE_SOURCE_DIR})
+target_include_directories(rover_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support/include)
 target_link_libraries(rover_test_support PUBLIC rover::core GTest::gtest)
 rover_warnings(rover_test_support)
 

@@ -1,4 +1,4 @@
-#include "bench/cli/check_command.h"
+#include "rover/bench/cli/check_command.h"
 
 #include <cmath>
 #include <iostream>
@@ -7,9 +7,9 @@
 #include <stdexcept>
 #include <tuple>
 
-#include "bench/common/input_error.h"
-#include "bench/score/outcome.h"
-#include "bench/score/summary.h"
+#include "rover/bench/common/input_error.h"
+#include "rover/bench/score/outcome.h"
+#include "rover/bench/score/summary.h"
 
 namespace rover::bench {
 namespace {

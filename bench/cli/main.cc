@@ -8,15 +8,15 @@
 #include <string>
 #include <unistd.h>
 
-#include "bench/cli/check_command.h"
-#include "bench/cli/map_command.h"
-#include "bench/cli/merge_command.h"
-#include "bench/cli/profile_command.h"
-#include "bench/cli/run_command.h"
-#include "bench/cli/scan_command.h"
-#include "bench/cli/scene_command.h"
-#include "bench/cli/terrain_command.h"
-#include "bench/common/input_error.h"
+#include "rover/bench/cli/check_command.h"
+#include "rover/bench/cli/map_command.h"
+#include "rover/bench/cli/merge_command.h"
+#include "rover/bench/cli/profile_command.h"
+#include "rover/bench/cli/run_command.h"
+#include "rover/bench/cli/scan_command.h"
+#include "rover/bench/cli/scene_command.h"
+#include "rover/bench/cli/terrain_command.h"
+#include "rover/bench/common/input_error.h"
 #include "rover/bench/version.h"
 #include "rover/core/terrain_method.h"
 

@@ -1,4 +1,4 @@
-#include "bench/cli/map_command.h"
+#include "rover/bench/cli/map_command.h"
 
 #include <algorithm>
 #include <chrono>
@@ -12,19 +12,19 @@
 
 #include <nlohmann/json.hpp>
 
-#include "bench/common/input_error.h"
-#include "bench/common/output_dir.h"
-#include "bench/io/point_cloud.h"
-#include "bench/io/raster_io.h"
-#include "bench/report/map_image.h"
-#include "bench/report/regions.h"
+#include "rover/bench/common/input_error.h"
+#include "rover/bench/common/output_dir.h"
+#include "rover/bench/io/point_cloud.h"
+#include "rover/bench/io/raster_io.h"
+#include "rover/bench/report/map_image.h"
+#include "rover/bench/report/regions.h"
+#include "rover/bench/run/closed_loop.h"
 #include "rover/bench/version.h"
 #include "rover/core/grid_index.h"
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
 #include "rover/core/terrain_method.h"
-#include "bench/run/closed_loop.h"
-#include "scenarios/params_table.h"
+#include "rover/scenarios/params_table.h"
 
 namespace rover::bench {
 namespace {

@@ -1,4 +1,4 @@
-#include "bench/cli/merge_command.h"
+#include "rover/bench/cli/merge_command.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -11,9 +11,9 @@
 #include <system_error>
 #include <tuple>
 
-#include "bench/common/input_error.h"
-#include "bench/common/output_dir.h"
-#include "bench/score/summary.h"
+#include "rover/bench/common/input_error.h"
+#include "rover/bench/common/output_dir.h"
+#include "rover/bench/score/summary.h"
 
 namespace rover::bench {
 namespace {

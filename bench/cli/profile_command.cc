@@ -1,4 +1,4 @@
-#include "bench/cli/profile_command.h"
+#include "rover/bench/cli/profile_command.h"
 
 #include <cstdio>
 #include <iostream>
@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "bench/common/format.h"
-#include "bench/common/input_error.h"
-#include "bench/score/summary.h"
+#include "rover/bench/common/format.h"
+#include "rover/bench/common/input_error.h"
+#include "rover/bench/score/summary.h"
 
 namespace rover::bench {
 namespace {

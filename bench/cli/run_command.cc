@@ -1,4 +1,4 @@
-#include "bench/cli/run_command.h"
+#include "rover/bench/cli/run_command.h"
 
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
@@ -19,19 +19,19 @@
 #include <system_error>
 #include <thread>
 
-#include "bench/common/input_error.h"
-#include "bench/common/output_dir.h"
-#include "bench/report/map_image.h"
-#include "bench/report/plots.h"
-#include "bench/report/regions.h"
-#include "bench/report/trajectory_image.h"
-#include "bench/run/closed_loop.h"
-#include "bench/score/features.h"
-#include "bench/score/map_quality.h"
-#include "bench/score/outcome.h"
-#include "bench/score/summary.h"
+#include "rover/bench/common/input_error.h"
+#include "rover/bench/common/output_dir.h"
+#include "rover/bench/report/map_image.h"
+#include "rover/bench/report/plots.h"
+#include "rover/bench/report/regions.h"
+#include "rover/bench/report/trajectory_image.h"
+#include "rover/bench/run/closed_loop.h"
+#include "rover/bench/score/features.h"
+#include "rover/bench/score/map_quality.h"
+#include "rover/bench/score/outcome.h"
+#include "rover/bench/score/summary.h"
 #include "rover/bench/version.h"
-#include "scenarios/scenario.h"
+#include "rover/scenarios/scenario.h"
 
 namespace rover::bench {
 namespace {

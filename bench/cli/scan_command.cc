@@ -1,4 +1,4 @@
-#include "bench/cli/scan_command.h"
+#include "rover/bench/cli/scan_command.h"
 
 #include <chrono>
 #include <cmath>
@@ -6,14 +6,14 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
-#include "bench/common/output_dir.h"
-#include "bench/common/scenario_setup.h"
-#include "bench/io/point_cloud.h"
+#include "rover/bench/common/output_dir.h"
+#include "rover/bench/common/scenario_setup.h"
+#include "rover/bench/io/point_cloud.h"
 #include "rover/bench/version.h"
-#include "scenarios/scenario.h"
-#include "sim/lidar.h"
-#include "sim/mujoco_model.h"
-#include "sim/scene.h"
+#include "rover/scenarios/scenario.h"
+#include "rover/sim/lidar.h"
+#include "rover/sim/mujoco_model.h"
+#include "rover/sim/scene.h"
 
 namespace rover::bench {
 

@@ -1,4 +1,4 @@
-#include "bench/cli/scene_command.h"
+#include "rover/bench/cli/scene_command.h"
 
 #include <fstream>
 #include <numbers>
@@ -7,14 +7,14 @@
 
 #include <nlohmann/json.hpp>
 
-#include "bench/common/scenario_setup.h"
-#include "bench/common/input_error.h"
-#include "bench/common/output_dir.h"
+#include "rover/bench/common/input_error.h"
+#include "rover/bench/common/output_dir.h"
+#include "rover/bench/common/scenario_setup.h"
 #include "rover/bench/version.h"
-#include "scenarios/scenario.h"
-#include "sim/mujoco_model.h"
-#include "sim/scene.h"
-#include "sim/terrain.h"
+#include "rover/scenarios/scenario.h"
+#include "rover/sim/mujoco_model.h"
+#include "rover/sim/scene.h"
+#include "rover/sim/terrain.h"
 
 namespace rover::bench {
 namespace {

@@ -1,19 +1,19 @@
-#include "bench/cli/terrain_command.h"
+#include "rover/bench/cli/terrain_command.h"
 
 #include <cmath>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
-#include "bench/common/scenario_setup.h"
-#include "bench/common/output_dir.h"
-#include "bench/io/raster_io.h"
-#include "bench/report/map_image.h"
-#include "bench/report/regions.h"
+#include "rover/bench/common/output_dir.h"
+#include "rover/bench/common/scenario_setup.h"
+#include "rover/bench/io/raster_io.h"
+#include "rover/bench/report/map_image.h"
+#include "rover/bench/report/regions.h"
 #include "rover/bench/version.h"
-#include "scenarios/scenario.h"
-#include "sim/ground_truth.h"
-#include "sim/terrain.h"
+#include "rover/scenarios/scenario.h"
+#include "rover/sim/ground_truth.h"
+#include "rover/sim/terrain.h"
 
 namespace rover::bench {
 

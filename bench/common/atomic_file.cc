@@ -1,4 +1,4 @@
-#include "bench/common/atomic_file.h"
+#include "rover/bench/common/atomic_file.h"
 
 #include <unistd.h>
 

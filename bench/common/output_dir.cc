@@ -1,10 +1,10 @@
-#include "bench/common/output_dir.h"
+#include "rover/bench/common/output_dir.h"
 
 #include <unistd.h>
 
 #include <system_error>
 
-#include "bench/common/input_error.h"
+#include "rover/bench/common/input_error.h"
 
 namespace rover::bench {
 namespace fs = std::filesystem;

@@ -1,4 +1,4 @@
-#include "bench/common/scenario_setup.h"
+#include "rover/bench/common/scenario_setup.h"
 
 #include <cmath>
 #include <stdexcept>

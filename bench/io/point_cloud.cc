@@ -1,4 +1,4 @@
-#include "bench/io/point_cloud.h"
+#include "rover/bench/io/point_cloud.h"
 
 #include <fcntl.h>
 #include <sys/mman.h>
@@ -23,8 +23,8 @@
 #include <system_error>
 #include <vector>
 
-#include "bench/common/atomic_file.h"
-#include "bench/common/input_error.h"
+#include "rover/bench/common/atomic_file.h"
+#include "rover/bench/common/input_error.h"
 
 namespace rover::bench {
 namespace {

@@ -1,4 +1,4 @@
-#include "bench/io/raster_io.h"
+#include "rover/bench/io/raster_io.h"
 
 #include <unistd.h>
 
@@ -29,8 +29,8 @@
 #include <tiffio.h>
 // clang-format on
 
-#include "bench/common/atomic_file.h"
-#include "bench/common/input_error.h"
+#include "rover/bench/common/atomic_file.h"
+#include "rover/bench/common/input_error.h"
 
 namespace rover::bench {
 namespace {

@@ -1,9 +1,9 @@
-// Micro-benchmark of the LiDAR's ray caster (sim/ray_caster.h) against MuJoCo's mj_ray, on
+// Micro-benchmark of the LiDAR's ray caster (rover/sim/ray_caster.h) against MuJoCo's mj_ray, on
 // the same Marscape-sized scene and the same rays in one run: an 80 m field at 0.05 m
 // (1601 x 1601 samples) from sim::Terrain with rolling hills, a hill, a crater and a rock
 // field, and one HDL-32E revolution (32 lasers from -30.67 to +10.67 deg, 2170 azimuths, 70 m)
 // from the rover's LiDAR site (about 2 m above the ground; the rover, in geom groups 2 and 3,
-// is not seen). The scene is sim/scene.h's, as the simulator builds it (world 0), and
+// is not seen). The scene is rover/sim/scene.h's, as the simulator builds it (world 0), and
 // scenarios/marscape.yaml's from the rover's start (world 1).
 // Run: build/bin/rover_ray_bench. Counters: rays_per_s; BM_MjRay also casts its rays with the
 // caster and reports caster_speedup (mj_ray time / caster time, one thread) and mismatches.
@@ -11,7 +11,7 @@
 // per call (pooled = 0) against the persistent CastPool (pooled = 1). BM_Physics and
 // BM_ClosedLoop drive the rover on scenarios/marscape.yaml: physics steps per second for contact
 // heightfields of 0.05, 0.1, 0.15 and 0.2 m (contacts, solver iterations, the chassis's
-// vibration), with MuJoCo's wheel collider or sim/wheel_contact.h's, and the real-time factor
+// vibration), with MuJoCo's wheel collider or rover/sim/wheel_contact.h's, and the real-time factor
 // with the full-rate LiDAR. BM_PhysicsOption changes one mjOption setting at a time (tolerance,
 // iterations, solver, cone, jacobian, MPR; or the wheel collider) and reports
 // MuJoCo's stage timers too (us_collision, us_make, us_solver, us_step per step).
@@ -30,14 +30,14 @@
 #include <string>
 #include <vector>
 
-#include "scenarios/scenario.h"
-#include "sim/lidar.h"
-#include "sim/mujoco_model.h"
-#include "sim/ray_caster.h"
-#include "sim/rover.h"
-#include "sim/scene.h"
-#include "sim/terrain.h"
-#include "sim/wheel_contact.h"
+#include "rover/scenarios/scenario.h"
+#include "rover/sim/lidar.h"
+#include "rover/sim/mujoco_model.h"
+#include "rover/sim/ray_caster.h"
+#include "rover/sim/rover.h"
+#include "rover/sim/scene.h"
+#include "rover/sim/terrain.h"
+#include "rover/sim/wheel_contact.h"
 
 namespace rover::sim {
 namespace {
@@ -47,7 +47,7 @@ constexpr int kFirings = 2170;  // per revolution: 69,440 rays
 constexpr double kRange = 70.0;
 
 struct Bench {
-  Scene scene;  // sim/scene.h: the ground, the rocks and the rover (geom groups 2 and 3)
+  Scene scene;  // rover/sim/scene.h: the ground, the rocks and the rover (geom groups 2 and 3)
   DataPtr d;
   SceneCasterParams params;  // the rover's groups off, as its LiDAR will cast
   std::unique_ptr<SceneCaster> caster;
@@ -325,7 +325,7 @@ const Marscape& MarscapeWorld(int physics_mm) {
 constexpr int kLoopSteps = 6000;  // 12 s of simulated time at MuJoCo's 2 ms
 
 // One physics setting as BM_PhysicsOption varies it: a change to the model's mjOption, or the
-// wheels' collider (sim/wheel_contact.h).
+// wheels' collider (rover/sim/wheel_contact.h).
 struct PhysicsOption {
   const char* name;
   void (*apply)(mjOption& o);
@@ -439,7 +439,7 @@ void RunLoop(benchmark::State& state, int physics_mm, int lidar_threads, int opt
 }
 
 // Physics alone (no LiDAR): steps per second for a contact field at physics_mm, the wheels on it
-// by MuJoCo's collider (wheel_contact = 0) or sim/wheel_contact.h's (1).
+// by MuJoCo's collider (wheel_contact = 0) or rover/sim/wheel_contact.h's (1).
 void BM_Physics(benchmark::State& state) {
   RunLoop(state, static_cast<int>(state.range(0)), 0, 0, state.range(1) != 0);
 }

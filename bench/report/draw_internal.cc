@@ -1,4 +1,4 @@
-#include "bench/report/draw_internal.h"
+#include "rover/bench/report/draw_internal.h"
 
 #include <algorithm>
 #include <cmath>

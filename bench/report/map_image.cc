@@ -1,4 +1,4 @@
-#include "bench/report/map_image.h"
+#include "rover/bench/report/map_image.h"
 
 #include <unistd.h>
 
@@ -17,8 +17,8 @@
 #include <system_error>
 #include <vector>
 
-#include "bench/common/atomic_file.h"
-#include "bench/report/draw_internal.h"
+#include "rover/bench/common/atomic_file.h"
+#include "rover/bench/report/draw_internal.h"
 #include "rover/core/units.h"
 
 namespace rover::bench {

@@ -1,4 +1,4 @@
-#include "bench/report/plots.h"
+#include "rover/bench/report/plots.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "bench/report/draw_internal.h"
+#include "rover/bench/report/draw_internal.h"
 
 namespace rover::bench {
 namespace {

@@ -1,11 +1,11 @@
-#include "bench/report/regions.h"
+#include "rover/bench/report/regions.h"
 
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <opencv2/imgproc.hpp>
 
-#include "bench/common/input_error.h"
+#include "rover/bench/common/input_error.h"
 
 namespace rover::bench {
 namespace {

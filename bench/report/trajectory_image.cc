@@ -1,4 +1,4 @@
-#include "bench/report/trajectory_image.h"
+#include "rover/bench/report/trajectory_image.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "bench/report/draw_internal.h"
+#include "rover/bench/report/draw_internal.h"
 
 namespace rover::bench {
 namespace {

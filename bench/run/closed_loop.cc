@@ -1,4 +1,4 @@
-#include "bench/run/closed_loop.h"
+#include "rover/bench/run/closed_loop.h"
 
 #include <sys/resource.h>
 
@@ -13,20 +13,20 @@
 #include <set>
 #include <stdexcept>
 
-#include "bench/common/format.h"
-#include "bench/common/input_error.h"
-#include "bench/common/scenario_setup.h"
-#include "bench/run/lidar_stage.h"
-#include "bench/run/pose_error.h"
+#include "rover/bench/common/format.h"
+#include "rover/bench/common/input_error.h"
+#include "rover/bench/common/scenario_setup.h"
+#include "rover/bench/run/lidar_stage.h"
+#include "rover/bench/run/pose_error.h"
 #include "rover/core/navigation.h"
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
 #include "rover/core/units.h"
-#include "sim/lidar.h"
-#include "sim/mujoco_model.h"
-#include "sim/ray_caster.h"
-#include "sim/rover.h"
-#include "sim/scene.h"
+#include "rover/sim/lidar.h"
+#include "rover/sim/mujoco_model.h"
+#include "rover/sim/ray_caster.h"
+#include "rover/sim/rover.h"
+#include "rover/sim/scene.h"
 
 namespace rover::bench {
 namespace {

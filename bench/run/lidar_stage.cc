@@ -1,4 +1,4 @@
-#include "bench/run/lidar_stage.h"
+#include "rover/bench/run/lidar_stage.h"
 
 #include <chrono>
 #include <stdexcept>

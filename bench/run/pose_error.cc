@@ -1,4 +1,4 @@
-#include "bench/run/pose_error.h"
+#include "rover/bench/run/pose_error.h"
 
 #include <cmath>
 #include <numbers>

@@ -1,4 +1,4 @@
-#include "bench/score/features.h"
+#include "rover/bench/score/features.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "bench/score/map_quality.h"
+#include "rover/bench/score/map_quality.h"
 
 #include <algorithm>
 #include <cmath>

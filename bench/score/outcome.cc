@@ -1,4 +1,4 @@
-#include "bench/score/outcome.h"
+#include "rover/bench/score/outcome.h"
 
 #include <algorithm>
 #include <array>

@@ -1,4 +1,4 @@
-#include "bench/score/statistics.h"
+#include "rover/bench/score/statistics.h"
 
 #include <algorithm>
 #include <limits>
@@ -546,7 +546,7 @@ json SummaryStatistics(const json& summary) {
 
   return {{"confidence", 0.95},
           {"bootstrap_resamples", kBootstrapResamples},
-          {"definitions", "bench/score/statistics.h"},
+          {"definitions", "rover/bench/score/statistics.h"},
           {"per_method", std::move(per_method)},
           {"paired", std::move(paired)}};
 }

@@ -1,4 +1,4 @@
-#include "bench/score/summary.h"
+#include "rover/bench/score/summary.h"
 
 #include <cmath>
 #include <cstdio>
@@ -8,9 +8,9 @@
 #include <sstream>
 #include <tuple>
 
-#include "bench/common/input_error.h"
-#include "bench/score/outcome.h"
-#include "bench/score/statistics.h"
+#include "rover/bench/common/input_error.h"
+#include "rover/bench/score/outcome.h"
+#include "rover/bench/score/statistics.h"
 #include "rover/bench/version.h"
 
 namespace rover::bench {
@@ -111,7 +111,7 @@ void ValidateSummary(const json& summary, const std::string& where) {
   }
   const auto statistics = summary.find("statistics");
   if (statistics != summary.end() && !statistics->is_object()) {
-    Fail(where, "statistics", "an object (see bench/score/statistics.h)", &*statistics);
+    Fail(where, "statistics", "an object (see rover/bench/score/statistics.h)", &*statistics);
   }
 }
 
@@ -293,7 +293,7 @@ void VerdictsMarkdown(std::ostringstream& md, const json& stats) {
         "(time only where both reached the goal). \"<method> better\" only where the 95% "
         "bootstrap interval of the mean paired difference excludes zero and the paired test "
         "agrees at p < 0.05 (Wilcoxon signed-rank; McNemar's exact test for reached_goal; "
-        "definitions: bench/score/statistics.h); distance has no direction and gets no "
+        "definitions: rover/bench/score/statistics.h); distance has no direction and gets no "
         "verdict.\n\n";
   bool any = false;
   for (const auto& [scenario, entries] : ByScenario(Key(stats, "paired"))) {

@@ -8,8 +8,8 @@
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
 
-#include "bench/report/regions.h"
-#include "sim/terrain.h"
+#include "rover/bench/report/regions.h"
+#include "rover/sim/terrain.h"
 
 namespace {
 

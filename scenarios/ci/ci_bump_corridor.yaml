@@ -2,8 +2,8 @@
 # across it (passable: the truth calls bumps rough, not hazard). A method must tell "slow
 # down" from "never enter": the paper's roughness scores the bumps near r_stop and finds no
 # path. The troughs behind the crests stay unseen until the rover is close (the LiDAR's blind
-# circle then hides them), so a map method is often held before the band and recovers first:
-# hence the timeout.
+# circle then hides them), so a map method is often held before the band and recovers first
+# (roughness_hazard, seeds 1-6: goal in 21-58 s, 0-2 recoveries).
 version: 1
 name: ci_bump_corridor
 description: "CI: the only way to the goal crosses a band of 0.15 m bumps"
@@ -16,4 +16,4 @@ terrain:
     - {type: step, name: wall_south, center: [0, -4], size: [30, 4], height: 0.6}
     - {type: bumps, name: bumps, center: [0, 0], size: [3, 4], height: 0.15, wavelength: 0.6}
 rover: {start: [-12, 0, 0]}
-mission: {waypoints: [[12, 0]], goal_radius: 1.0, timeout: 90}
+mission: {waypoints: [[12, 0]], goal_radius: 1.0, timeout: 60}

@@ -14,8 +14,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "bench/cli/check_command.h"
-#include "tests/support/command.h"
+#include "rover/bench/cli/check_command.h"
+#include "rover/testing/command.h"
 
 namespace rover::bench {
 namespace {

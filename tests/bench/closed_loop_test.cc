@@ -1,6 +1,6 @@
-// The closed loop (bench/run/closed_loop.h) on short scenarios: methods, determinism, the ways
+// The closed loop (rover/bench/run/closed_loop.h) on short scenarios: methods, determinism, the ways
 // a run ends, and the localization error model.
-#include "bench/run/closed_loop.h"
+#include "rover/bench/run/closed_loop.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -8,9 +8,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "bench/common/input_error.h"
-#include "bench/run/pose_error.h"
-#include "scenarios/scenario.h"
+#include "rover/bench/common/input_error.h"
+#include "rover/bench/run/pose_error.h"
+#include "rover/scenarios/scenario.h"
 
 namespace rover::bench {
 namespace {

@@ -1,6 +1,6 @@
-// Per-feature scores (bench/score/features.h) against a brute-force count over cell indices,
+// Per-feature scores (rover/bench/score/features.h) against a brute-force count over cell indices,
 // the half-open centre convention at region edges, and the feature boxes of a real terrain.
-#include "bench/score/features.h"
+#include "rover/bench/score/features.h"
 
 #include <cmath>
 #include <limits>

@@ -31,14 +31,14 @@
 #include <tiffio.h>
 // clang-format on
 
-#include "bench/io/point_cloud.h"
-#include "bench/io/raster_io.h"
+#include "rover/bench/io/point_cloud.h"
+#include "rover/bench/io/raster_io.h"
 #include "rover/core/grid_index.h"
 #include "rover/core/pta.h"
 #include "rover/core/raster.h"
 #include "rover/core/roughness.h"
-#include "tests/support/analytic_terrain.h"
-#include "tests/support/command.h"
+#include "rover/testing/analytic_terrain.h"
+#include "rover/testing/command.h"
 
 namespace rover::bench {
 namespace {

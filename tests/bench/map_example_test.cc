@@ -11,8 +11,8 @@
 #include <sstream>
 #include <string>
 
-#include "bench/io/raster_io.h"
-#include "tests/support/analytic_terrain.h"
+#include "rover/bench/io/raster_io.h"
+#include "rover/testing/analytic_terrain.h"
 
 namespace rover::bench {
 namespace {

@@ -1,4 +1,4 @@
-#include "bench/report/map_image.h"
+#include "rover/bench/report/map_image.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>

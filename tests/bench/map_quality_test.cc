@@ -1,7 +1,7 @@
-// Map quality (bench/score/map_quality.h) against brute-force oracles: AUC as the all-pairs
+// Map quality (rover/bench/score/map_quality.h) against brute-force oracles: AUC as the all-pairs
 // win rate with ties counted one half, Spearman from ranks counted directly and from the
 // closed form without ties, and hand-made maps whose answers are known.
-#include "bench/score/map_quality.h"
+#include "rover/bench/score/map_quality.h"
 
 #include <cmath>
 #include <cstdint>

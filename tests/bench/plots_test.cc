@@ -1,4 +1,4 @@
-#include "bench/report/plots.h"
+#include "rover/bench/report/plots.h"
 
 #include <gtest/gtest.h>
 

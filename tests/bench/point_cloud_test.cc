@@ -1,4 +1,4 @@
-#include "bench/io/point_cloud.h"
+#include "rover/bench/io/point_cloud.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -16,7 +16,7 @@
 #include <string_view>
 #include <vector>
 
-#include "bench/common/input_error.h"
+#include "rover/bench/common/input_error.h"
 
 namespace rover::bench {
 namespace {

@@ -1,6 +1,6 @@
-// `rover-bench profile` (bench/cli/profile_command.h): the per-stage table of a summary's perf
+// `rover-bench profile` (rover/bench/cli/profile_command.h): the per-stage table of a summary's perf
 // blocks, checked against numbers worked by hand, and the command end to end.
-#include "bench/cli/profile_command.h"
+#include "rover/bench/cli/profile_command.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -10,8 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "bench/common/input_error.h"
-#include "tests/support/command.h"
+#include "rover/bench/common/input_error.h"
+#include "rover/testing/command.h"
 
 namespace rover::bench {
 namespace {

@@ -1,4 +1,4 @@
-#include "bench/io/raster_io.h"
+#include "rover/bench/io/raster_io.h"
 
 #include <unistd.h>
 
@@ -23,7 +23,7 @@
 #include <tiffio.h>
 // clang-format on
 
-#include "bench/common/input_error.h"
+#include "rover/bench/common/input_error.h"
 #include "rover/core/raster.h"
 
 namespace rover::bench {

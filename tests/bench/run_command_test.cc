@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "tests/support/command.h"
+#include "rover/testing/command.h"
 
 namespace rover::bench {
 namespace {

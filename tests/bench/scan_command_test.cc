@@ -11,7 +11,7 @@
 #include <sstream>
 #include <string>
 
-#include "bench/io/point_cloud.h"
+#include "rover/bench/io/point_cloud.h"
 
 namespace rover::bench {
 namespace {

@@ -16,10 +16,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "scenarios/scenario.h"
-#include "sim/mujoco_model.h"
-#include "sim/terrain.h"
-#include "tests/support/command.h"
+#include "rover/scenarios/scenario.h"
+#include "rover/sim/mujoco_model.h"
+#include "rover/sim/terrain.h"
+#include "rover/testing/command.h"
 
 namespace rover::bench {
 namespace {

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "tests/support/command.h"
+#include "rover/testing/command.h"
 
 namespace rover::bench {
 namespace {

@@ -1,6 +1,6 @@
-// Statistics over seeds (bench/score/statistics.h), each checked against an independent answer:
+// Statistics over seeds (rover/bench/score/statistics.h), each checked against an independent answer:
 // published values, closed forms evaluated here, or brute-force enumeration done in the test.
-#include "bench/score/statistics.h"
+#include "rover/bench/score/statistics.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

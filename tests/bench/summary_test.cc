@@ -1,6 +1,6 @@
-// summary.json and summary.md (bench/score/summary.h): built from run.json files, read back,
+// summary.json and summary.md (rover/bench/score/summary.h): built from run.json files, read back,
 // errors that name the file and the key, and the Markdown tables.
-#include "bench/score/summary.h"
+#include "rover/bench/score/summary.h"
 
 #include <unistd.h>
 
@@ -12,9 +12,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "bench/common/input_error.h"
-#include "bench/score/statistics.h"
-#include "tests/support/command.h"
+#include "rover/bench/common/input_error.h"
+#include "rover/bench/score/statistics.h"
+#include "rover/testing/command.h"
 
 namespace rover::bench {
 namespace {

@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "bench/io/raster_io.h"
+#include "rover/bench/io/raster_io.h"
 
 namespace rover::bench {
 namespace {

@@ -11,12 +11,12 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "bench/cli/run_command.h"
-#include "bench/run/closed_loop.h"
+#include "rover/bench/cli/run_command.h"
+#include "rover/bench/run/closed_loop.h"
 #include "rover/core/param_check.h"
 #include "rover/core/terrain_method.h"
-#include "scenarios/scenario.h"
-#include "tests/support/command.h"
+#include "rover/scenarios/scenario.h"
+#include "rover/testing/command.h"
 
 namespace rover::bench {
 namespace {

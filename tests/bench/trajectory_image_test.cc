@@ -1,4 +1,4 @@
-#include "bench/report/trajectory_image.h"
+#include "rover/bench/report/trajectory_image.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "bench/report/map_image.h"
+#include "rover/bench/report/map_image.h"
 #include "rover/core/raster.h"
 
 namespace rover::bench {

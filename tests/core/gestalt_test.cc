@@ -15,7 +15,7 @@
 #include <utility>
 #include <vector>
 
-#include "tests/support/analytic_terrain.h"
+#include "rover/testing/analytic_terrain.h"
 
 namespace rover {
 namespace {

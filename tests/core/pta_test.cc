@@ -10,7 +10,7 @@
 #include <random>
 #include <vector>
 
-#include "tests/support/analytic_terrain.h"
+#include "rover/testing/analytic_terrain.h"
 
 namespace rover {
 namespace {

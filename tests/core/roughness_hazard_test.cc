@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "rover/core/terrain_method.h"
-#include "tests/support/analytic_terrain.h"
+#include "rover/testing/analytic_terrain.h"
 
 namespace rover {
 namespace {

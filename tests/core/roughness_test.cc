@@ -12,7 +12,7 @@
 #include <span>
 #include <vector>
 
-#include "tests/support/analytic_terrain.h"
+#include "rover/testing/analytic_terrain.h"
 
 namespace rover {
 namespace {

@@ -9,7 +9,7 @@
 #include "rover/core/navigation.h"
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
-#include "tests/support/analytic_terrain.h"
+#include "rover/testing/analytic_terrain.h"
 
 namespace rover {
 namespace {

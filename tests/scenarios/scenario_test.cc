@@ -1,4 +1,4 @@
-#include "scenarios/scenario.h"
+#include "rover/scenarios/scenario.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/terrain.h"
+#include "rover/sim/terrain.h"
 
 namespace rover::scenarios {
 namespace {
@@ -160,8 +160,8 @@ TEST(ScenarioFilesTest, FormatDocumentationExamplesLoad) {
 TEST(ScenarioErrorTest, UnknownKeysAtEveryDepth) {
   EXPECT_EQ(ErrorOf("version: 1\nnmae: x\nmission: {waypoints: [[1, 0]]}\n"),
             "t.yaml:2:1: nmae: expected one of version, name, description, seed, terrain, "
-            "rover, mission, lidar, localization, map, pta, controller, found unknown key "
-            "'nmae' (did you mean 'name'?)");
+            "rover, mission, lidar, localization, map, pta, controller, gestalt, found unknown "
+            "key 'nmae' (did you mean 'name'?)");
   EXPECT_EQ(ErrorOf(std::string(kMinimal) + "rover:\n  start: [0, 0, 0]\n  limts: {}\n"),
             "t.yaml:5:3: rover.limts: expected one of start, max_speed, limits, found unknown "
             "key 'limts' (did you mean 'limits'?)");
@@ -378,8 +378,8 @@ TEST(ScenarioErrorTest, BadSetKeysAndValues) {
             "'range_noise'?)");
   EXPECT_EQ(ErrorOf(kMinimal, {{"bogus", "1"}}),
             "--set bogus=1: bogus: expected one of version, name, description, seed, terrain, "
-            "rover, mission, lidar, localization, map, pta, controller, found unknown key "
-            "'bogus'");
+            "rover, mission, lidar, localization, map, pta, controller, gestalt, found unknown "
+            "key 'bogus'");
   EXPECT_EQ(ErrorOf(kMinimal, {{"lidar.range_noise", "abc"}}),
             "--set lidar.range_noise=abc: lidar.range_noise: expected a number in [0, 1] (m), "
             "found 'abc'");

@@ -1,11 +1,11 @@
-#include "sim/lidar.h"
+#include "rover/sim/lidar.h"
 
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cmath>
 
-#include "sim/mujoco_model.h"
+#include "rover/sim/mujoco_model.h"
 
 namespace rover::sim {
 namespace {

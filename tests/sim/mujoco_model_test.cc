@@ -1,4 +1,4 @@
-#include "sim/mujoco_model.h"
+#include "rover/sim/mujoco_model.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-#include "sim/ray_caster.h"
+#include "rover/sim/ray_caster.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -18,7 +18,7 @@
 #include <thread>
 #include <vector>
 
-#include "sim/mujoco_model.h"
+#include "rover/sim/mujoco_model.h"
 
 namespace rover::sim {
 namespace {

@@ -1,4 +1,4 @@
-#include "sim/rover.h"
+#include "rover/sim/rover.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/mujoco_model.h"
+#include "rover/sim/mujoco_model.h"
 
 namespace rover::sim {
 namespace {
@@ -73,7 +73,7 @@ Heightfield MakeHeightfield(int n, double half, const std::function<double(doubl
   return f;
 }
 
-// wheel_contact: the model's rover_wheel_contact field (sim/wheel_contact.h), -1 = none.
+// wheel_contact: the model's rover_wheel_contact field (rover/sim/wheel_contact.h), -1 = none.
 std::string HeightfieldWorld(double half, double top, int wheel_contact = -1) {
   std::ostringstream s;
   s << "<asset><hfield name='terrain' file='terrain.bin' size='" << half << " " << half << " "
@@ -368,7 +368,7 @@ TEST_F(RoverSimTest, DrivesTwentyMetresStraight) {
 }
 
 
-// The rover on heightfields with either wheel collider: MuJoCo's (false) or sim/wheel_contact.h's
+// The rover on heightfields with either wheel collider: MuJoCo's (false) or rover/sim/wheel_contact.h's
 // (true), the same expectations.
 class RoverHeightfieldTest : public RoverSimTest, public ::testing::WithParamInterface<bool> {
  protected:

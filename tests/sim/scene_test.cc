@@ -1,4 +1,4 @@
-#include "sim/scene.h"
+#include "rover/sim/scene.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -15,10 +15,10 @@
 #include <string>
 #include <vector>
 
-#include "sim/mujoco_model.h"
-#include "sim/ray_caster.h"
-#include "sim/rover.h"
-#include "sim/terrain.h"
+#include "rover/sim/mujoco_model.h"
+#include "rover/sim/ray_caster.h"
+#include "rover/sim/rover.h"
+#include "rover/sim/terrain.h"
 
 namespace rover::sim {
 namespace {

@@ -1,4 +1,4 @@
-#include "sim/terrain.h"
+#include "rover/sim/terrain.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "sim/wheel_contact.h"
+#include "rover/sim/wheel_contact.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/mujoco_model.h"
+#include "rover/sim/mujoco_model.h"
 
 namespace rover::sim {
 namespace {

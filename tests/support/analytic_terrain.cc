@@ -1,4 +1,4 @@
-#include "tests/support/analytic_terrain.h"
+#include "rover/testing/analytic_terrain.h"
 
 #include <algorithm>
 #include <cmath>

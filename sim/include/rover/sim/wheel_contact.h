@@ -30,7 +30,7 @@
 // Switch, per model: a custom numeric field kWheelContactField (MJCF
 // <custom><numeric name="rover_wheel_contact" data="1"/></custom>), 1 = this collider, 0 =
 // MuJoCo's; a model without it uses the build's default (CMake option
-// ROVER_WHEEL_CONTACT_DEFAULT, OFF). Scenes written by sim/scene.h always carry the field
+// ROVER_WHEEL_CONTACT_DEFAULT, OFF). Scenes written by rover/sim/scene.h always carry the field
 // (SceneParams::wheel_contact, this collider by default). The table entry is set once, before main, to a dispatcher
 // that hands every other model, and any cylinder this collider does not take (half length
 // above its radius, such as the mast, or an axis within 45 degrees of vertical: a wheel lying

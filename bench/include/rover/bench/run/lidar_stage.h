@@ -16,8 +16,8 @@
 #include <thread>
 #include <vector>
 
-#include "sim/lidar.h"
-#include "sim/ray_caster.h"
+#include "rover/sim/lidar.h"
+#include "rover/sim/ray_caster.h"
 
 namespace rover::bench {
 

@@ -8,7 +8,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-#include "bench/report/map_image.h"
+#include "rover/bench/report/map_image.h"
 #include "rover/core/raster.h"
 
 namespace rover::bench {

@@ -27,9 +27,9 @@
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
 #include "rover/core/terrain_method.h"
-#include "scenarios/input_error.h"
-#include "scenarios/params_table.h"
-#include "sim/terrain.h"
+#include "rover/scenarios/input_error.h"
+#include "rover/scenarios/params_table.h"
+#include "rover/sim/terrain.h"
 
 namespace rover::scenarios {
 
@@ -124,7 +124,7 @@ struct Scenario {
   // touch, sampled from the same terrain (sim::SceneParams::physics_resolution); the LiDAR
   // always sees the terrain at `resolution`. 0, or not coarser than `resolution`: one field.
   double physics_resolution = kDefaultPhysicsResolution;
-  // terrain.wheel_contact: `analytic` (sim/wheel_contact.h's collider for the wheels on the
+  // terrain.wheel_contact: `analytic` (rover/sim/wheel_contact.h's collider for the wheels on the
   // heightfield) or `mujoco` (MuJoCo's); unset = `analytic` (kept unset so that
   // scenario_expanded shows it only when given). sim::SceneParams::wheel_contact.
   std::optional<bool> wheel_contact;

@@ -46,7 +46,7 @@
 
 #include "rover/core/grid_index.h"
 #include "rover/core/raster.h"
-#include "sim/terrain.h"
+#include "rover/sim/terrain.h"
 
 namespace rover::sim {
 

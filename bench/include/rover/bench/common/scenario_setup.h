@@ -6,11 +6,11 @@
 
 #include "rover/core/grid_index.h"
 #include "rover/core/terrain_method.h"
-#include "scenarios/scenario.h"
-#include "sim/ground_truth.h"
-#include "sim/lidar.h"
-#include "sim/ray_caster.h"
-#include "sim/scene.h"
+#include "rover/scenarios/scenario.h"
+#include "rover/sim/ground_truth.h"
+#include "rover/sim/lidar.h"
+#include "rover/sim/ray_caster.h"
+#include "rover/sim/scene.h"
 
 namespace rover::bench {
 

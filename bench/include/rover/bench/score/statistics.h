@@ -175,7 +175,7 @@ std::string_view DirectionName(Direction direction);  // "higher", "lower", "non
 // The statistics of a summary's `runs` (see summary.h; the runs are not validated here beyond
 // what is read), NaN and infinities written as null:
 // {"confidence": 0.95, "bootstrap_resamples": kBootstrapResamples,
-//  "definitions": "bench/score/statistics.h",
+//  "definitions": "rover/bench/score/statistics.h",
 //  "per_method": [{"scenario", "method", "n" (runs),
 //                  "goal": {"k", "n", "rate", "wilson": [lo, hi]},
 //                  "metrics": {<name>: {"n", "mean", "mean_ci": [lo, hi], "median",

@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <random>
 
-#include "scenarios/scenario.h"
+#include "rover/scenarios/scenario.h"
 
 namespace rover::bench {
 

@@ -3,7 +3,7 @@
 // the key or line:column, what was expected and what was found (INTERFACE.md, exit codes).
 //
 // It lives here, below bench/, so that scenarios/ and bench/ share one error type without a
-// dependency cycle (bench/common/input_error.h forwards to it as rover::bench::InputError).
+// dependency cycle (rover/bench/common/input_error.h forwards to it as rover::bench::InputError).
 #ifndef ROVER_SCENARIOS_INPUT_ERROR_H_
 #define ROVER_SCENARIOS_INPUT_ERROR_H_
 

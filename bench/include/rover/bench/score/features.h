@@ -7,10 +7,10 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
-#include "bench/report/regions.h"
+#include "rover/bench/report/regions.h"
 #include "rover/core/raster.h"
-#include "sim/ground_truth.h"
-#include "sim/terrain.h"
+#include "rover/sim/ground_truth.h"
+#include "rover/sim/terrain.h"
 
 namespace rover::bench {
 

@@ -11,12 +11,12 @@
 #include <string>
 #include <vector>
 
-#include "bench/score/outcome.h"
+#include "rover/bench/score/outcome.h"
 #include "rover/core/raster.h"
 #include "rover/core/terrain_method.h"
-#include "scenarios/scenario.h"
-#include "sim/ground_truth.h"
-#include "sim/terrain.h"
+#include "rover/scenarios/scenario.h"
+#include "rover/sim/ground_truth.h"
+#include "rover/sim/terrain.h"
 
 namespace rover::bench {
 
@@ -42,7 +42,7 @@ struct LoopOptions {
   // Planned paths kept for the trajectory picture: one every this many seconds.
   double path_record_period = 2.0;  // s
   // Threads casting the LiDAR's rays. With pipeline_lidar they run beside the main thread,
-  // which integrates the next physics step meanwhile (bench/run/lidar_stage.h); the run is the
+  // which integrates the next physics step meanwhile (rover/bench/run/lidar_stage.h); the run is the
   // same bit for bit either way and for any number of threads.
   int lidar_threads = 2;
   bool pipeline_lidar = true;

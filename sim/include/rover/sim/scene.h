@@ -36,9 +36,9 @@
 #include <string>
 #include <vector>
 
-#include "sim/mujoco_model.h"
-#include "sim/rover.h"
-#include "sim/terrain.h"
+#include "rover/sim/mujoco_model.h"
+#include "rover/sim/rover.h"
+#include "rover/sim/terrain.h"
 
 namespace rover::sim {
 
@@ -60,7 +60,7 @@ struct SceneParams {
   // nearest whole number of cells on each axis. 0, or anything not coarser than the ground
   // field, = one heightfield for rays and contacts.
   double physics_resolution = 0;
-  // The wheels' contacts with the heightfield: sim/wheel_contact.h's collider (true, the
+  // The wheels' contacts with the heightfield: rover/sim/wheel_contact.h's collider (true, the
   // default) or MuJoCo's (false), always written into the MJCF as the custom numeric field
   // kWheelContactField, so a scene says which it was made with whatever the build.
   bool wheel_contact = true;

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "bench/report/map_image.h"
+#include "rover/bench/report/map_image.h"
 #include "rover/core/raster.h"
 
 namespace rover::bench::draw {

@@ -33,7 +33,7 @@
 #include <vector>
 
 #include "rover/core/raster.h"
-#include "sim/ground_truth.h"
+#include "rover/sim/ground_truth.h"
 
 namespace rover::bench {
 

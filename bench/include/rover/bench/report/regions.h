@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "bench/report/map_image.h"
+#include "rover/bench/report/map_image.h"
 #include "rover/core/raster.h"
 
 namespace rover::bench {

@@ -12,7 +12,7 @@
 #include <span>
 #include <vector>
 
-#include "sim/ray_caster.h"
+#include "rover/sim/ray_caster.h"
 
 namespace rover::sim {
 

@@ -8,7 +8,7 @@
 // Each run is its run.json without `scenario_expanded` (the expanded scenario stays in the run
 // directory), plus `dir`: the run's directory, relative to the summary's own directory when the
 // caller gives one. Runs keep the order they were given in. `statistics` is
-// SummaryStatistics(summary) (bench/score/statistics.h): intervals per method and paired
+// SummaryStatistics(summary) (rover/bench/score/statistics.h): intervals per method and paired
 // comparisons over the seeds; optional when a summary is read (older summaries have none).
 #ifndef ROVER_BENCH_SCORE_SUMMARY_H_
 #define ROVER_BENCH_SCORE_SUMMARY_H_
