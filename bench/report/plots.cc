@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "rover/bench/report/draw_internal.h"
+#include "rover/core/terrain_method.h"
 
 namespace rover::bench {
 namespace {
@@ -288,11 +289,19 @@ cv::Mat RenderLinePlot(const std::vector<PlotSeries>& series, const std::string&
 }
 
 cv::Scalar MethodColor(const std::string& method) {
-  if (method == "roughness") return {180, 119, 31};  // BGR blue
-  if (method == "pta") return {14, 127, 255};        // orange
-  if (method == "blind") return {127, 127, 127};     // grey
-  if (method == "oracle") return {44, 160, 44};      // green
-  return {140, 60, 120};                             // dark purple
+  // By the method's place in the registry, so that every method of a picture has its own
+  // colour and keeps it from picture to picture (BGR; roughness blue, pta orange, blind grey,
+  // oracle green, then red, purple, brown, pink, olive, cyan).
+  static const cv::Scalar kPalette[] = {{180, 119, 31}, {14, 127, 255},  {127, 127, 127},
+                                        {44, 160, 44},  {40, 39, 214},   {189, 103, 148},
+                                        {75, 86, 140},  {194, 119, 227}, {34, 189, 188},
+                                        {207, 190, 23}};
+  constexpr size_t kColors = sizeof kPalette / sizeof kPalette[0];
+  const std::vector<const MethodInfo*> methods = RegisteredMethods();
+  for (size_t k = 0; k < methods.size(); ++k) {
+    if (methods[k]->name == method) return kPalette[k % kColors];
+  }
+  return {140, 60, 120};  // not a registered method: dark purple
 }
 
 }  // namespace rover::bench

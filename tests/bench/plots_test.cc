@@ -1,4 +1,5 @@
 #include "rover/bench/report/plots.h"
+#include "rover/core/terrain_method.h"
 
 #include <gtest/gtest.h>
 
@@ -212,13 +213,18 @@ TEST(PlotsTest, LinePlotRangesAndPoints) {
 }
 
 TEST(PlotsTest, MethodsHaveFixedDistinctColours) {
+  // Every registered method (and a name that is none) its own colour, the same every time.
   std::set<std::vector<double>> colours;
-  for (const char* m : {"roughness", "pta", "blind", "oracle", "other"}) {
+  std::vector<std::string> names = {"not_a_method"};
+  for (const MethodInfo* m : RegisteredMethods()) names.push_back(m->name);
+  ASSERT_GE(names.size(), 7u);
+  for (const std::string& m : names) {
     const cv::Scalar c = MethodColor(m);
     EXPECT_EQ(c, MethodColor(m));
     colours.insert({c[0], c[1], c[2]});
   }
-  EXPECT_EQ(colours.size(), 5u);
+  EXPECT_EQ(colours.size(), names.size());
+  EXPECT_EQ(MethodColor("roughness"), cv::Scalar(180, 119, 31));  // blue, as ever
 }
 
 }  // namespace

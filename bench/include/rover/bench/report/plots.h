@@ -57,8 +57,9 @@ cv::Mat RenderLinePlot(const std::vector<PlotSeries>& series, const std::string&
                        const std::string& x_label, const std::string& y_label,
                        const PlotRange& range = {}, PlotLayout* layout = nullptr);
 
-// A fixed colour per method name for all pictures: roughness blue, pta orange, blind grey,
-// oracle green; any other name dark purple.
+// A fixed colour per method for all pictures, by its place in the registry (roughness blue,
+// pta orange, blind grey, oracle green, roughness_hazard red, gestalt purple, ...); a name
+// that is not a registered method dark purple.
 cv::Scalar MethodColor(const std::string& method);
 
 }  // namespace rover::bench
