@@ -238,7 +238,15 @@ int RunMap(const MapOptions& o) {
   if (o.out.empty()) throw InputError("map: --out DIR is required");
 
   AlgorithmParams params;
-  if (o.cell) params.map.cell_size = params.pta.cell_size = *o.cell;
+  if (o.cell) {
+    params.map.cell_size = params.pta.cell_size = *o.cell;
+    // The methods' own defaults follow the grid (e.g. gestalt's patch within 16 cells).
+    RoverLimits limits;
+    limits.cell_size = *o.cell;
+    for (const MethodInfo* m : MethodsWithOwnSection()) {
+      params.methods[m->section] = m->default_params(limits);
+    }
+  }
   for (const auto& [key, value] : o.sets) SetParam(params, key, value);
   if (!o.dem.empty()) CheckDemGeometry(o, params.map.cell_size);
   ValidateParams(params);
@@ -275,7 +283,7 @@ int RunMap(const MapOptions& o) {
       context.params = it->second;
     }
     try {
-      runs.push_back({info, info->make(context)});
+      runs.push_back({info, MakeMethod(*info, context)});
     } catch (const std::invalid_argument& e) {  // a parameter bad only with this grid
       throw InputError(info->section + " parameters: " + e.what());
     }

@@ -465,7 +465,7 @@ namespace {
 
 void MethodRevolution(benchmark::State& state, const MethodInfo* info) {
   MethodContext context;
-  const std::unique_ptr<TerrainMethod> method = info->make(context);
+  const std::unique_ptr<TerrainMethod> method = MakeMethod(*info, context);
   const CellBox field{-200, -200, 200, 200};
   std::vector<SpeedCell> changed;
   for (int k = 0; k < 20; ++k) {  // 2 s of driving first

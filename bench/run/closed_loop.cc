@@ -273,7 +273,7 @@ bool ClosedLoop::Settle() {
   // Sensing and mapping: the caster sees the settled world.
   caster_.emplace(m_, d_, LidarCasterParams());
   lidar_.emplace(LidarParamsFor(s_, uses_lidar_ ? o_.lidar_threads : 1));
-  method_ = info_.make(MethodContextFor(s_, info_, &world_.truth));
+  method_ = MakeMethod(info_, MethodContextFor(s_, info_, &world_.truth));
 
   // Navigation.
   for (const scenarios::Waypoint& w : s_.mission.waypoints) waypoints_.emplace_back(w.x, w.y);
@@ -534,6 +534,8 @@ void ClosedLoop::Finish() {
       lidar_stage_->Submit(std::move(batch_));
       if (lidar_stage_->Collect(&taken_steps_, &taken_)) MapTaken();
     }
+  }
+  {
     StageTimer timer(&perf_.map_update_s, &perf_.map_update_cpu_s);
     method_->Finish();
   }

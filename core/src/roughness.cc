@@ -146,7 +146,9 @@ inline void RoughnessMap::Accumulate(const Target& target, const Point& p) {
     s.n *= f, s.sx *= f, s.sy *= f, s.sz *= f, s.sxx *= f;
     s.sxy *= f, s.syy *= f, s.sxz *= f, s.syz *= f, s.szz *= f;
     s.t_last = p.t;
-    // A range cannot decay: once the older points weigh less than half, it starts again.
+    // A range cannot decay: after a gap that leaves the older points less than half their
+    // weight it starts again. Points that come often enough never leave such a gap, so with
+    // forgetting on the range can outlive what the sums still weigh (roughness.h).
     if (f < 0.5) s.z_lo = s.z_hi = static_cast<float>(p.z - s.z0);
   }
   const double x = target.x;
@@ -315,7 +317,8 @@ void RoughnessMap::ScoreHazardEvidence(const Grid::Neighborhood& nb, int o) cons
     n += 1, sx += x, sy += y, sxx += x * x, sxy += x * y, syy += y * y;
     sh += h, sxh += x * h, syh += y * h;
   });
-  Stored(d, RoughnessLayer::kMaxStep, o) = static_cast<float>(max_step);
+  // No neighbour with a plane (n still 1): no step is known.
+  Stored(d, RoughnessLayer::kMaxStep, o) = n > 1 ? static_cast<float>(max_step) : kNaN;
   // Centred normal equations for p and q (r eliminated).
   const double cxx = sxx - sx * sx / n, cxy = sxy - sx * sy / n, cyy = syy - sy * sy / n;
   const double cxh = sxh - sx * sh / n, cyh = syh - sy * sh / n;

@@ -29,6 +29,10 @@ void Add(Registry& r, MethodInfo info) {
   if (info.name == "all") throw std::invalid_argument("RegisterMethod: 'all' is reserved");
   if (!info.make) throw std::invalid_argument("RegisterMethod: '" + info.name + "' has no make");
   const bool standing = info.section == "map" || info.section == "pta";
+  if (info.default_params && info.section.empty()) {
+    throw std::invalid_argument("RegisterMethod: '" + info.name +
+                                "' gives default_params but no section to read them from");
+  }
   if (!info.section.empty() && !standing && !info.default_params) {
     throw std::invalid_argument("RegisterMethod: '" + info.name + "' reads section '" +
                                 info.section + "' but gives no default_params");
@@ -58,6 +62,15 @@ Registry& TheRegistry() {
 
 Raster TerrainMethod::Layer(std::string_view name, const CellBox&) const {
   throw std::out_of_range("no layer named '" + std::string(name) + "'");
+}
+
+std::unique_ptr<TerrainMethod> MakeMethod(const MethodInfo& info, MethodContext context) {
+  if (context.params.empty() && info.default_params) {
+    RoverLimits limits;
+    limits.cell_size = context.cell_size;
+    context.params = info.default_params(limits);
+  }
+  return info.make(context);
 }
 
 void RegisterMethod(MethodInfo info) {

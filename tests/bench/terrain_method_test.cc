@@ -76,6 +76,9 @@ class SpanMethod : public TerrainMethod {
   }
   double hazard_threshold() const override { return 0.5; }
   std::vector<std::string> LayerNames() const override { return {"span"}; }
+  Raster Layer(std::string_view name, const CellBox& box) const override {
+    return name == "span" ? Hazard(box) : TerrainMethod::Layer(name, box);
+  }
   CellBox DataBounds() const override {
     CellBox b{0, 0, 0, 0};
     for (const auto& [ij, s] : cells_) {
@@ -198,9 +201,9 @@ TEST(TerrainMethodRegistryTest, TheScenarioReadsTheMethodsOwnSection) {
 // defaults) and maps a plane: drivable everywhere it knows, no hazard.
 TEST(TerrainMethodRegistryTest, EveryMethodBuildsFromADefaultContextAndMapsAPlane) {
   for (const MethodInfo* info : RegisteredMethods()) {
-    if (!info->uses_points || info->name == "span_test") continue;
+    if (!info->uses_points) continue;
     SCOPED_TRACE(info->name);
-    const std::unique_ptr<TerrainMethod> m = info->make(MethodContext{});
+    const std::unique_ptr<TerrainMethod> m = MakeMethod(*info, MethodContext{});
     std::vector<Point> plane;
     for (int i = 0; i < 160; ++i) {
       for (int j = 0; j < 160; ++j) {

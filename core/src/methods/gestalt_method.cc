@@ -117,6 +117,9 @@ MethodInfo GestaltMethod() {
   m.default_params = [](const RoverLimits& rover) {
     GestaltParams p;
     p.cell_size = rover.cell_size;
+    // The 0.6 m patch, kept within what the grid allows (half a cell to 16 cells), so that
+    // no map.cell_size the roughness map takes makes a scenario that never runs gestalt bad.
+    p.patch_radius = std::clamp(p.patch_radius, 0.5 * p.cell_size, 16.0 * p.cell_size);
     // The unsafe values are the rover's own limits, the safe ones half of them.
     p.step_unsafe = rover.obstacle_height;
     p.step_safe = 0.5 * rover.obstacle_height;

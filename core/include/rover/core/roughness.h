@@ -64,7 +64,8 @@ enum class RoughnessLayer : int {
   kNormalZ,
   // m, highest minus lowest point of the cell (NaN without points). With forgetting on, of
   // the points since the cell last went without one for forget_time_constant ln 2 (the sums
-  // then weigh the older ones less than half).
+  // then weigh the older ones less than half); a cell hit more often than that keeps its
+  // range while its sums forget (a known limit; forgetting is off by default).
   kHeightRange,
   kResidual,          // m^2, mean squared vertical error of the plane fit (§2)
   kResidualQuality,   // residualCost of Eq. 7 (1 = well fit)

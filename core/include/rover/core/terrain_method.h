@@ -129,7 +129,13 @@ struct MethodInfo {
   std::function<std::unique_ptr<TerrainMethod>(const MethodContext&)> make;
 };
 
-// Adds a method. Throws std::invalid_argument for a bad or duplicate name or no `make`.
+// Builds `info`'s method from `context`, filling an empty `context.params` with the method's
+// defaults for the default rover on the context's grid first: the way every caller builds a
+// method, so that a method may count on its own section's values being there.
+std::unique_ptr<TerrainMethod> MakeMethod(const MethodInfo& info, MethodContext context);
+
+// Adds a method. Throws std::invalid_argument for a bad or duplicate name, no `make`, or
+// default_params without a section.
 void RegisterMethod(MethodInfo info);
 // The method of that name, or nullptr.
 const MethodInfo* FindMethod(std::string_view name);
