@@ -5,8 +5,15 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 add_library(rover_core
   src/chunked_grid.cc
+  src/number_text.cc
   src/param_table.cc
   src/navigation.cc
+  src/nav/controller_params.cc
+  src/nav/cost_grid.cc
+  src/nav/path_follower.cc
+  src/nav/path_planner.cc
+  src/nav/speed_governor.cc
+  src/nav/speed_map.cc
   src/gestalt.cc
   src/roughness.cc
   src/pta.cc

@@ -12,6 +12,8 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "rover/core/number_text.h"
+
 namespace rover::scenarios {
 namespace {
 
@@ -116,15 +118,6 @@ Node FromYaml(const YAML::Node& y, const std::shared_ptr<const std::string>& sou
 }
 
 // ---- Messages --------------------------------------------------------------------------------
-
-// The shortest text that reads back as v; positional unless v is very small or large.
-std::string Fmt(double v) {
-  char buf[400];
-  const bool fixed = v == 0 || (std::abs(v) >= 1e-5 && std::abs(v) < 1e15);
-  auto [end, ec] = fixed ? std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed)
-                         : std::to_chars(buf, buf + sizeof buf, v);
-  return ec == std::errc() ? std::string(buf, end) : std::to_string(v);
-}
 
 [[noreturn]] void Fail(const Origin& at, const std::string& path, const std::string& expected,
                        const std::string& found) {
@@ -250,11 +243,11 @@ struct Range {
     if (lo == -kInf && hi == kInf) {
       if (!integer) s = plural ? "finite numbers" : "a finite number";
     } else if (hi == kInf) {
-      s += (lo_open ? " > " : " >= ") + Fmt(lo);
+      s += (lo_open ? " > " : " >= ") + ReadableText(lo);
     } else if (lo == -kInf) {
-      s += (hi_open ? " < " : " <= ") + Fmt(hi);
+      s += (hi_open ? " < " : " <= ") + ReadableText(hi);
     } else {
-      s += std::string(" in ") + (lo_open ? "(" : "[") + Fmt(lo) + ", " + Fmt(hi) +
+      s += std::string(" in ") + (lo_open ? "(" : "[") + ReadableText(lo) + ", " + ReadableText(hi) +
            (hi_open ? ")" : "]");
     }
     if (!unit.empty()) s += " (" + unit + ")";
@@ -566,8 +559,8 @@ struct Extent {
 void CheckInside(const Item& it, double x, double y, const Extent& e, const std::string& what) {
   if (std::abs(x) <= e.half_x && std::abs(y) <= e.half_y) return;
   Fail(it.at, it.path,
-       what + " inside the terrain (|x| <= " + Fmt(e.half_x) + ", |y| <= " + Fmt(e.half_y) + " m)",
-       "[" + Fmt(x) + ", " + Fmt(y) + "]");
+       what + " inside the terrain (|x| <= " + ReadableText(e.half_x) + ", |y| <= " + ReadableText(e.half_y) + " m)",
+       "[" + ReadableText(x) + ", " + ReadableText(y) + "]");
 }
 
 sim::Feature ReadFeature(const Item& it, size_t index, const Extent& extent) {
@@ -667,17 +660,17 @@ void ReadTerrain(const MapView& root, sim::TerrainSpec& t, double& physics_resol
     const double n = s / t.resolution;
     if (std::abs(n - std::round(n)) > 1e-6 * std::max(1.0, n) || std::round(n) < 2) {
       Fail(size_item.at, size_item.path,
-           "a multiple of terrain.resolution = " + Fmt(t.resolution) +
+           "a multiple of terrain.resolution = " + ReadableText(t.resolution) +
                " m on each axis, at least 2 samples",
-           "[" + Fmt(size[0]) + ", " + Fmt(size[1]) + "]");
+           "[" + ReadableText(size[0]) + ", " + ReadableText(size[1]) + "]");
     }
     samples *= std::round(n);
   }
   if (samples > kMaxSamples) {
     Fail(size_item.at, size_item.path,
-         "at most " + Fmt(kMaxSamples) + " heightfield samples (size / resolution per axis)",
-         Fmt(std::round(size[0] / t.resolution)) + " x " + Fmt(std::round(size[1] / t.resolution)) +
-             " at resolution " + Fmt(t.resolution) + " m");
+         "at most " + ReadableText(kMaxSamples) + " heightfield samples (size / resolution per axis)",
+         ReadableText(std::round(size[0] / t.resolution)) + " x " + ReadableText(std::round(size[1] / t.resolution)) +
+             " at resolution " + ReadableText(t.resolution) + " m");
   }
 
   const Item base_item = m.Get("base");
@@ -773,7 +766,7 @@ void ValidateSection(const MapView& root, std::string_view section, const P& p) 
     }
     const std::string name = msg.substr(dot + 1, eq - dot - 1);
     const Item it = m.Get(name);
-    std::string found = it.present() ? it.node->text : Fmt(ParamValue(p, name)) + " (the default)";
+    std::string found = it.present() ? it.node->text : ReadableText(ParamValue(p, name)) + " (the default)";
     Fail(it.at, it.path, msg.substr(expected + 9), found);
   }
 }
@@ -911,7 +904,7 @@ Scenario Build(Node& root, const std::string& source) {
   if (s.pta.cell_size != s.map.cell_size) {
     // Every method's speed map, the ground truth and the pictures share map.cell_size's grid.
     const Item it = MapView::Checked(m.Get("pta")).Get("cell_size");
-    Fail(it.at, it.path, Fmt(s.map.cell_size) + " (map.cell_size: every map shares one grid)",
+    Fail(it.at, it.path, ReadableText(s.map.cell_size) + " (map.cell_size: every map shares one grid)",
          it.node->text);
   }
   {
@@ -933,7 +926,7 @@ Scenario Build(Node& root, const std::string& source) {
     const Item v_max = c.Get("v_max");
     if (s.controller.v_max > s.rover.max_speed) {
       Fail(v_max.at, v_max.path,
-           "a number in (0, " + Fmt(s.rover.max_speed) + "] (m/s, at most rover.max_speed)",
+           "a number in (0, " + ReadableText(s.rover.max_speed) + "] (m/s, at most rover.max_speed)",
            v_max.node->text);
     }
   }

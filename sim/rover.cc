@@ -1,3 +1,4 @@
+#include "rover/core/units.h"
 #include "rover/sim/rover.h"
 
 #include <algorithm>
@@ -130,7 +131,7 @@ Rover::Rover(const mjModel* m, RoverParams params) : m_(m), params_(params) {
   for (int b = 0; b < m->nbody; ++b) {
     if (m->body_rootid[b] == root_body_) mass_ += m->body_mass[b];
   }
-  strike_max_normal_z_ = std::sin(params.strike_max_elevation_deg * kPi / 180.0);
+  strike_max_normal_z_ = std::sin(params.strike_max_elevation_deg * kRadiansPerDegree);
   release_steps_ = std::max<int64_t>(1, std::llround(params.contact_release_s / m->opt.timestep));
 }
 

@@ -11,19 +11,11 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "rover/core/number_text.h"
 #include "rover/sim/wheel_contact.h"
 
 namespace rover::sim {
 namespace {
-
-// Shortest text that reads back as the same double: deterministic, exact.
-std::string Num(double v) {
-  if (v == 0.0) v = 0.0;  // no "-0"
-  char buf[32];
-  const auto [end, ec] = std::to_chars(buf, buf + sizeof(buf), v);
-  if (ec != std::errc()) throw std::runtime_error("cannot format a number");
-  return std::string(buf, end);
-}
 
 std::string Escape(const std::string& s) {
   std::string out;
@@ -123,8 +115,8 @@ std::string PlaceRoverText(std::string xml, const std::string& name, double x, d
   }
   const size_t value = pos + 6;
   const size_t value_end = xml.find('"', value);
-  const std::string placed = Num(x) + " " + Num(y) + " " + Num(z) + "\" quat=\"" +
-                             Num(std::cos(0.5 * yaw)) + " 0 0 " + Num(std::sin(0.5 * yaw));
+  const std::string placed = ShortestText(x) + " " + ShortestText(y) + " " + ShortestText(z) + "\" quat=\"" +
+                             ShortestText(std::cos(0.5 * yaw)) + " 0 0 " + ShortestText(std::sin(0.5 * yaw));
   xml.replace(value, value_end - value, placed);
   return xml;
 }
@@ -154,13 +146,13 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
   const double res = p.hfield_resolution == 0 ? spec.resolution : p.hfield_resolution;
   if (!(res > 0) || !std::isfinite(res)) {
     throw std::invalid_argument("scene: hfield_resolution must be > 0 m (or 0 for the "
-                                "terrain's), found " + Num(p.hfield_resolution));
+                                "terrain's), found " + ShortestText(p.hfield_resolution));
   }
   if (!(p.base_m > 0) || !std::isfinite(p.base_m)) {
-    throw std::invalid_argument("scene: base_m must be > 0, found " + Num(p.base_m));
+    throw std::invalid_argument("scene: base_m must be > 0, found " + ShortestText(p.base_m));
   }
   if (!(p.drop_m >= 0) || !std::isfinite(p.drop_m)) {
-    throw std::invalid_argument("scene: drop_m must be >= 0, found " + Num(p.drop_m));
+    throw std::invalid_argument("scene: drop_m must be >= 0, found " + ShortestText(p.drop_m));
   }
   if (p.hfield_file.empty() || p.hfield_file.ends_with(".png")) {
     throw std::invalid_argument("scene: hfield_file must be a non-empty name not ending in "
@@ -231,18 +223,18 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
 
   std::ostringstream w;
   w << "\n  <!-- rover-bench scene: the terrain's ground as a heightfield (" << out.ncol << " x "
-    << out.nrow << " vertices, " << Num(out.hfield_resolution)
+    << out.nrow << " vertices, " << ShortestText(out.hfield_resolution)
     << " m apart, row 0 at -y), its rocks as geoms; the rover above is models/rover.xml at its "
        "start pose. Angles in radians. -->\n"
-    << "  <visual>\n    <map znear=\"0.01\" zfar=\"" << Num(4 * std::max(hx, hy) + 100)
+    << "  <visual>\n    <map znear=\"0.01\" zfar=\"" << ShortestText(4 * std::max(hx, hy) + 100)
     << "\"/>\n  </visual>\n"
     << "  <asset>\n"
-    << "    <hfield name=\"terrain\" file=\"" << Escape(p.hfield_file) << "\" size=\"" << Num(hx)
-    << " " << Num(hy) << " " << Num(field.elevation) << " " << Num(p.base_m) << "\"/>\n";
+    << "    <hfield name=\"terrain\" file=\"" << Escape(p.hfield_file) << "\" size=\"" << ShortestText(hx)
+    << " " << ShortestText(hy) << " " << ShortestText(field.elevation) << " " << ShortestText(p.base_m) << "\"/>\n";
   if (physics) {
     w << "    <hfield name=\"terrain_physics\" file=\"" << Escape(p.physics_hfield_file)
-      << "\" size=\"" << Num(hx) << " " << Num(hy) << " " << Num(physics->elevation) << " "
-      << Num(p.base_m) << "\"/>\n";
+      << "\" size=\"" << ShortestText(hx) << " " << ShortestText(hy) << " " << ShortestText(physics->elevation) << " "
+      << ShortestText(p.base_m) << "\"/>\n";
   }
   w << "    <material name=\"ground\" rgba=\"0.62 0.45 0.32 1\"/>\n"
     << "    <material name=\"rock\" rgba=\"0.45 0.4 0.36 1\"/>\n"
@@ -250,26 +242,26 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
     << "  <worldbody>\n"
     << "    <light name=\"sun\" directional=\"true\" pos=\"0 0 50\" dir=\"-0.3 -0.2 -1\"/>\n"
     << "    <geom name=\"ground\" type=\"hfield\" hfield=\"terrain\" pos=\"0 0 "
-    << Num(field.z_min) << "\" group=\"0\" material=\"ground\""
+    << ShortestText(field.z_min) << "\" group=\"0\" material=\"ground\""
     << (physics ? " contype=\"0\" conaffinity=\"0\"" : "") << "/>\n";
   if (physics) {
-    w << "    <!-- the contact field: the same terrain at " << Num(out.physics_resolution_x)
-      << " x " << Num(out.physics_resolution_y) << " m (" << physics->ncol << " x "
+    w << "    <!-- the contact field: the same terrain at " << ShortestText(out.physics_resolution_x)
+      << " x " << ShortestText(out.physics_resolution_y) << " m (" << physics->ncol << " x "
       << physics->nrow << " vertices), invisible to rays and viewers -->\n"
       << "    <geom name=\"ground_physics\" type=\"hfield\" hfield=\"terrain_physics\" "
          "pos=\"0 0 "
-      << Num(physics->z_min) << "\" group=\"4\" rgba=\"0 0 0 0\"/>\n";
+      << ShortestText(physics->z_min) << "\" group=\"4\" rgba=\"0 0 0 0\"/>\n";
   }
   for (const Rock& rock : terrain.rocks()) {
     const double a = 0.5 * rock.length, b = 0.5 * rock.width;
     const std::string quat =
-        Num(std::cos(0.5 * rock.yaw)) + " 0 0 " + Num(std::sin(0.5 * rock.yaw));
+        ShortestText(std::cos(0.5 * rock.yaw)) + " 0 0 " + ShortestText(std::sin(0.5 * rock.yaw));
     const double top = rock.base_z + rock.height;
     if (rock.shape == RockShape::kEllipsoid) {
       // The half-ellipsoid dome of Terrain: centred at the ground, its lower half buried.
       w << "    <geom name=\"rock:" << Escape(rock.name) << "\" type=\"ellipsoid\" size=\""
-        << Num(a) << " " << Num(b) << " " << Num(rock.height) << "\" pos=\"" << Num(rock.x)
-        << " " << Num(rock.y) << " " << Num(rock.base_z) << "\" quat=\"" << quat
+        << ShortestText(a) << " " << ShortestText(b) << " " << ShortestText(rock.height) << "\" pos=\"" << ShortestText(rock.x)
+        << " " << ShortestText(rock.y) << " " << ShortestText(rock.base_z) << "\" quat=\"" << quat
         << "\" group=\"1\" material=\"rock\"/>\n";
     } else {
       // A box whose top is at ground + height and whose bottom is buried below the lowest
@@ -285,9 +277,9 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
         }
       }
       bottom -= 0.05;
-      w << "    <geom name=\"rock:" << Escape(rock.name) << "\" type=\"box\" size=\"" << Num(a)
-        << " " << Num(b) << " " << Num(0.5 * (top - bottom)) << "\" pos=\"" << Num(rock.x) << " "
-        << Num(rock.y) << " " << Num(0.5 * (top + bottom)) << "\" quat=\"" << quat
+      w << "    <geom name=\"rock:" << Escape(rock.name) << "\" type=\"box\" size=\"" << ShortestText(a)
+        << " " << ShortestText(b) << " " << ShortestText(0.5 * (top - bottom)) << "\" pos=\"" << ShortestText(rock.x) << " "
+        << ShortestText(rock.y) << " " << ShortestText(0.5 * (top + bottom)) << "\" quat=\"" << quat
         << "\" group=\"1\" material=\"rock\"/>\n";
     }
     ++out.num_rocks;

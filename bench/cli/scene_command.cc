@@ -1,3 +1,4 @@
+#include "rover/core/param_table.h"
 #include "rover/bench/cli/scene_command.h"
 
 #include <fstream>
@@ -80,7 +81,7 @@ int RunScene(const SceneOptions& o) {
     j["terrain"]["physics_cols"] = files.physics_ncol;
     j["terrain"]["physics_z_min"] = files.physics_z_min;
   }
-  const double yaw_deg = s.rover.start_yaw * 180.0 / std::numbers::pi;
+  const double yaw_deg = DegreesFromRadians(s.rover.start_yaw);
   j["rover"] = {{"start", {s.rover.start_x, s.rover.start_y, yaw_deg}},
                 {"start_z", files.start_z}};
   j["model"] = {{"nbody", model->nbody},

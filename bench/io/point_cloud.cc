@@ -25,6 +25,7 @@
 
 #include "rover/bench/common/atomic_file.h"
 #include "rover/bench/common/input_error.h"
+#include "rover/core/number_text.h"
 
 namespace rover::bench {
 namespace {
@@ -1172,12 +1173,6 @@ void PutLittle(unsigned char* out, uint64_t bits, size_t bytes) {
   for (size_t i = 0; i < bytes; ++i) out[i] = static_cast<unsigned char>(bits >> (8 * i));
 }
 
-std::string ShortestDouble(double v) {
-  std::array<char, 32> buf;
-  const auto [ptr, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), v);
-  return ec == std::errc() ? std::string(buf.data(), ptr) : std::string("0");
-}
-
 }  // namespace
 
 PointCloud ReadPointCloud(const std::filesystem::path& path) {
@@ -1226,10 +1221,10 @@ void WritePcdTo(const fs::path& tmp, std::span<const PcdPoint> points,
       "\n"
       "HEIGHT 1\n"
       "VIEWPOINT " +
-      ShortestDouble(viewpoint.tx) + " " + ShortestDouble(viewpoint.ty) + " " +
-      ShortestDouble(viewpoint.tz) + " " + ShortestDouble(viewpoint.qw) + " " +
-      ShortestDouble(viewpoint.qx) + " " + ShortestDouble(viewpoint.qy) + " " +
-      ShortestDouble(viewpoint.qz) +
+      ShortestText(viewpoint.tx) + " " + ShortestText(viewpoint.ty) + " " +
+      ShortestText(viewpoint.tz) + " " + ShortestText(viewpoint.qw) + " " +
+      ShortestText(viewpoint.qx) + " " + ShortestText(viewpoint.qy) + " " +
+      ShortestText(viewpoint.qz) +
       "\n"
       "POINTS " +
       n +

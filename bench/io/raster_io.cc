@@ -31,6 +31,7 @@
 
 #include "rover/bench/common/atomic_file.h"
 #include "rover/bench/common/input_error.h"
+#include "rover/core/number_text.h"
 
 namespace rover::bench {
 namespace {
@@ -408,19 +409,13 @@ uint16_t GeoKeyShort(const std::vector<uint16_t>& directory, uint16_t key, uint1
   return fallback;
 }
 
-std::string FormatDouble(double v) {
-  char text[64];
-  std::snprintf(text, sizeof(text), "%.17g", v);
-  return text;
-}
-
 // The cell index k with k * cell_size = coordinate, which must be (close to) an integer.
 int64_t GridIndexOf(const fs::path& path, const char* what, double coordinate, double cell_size) {
   const double k = coordinate / cell_size;
   if (!std::isfinite(k) || std::abs(k) > 1e15 || std::abs(k - std::round(k)) > 1e-6) {
     Fail(path, std::string("expected the raster's ") + what + " on the grid of cell size " +
-                   FormatDouble(cell_size) + " m (a multiple of it), found " +
-                   FormatDouble(coordinate) + " m");
+                   ReadableText(cell_size) + " m (a multiple of it), found " +
+                   ReadableText(coordinate) + " m");
   }
   return static_cast<int64_t>(std::llround(k));
 }
@@ -487,7 +482,7 @@ bool WriteGeoTiffContents(TIFF* tif, const Raster& raster, const std::string& de
 RasterValues ReadDem(const fs::path& path, double z_scale, double z_offset) {
   if (!std::isfinite(z_scale) || z_scale == 0.0 || !std::isfinite(z_offset)) {
     Fail(path, "expected a finite non-zero z scale and a finite z offset, found scale " +
-                   FormatDouble(z_scale) + ", offset " + FormatDouble(z_offset));
+                   ReadableText(z_scale) + ", offset " + ReadableText(z_offset));
   }
   const std::string head = ReadHead(path, 64);
   switch (KindOf(head)) {
@@ -504,7 +499,7 @@ RasterValues ReadDem(const fs::path& path, double z_scale, double z_offset) {
 void WriteGeoTiff(const fs::path& path, const Raster& raster, const std::string& description) {
   if (raster.box.empty()) throw std::invalid_argument("WriteGeoTiff: empty raster");
   if (!(raster.cell_size > 0.0) || !std::isfinite(raster.cell_size)) {
-    throw std::invalid_argument("WriteGeoTiff: cell size " + FormatDouble(raster.cell_size) +
+    throw std::invalid_argument("WriteGeoTiff: cell size " + ReadableText(raster.cell_size) +
                                 " is not positive and finite");
   }
   if (raster.values.rows() != raster.rows() || raster.values.cols() != raster.cols()) {
@@ -561,7 +556,7 @@ Raster ReadGeoTiff(const fs::path& path) {
   if (!(cell_size > 0.0) || !std::isfinite(cell_size) ||
       std::abs(scale[1] - cell_size) > 1e-9 * cell_size) {
     Fail(path, "expected square pixels of a positive size, found pixel scale " +
-                   FormatDouble(scale[0]) + " x " + FormatDouble(scale[1]));
+                   ReadableText(scale[0]) + " x " + ReadableText(scale[1]));
   }
   const std::vector<uint16_t> geo_keys = GetArrayTag<uint16_t>(tif.get(), kGeoKeyDirectoryTag);
   // A PixelIsPoint tie point refers to the pixel's centre, a PixelIsArea one to its corner.

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "rover/core/gestalt.h"
+#include "rover/core/grid_shapes.h"
 #include "rover/core/navigation.h"
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
@@ -344,13 +345,9 @@ Raster NavigationMap(int rocks, const ControllerParams& p) {
     r.values.data()[k] = static_cast<float>(u(rng) < 0.1 ? 0.6 : 0.02 + 0.28 * u(rng));
   }
   auto disc = [&](double cx, double cy, double radius, float value) {
-    for (int64_t j = box.j_min; j < box.j_max; ++j) {
-      for (int64_t i = box.i_min; i < box.i_max; ++i) {
-        if (std::hypot(CellCenter(i, 0.2) - cx, CellCenter(j, 0.2) - cy) <= radius) {
-          r.at({i, j}) = value;
-        }
-      }
-    }
+    ForEachCellInDisc(cx, cy, radius, 0.2, [&](CellIndex c) {
+      if (box.Contains(c)) r.at(c) = value;
+    });
   };
   for (int k = 0; k < 6; ++k) disc(-30 + 12 * k, 20 * u(rng) - 10, 3 + 3 * u(rng), 0.8f);
   for (int k = 0; k < rocks; ++k) {

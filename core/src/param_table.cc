@@ -5,6 +5,7 @@
 #include <limits>
 #include <numbers>
 
+#include "rover/core/number_text.h"
 #include "rover/core/units.h"
 
 namespace rover {
@@ -19,10 +20,7 @@ double DegreesFromRadians(double rad) {
   if (!std::isfinite(guess)) return guess;
   // The degrees the radians came from are within an ulp or two of the quotient; of those that
   // map back exactly, the one with the shortest decimal form (30, not 29.999999999999996).
-  auto digits = [](double d) {
-    char buf[32];
-    return std::to_chars(buf, buf + sizeof buf, d).ptr - buf;
-  };
+  auto digits = [](double d) { return ShortestText(d).size(); };
   double best = guess;
   bool exact = RadiansFromDegrees(guess) == rad;
   double up = guess, down = guess;

@@ -11,10 +11,12 @@
 #include <string>
 #include <vector>
 
+#include "rover/core/units.h"
+
 namespace rover::sim {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kDeg = rover::kRadiansPerDegree;
 constexpr double kCell = 0.2;
 
 Feature Make(FeatureType type, const char* name, double cx, double cy) {

@@ -5,10 +5,12 @@
 #include <cmath>
 #include <numbers>
 
+#include "rover/core/units.h"
+
 namespace rover::sim {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kDeg = rover::kRadiansPerDegree;
 
 Feature Make(FeatureType type, const char* name, double cx, double cy) {
   Feature f;

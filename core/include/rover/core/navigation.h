@@ -1,6 +1,12 @@
-// The navigation core that the maps drive (ALGORITHMS.md §9): the speed map, an A* planner over
-// it, the speed controller (braking envelope over the rover's swept footprint) and a pure-pursuit
-// path follower. The same Navigator serves every method; only the speed map differs.
+// The navigation core that the maps drive (ALGORITHMS.md §9). The same Navigator serves every
+// terrain method; only the speed map differs. It is four parts and the recovery that ties them
+// together, each usable alone:
+//   rover/core/nav/cost_grid.h       the speed map and the ground driven over (what is known)
+//   rover/core/nav/path_planner.h    A* over the cost grid, and the path's shortcuts
+//   rover/core/nav/speed_governor.h  the braking envelope over the rover's swept footprint
+//   rover/core/nav/path_follower.h   the path, the projection onto it and pure pursuit
+// (rover/core/nav/speed_map.h turns a map into the speed map; controller_params.h holds the
+// parameters and the rover's geometry they share.)
 //
 //   rover::Navigator nav(params, footprint, waypoints, goal_radius);
 //   nav.MarkDrivenDisc(start, 3.5);                      // the LiDAR's blind zone at the start
@@ -87,138 +93,20 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
-#include <limits>
-#include <unordered_set>
+#include <span>
 #include <utility>
 #include <vector>
 
-#include <span>
-
 #include "rover/core/grid_index.h"
-#include "rover/core/pta.h"
+#include "rover/core/nav/controller_params.h"
+#include "rover/core/nav/cost_grid.h"
+#include "rover/core/nav/path_follower.h"
+#include "rover/core/nav/path_planner.h"
+#include "rover/core/nav/speed_governor.h"
+#include "rover/core/nav/speed_map.h"
 #include "rover/core/raster.h"
-#include "rover/core/roughness.h"
 
 namespace rover {
-
-// Parameters of ALGORITHMS.md §9, the planner and the path follower. Files name them
-// `controller.<name>` (scenarios/params_table.cc, FORMAT.md).
-struct ControllerParams {
-  double kappa = 1.0;    // speed-map exponent: v(r) = v_min + (v_max - v_min) (1 - r)^kappa, > 0
-  double v_min = 0.2;    // m/s, speed on the roughest drivable cell and on unknown ground
-  double v_max = 3.0;    // m/s, speed on a smooth cell (K-Rex top speed); a scenario defaults it
-                         //   to rover.max_speed and requires v_min < v_max <= rover.max_speed
-  double r_stop = 0.9;   // roughness at and above which a cell is blocked (v = 0), in (0, 1]
-  double a_brake = 1.0;  // m/s^2, braking limit; stopping distance = v^2 / (2 a_brake) + margin
-  double a_accel = 0.5;  // m/s^2, acceleration limit (the rover starts slowly: §10)
-  double margin = 1.0;   // m, added to the stopping distance; the rover stops this far before
-                         //   its outline would touch a blocked cell
-  // The speed of one wheel is this quantile of the speed map over the cells of its footprint
-  // (0 = the minimum, stop on any one cell; 0.5 = the median): the robust statistic of §10.
-  double footprint_quantile = 0.25;
-  // Added in core/ with the controller:
-  double replan_period = 0.5;      // s, the loop's replan period, (0, 0.5] (>= 2 Hz)
-  double lookahead_min = 1.0;      // m, pure-pursuit lookahead at rest, (0, 100]
-  double lookahead_gain = 0.4;     // s, lookahead grows by this times the speed, [0, 100]
-  double clearance = 0.2;          // m, lateral clearance beyond the rover's half width, [0, 10]
-  double unknown_speed = 0.2;      // m/s, the planner's speed on unknown cells, (0, 10]
-  // m, blocked cells are impassable to the planner within the stopping distance plus this of
-  // the rover, [0, 1e4]; the default 1e4 makes every known obstacle impassable. A short horizon
-  // (a few metres) suits maps whose far cells read blocked for want of points; the bench's
-  // loop instead hands cells with a single scan line to the speed map as unknown
-  // (bench/run/closed_loop.cc), so its obstacles are real at any range, and treating far ones
-  // as merely unknown let the rover plan along a rock or a bump field until it was too close
-  // to turn away (ci_rock_in_path and ci_bumps ended stuck at 2 m).
-  double block_horizon = 1e4;
-  double max_lateral_accel = 1.5;  // m/s^2, speed limit in turns: v^2 kappa <= it, (0, 100]
-  // A blocked cell counts for the planner and the chassis rule only when at least this many of
-  // its 8 neighbours are blocked too, [0, 8]. 1 (the default) leaves isolated single cells
-  // (range noise; §10: 10% of flat cells above r = 0.5) to the wheels' quantile; the planner
-  // then costs them as v_min. 0: every blocked cell.
-  int min_blocked_neighbours = 1;
-  // Recovery (file comment). recovery_attempts = 0 turns it off.
-  double recovery_wait = 3.0;       // s, held at rest or without a path this long, (0, 60]
-  int recovery_attempts = 3;        // attempts in a row without progress, [0, 100]
-  // m, backed up at most per attempt, (0, 20]. The default is more than the LiDAR's blind
-  // radius on flat ground (3.4 m from the mast): a rover held before ground it approached
-  // inside its blind circle (cells it saw from afar on one scan line, so unknown to the speed
-  // map, and never seen since) sees that ground again only from farther back. Backing up 2 m,
-  // the roughness rover of ci_gap_in_rock_wall came back to the same unknown cells 3 times.
-  double recovery_distance = 4.0;
-  double recovery_speed = 0.5;      // m/s, backing-up speed, (0, 3]
-  double recovery_turn_rate = 0.4;  // rad/s, turning-in-place rate, (0, 2]
-  double recovery_progress = 1.0;   // m, closer to the waypoint that counts as progress, (0, 100]
-
-  // Throws std::invalid_argument naming the parameter, its value and the valid range.
-  void Validate() const;
-};
-
-struct Pose2 {
-  double x = 0, y = 0, yaw = 0;  // m, m, rad (from +x towards +y)
-};
-
-// Rover geometry the controller needs, chassis frame (x forward, y left), metres.
-struct RoverFootprint {
-  // Wheel contact centres (fl, fr, rl, rr); the defaults are sim::Rover's (wheelbase 1.2 m,
-  // track 1.4 m).
-  std::array<Eigen::Vector2d, 4> wheels = {Eigen::Vector2d(0.6, 0.7), Eigen::Vector2d(0.6, -0.7),
-                                           Eigen::Vector2d(-0.6, 0.7), Eigen::Vector2d(-0.6, -0.7)};
-  double wheel_half_length = 0.2;               // half extent of one wheel's ground patch along x
-  double wheel_half_width = 0.15;               // ... and along y
-  double half_length = 1.1, half_width = 0.85;  // outline of chassis + wheels
-  double max_curvature = 1.0;                   // 1/m
-  // The steering lets every wheel stand tangent to its circle about the chassis centre, so the
-  // rover can turn in place (sim::Rover::can_turn_in_place).
-  bool can_turn_in_place = false;
-  // Throws std::invalid_argument naming the field (sizes > 0, wheels inside the outline).
-  void Validate() const;
-};
-
-// §9 speed map of one cell, m/s: v(r) = v_min + (v_max - v_min)(1 - r)^kappa; 0 when r >= r_stop.
-// r is clamped to [0, 1] (roughness is in it by Eq. 23); NaN gives NaN (unknown).
-double SpeedFromRoughness(double r, const ControllerParams& p);
-// Rasters of cell speeds in m/s, same box/cell size as the input: 0 = blocked, NaN = unknown.
-// Rasters hold floats, so a roughness cell blocks when its value >= float(r_stop) (a cell that
-// reads 0.9 is blocked by r_stop = 0.9 although 0.9f < 0.9).
-Raster SpeedMapFromRoughness(const Raster& roughness, const ControllerParams& p);
-Raster SpeedMapFromPta(const Raster& pta_score, double obstacle_threshold,  // score > it: blocked
-                       const ControllerParams& p);                          // drivable: v_max
-// The speed map of a live roughness map over `box`. A cell whose own points lie on one scan
-// line (coverage 0, Eq. 9) has r = 1 by Eq. 17: the paper's "no confidence", not an observed
-// rough surface. From a standing start most cells beyond 5 m are such cells (ALGORITHMS.md
-// §10), and the planner, inflating every blocked cell by the rover's half width, would find
-// the rover walled in by them. So such a cell is unknown here (NaN: v_min, blocked within the
-// stopping distance) until more points arrive; every other cell is SpeedMapFromRoughness of
-// its r. The map itself is untouched.
-Raster SpeedMapFromRoughnessMap(const RoughnessMap& map, const CellBox& box,
-                                const ControllerParams& p);
-// The speed map of a live PTA map over `box` from its kObstacle layer (so it needs only
-// PtaMap::UpdateObstacles): the same raster as SpeedMapFromPta of its kScore layer with the
-// map's own threshold 1 - alpha, once the scores are computed.
-Raster SpeedMapFromPtaMap(const PtaMap& map, const CellBox& box, const ControllerParams& p);
-
-// One cell of a speed map, m/s (0 blocked, NaN unknown).
-struct SpeedCell {
-  CellIndex cell;
-  float speed = 0;
-};
-// The incremental speed map: appends to *out the speed-map cells, within `box`, of the cells
-// the map's last update re-evaluated (last_updated()), each exactly as
-// SpeedMapFromRoughnessMap / SpeedMapFromPtaMap gives it. No other cell's speed can have
-// changed since the update before, so a speed raster that held the full speed map before the
-// update holds it after Navigator::UpdateSpeedMap(*out). The cost follows the cells updated,
-// not the box.
-void SpeedCellsFromRoughnessMap(const RoughnessMap& map, const CellBox& box,
-                                const ControllerParams& p, std::vector<SpeedCell>* out);
-void SpeedCellsFromPtaMap(const PtaMap& map, const CellBox& box, const ControllerParams& p,
-                          std::vector<SpeedCell>* out);
-
-// The k-th smallest of `values` with k = floor(q n) (0-based, clamped to n - 1): the robust
-// wheel statistic. `values` is reordered. Empty input gives NaN.
-double FootprintQuantile(std::vector<double>& values, double q);
-
-enum class PlanStatus { kOk, kNoPath, kGoalReached };
-const char* ToString(PlanStatus s);
 
 struct NavCommand {
   double speed = 0;        // m/s, commanded (rate-limited); < 0 only while backing up
@@ -262,107 +150,70 @@ class Navigator {
   // Replan through the remaining waypoints and the speed is v_max (acceleration-limited, and
   // limited in turns by max_lateral_accel like every method).
   void SetBlind(bool blind);
-  // The current speed map (cells outside it are unknown). Called after each map update (10 Hz).
-  // Its cell size is the planner's.
-  void SetSpeedMap(Raster speed);
-  // Sets the given cells of the current speed map (those outside its box are ignored): the
-  // incremental form of SetSpeedMap, after a SetSpeedMap that fixed the box and cell size
-  // (e.g. Raster::Unknown over the field before the first map update). Throws
+  // The current speed map (CostGrid::SetSpeedMap). Called after each map update (10 Hz). Its
+  // cell size is the planner's.
+  void SetSpeedMap(Raster speed) { grid_.SetSpeedMap(std::move(speed)); }
+  // The incremental form (CostGrid::UpdateSpeedMap), after a SetSpeedMap that fixed the box and
+  // cell size (e.g. Raster::Unknown over the field before the first map update). Throws
   // std::logic_error without a speed map.
-  void UpdateSpeedMap(std::span<const SpeedCell> cells);
-  // Cells that the rover's outline at `pose` overlaps count as known and drivable
-  // from now on (§9: the LiDAR cannot see the ground near its mast). Called every control step.
+  void UpdateSpeedMap(std::span<const SpeedCell> cells) { grid_.UpdateSpeedMap(cells); }
+  // Cells that the rover's outline at `pose` overlaps count as known and drivable from now on
+  // (§9: the LiDAR cannot see the ground near its mast), and the pose joins the driven track
+  // (the way back of a recovery). Called every control step.
   void MarkDriven(const Pose2& pose);
   // Cells whose centres lie within `radius` of `center` count as driven (the start area).
-  void MarkDrivenDisc(const Eigen::Vector2d& center, double radius);
+  void MarkDrivenDisc(const Eigen::Vector2d& center, double radius) {
+    grid_.MarkDrivenDisc(center, radius);
+  }
 
-  // Plans from `pose` to the current waypoint (advancing waypoints reached) over the speed map:
-  // A* over the map's cells, 8-connected, cost = time (length / speed), heuristic distance /
-  // max(v_max, unknown_speed) (admissible), blocked cells, and unknown ones a wheel could reach
-  // within the stopping distance, inflated by half_width + clearance (a disc), unknown at
-  // unknown_speed, to the goal cell or, when it is impassable, the
-  // cheapest passable cell within goal_radius of it; a goal beyond the planning grid (the map's
-  // box and the rover, padded) is reached from the grid's edge in a straight unknown line. Ties
-  // break on the cell index (deterministic). The cell path is then shortened by straight segments
-  // that cross no impassable cell and cost no more time. `speed` (m/s) sets the stopping distance
-  // for the unknown and blocked rules above.
+  // Plans from `pose` to the current waypoint (advancing waypoints reached) over the cost grid
+  // (PathPlanner::Plan); `speed` (m/s) sets the stopping distance of its unknown and blocked
+  // rules. The path follower takes the new path.
   PlanStatus Replan(const Pose2& pose, double speed);
 
-  // With `on`, Replan runs the reference planner: the same A* written straightforwardly, over
-  // grids it allocates and fills whole on every call (slow: the planner's tests check the
-  // default one against it, cell for cell and cost for cost). Off by default. It follows
-  // set_unknown_aware_heuristic too.
-  void set_reference_planner(bool on) { reference_planner_ = on; }
-  // Off by default. With `on`, the planner's heuristic also knows that unknown ground costs
-  // 1 / unknown_speed s/m (not only the distance at v_max): still a lower bound, and
-  // consistent, so the paths keep their time (to rounding), but A* no longer expands most of an
-  // unknown field (a goal 200 m across unknown ground costs the straight line's cells, not the
-  // disc around the rover). Ties between paths of equal time may break otherwise than the
-  // default's, so the paths, and the runs, may differ from it.
-  void set_unknown_aware_heuristic(bool on) { unknown_aware_heuristic_ = on; }
-  // The last search's cell path, the start's cell first and the target's (the goal's cell, a
-  // cell within goal_radius of it, or the grid-edge cell a far goal is reached from) last, and
-  // the time in s at which A* reached each of those cells (0 at the start; before the
-  // shortcuts and the start's and goal's sub-cell corrections). Empty unless the last search
-  // found a path.
-  const std::vector<CellIndex>& plan_cells() const { return plan_cells_; }
-  const std::vector<double>& plan_times() const { return plan_times_; }
+  // PathPlanner::set_reference and set_unknown_aware_heuristic; both off by default.
+  void set_reference_planner(bool on) { planner_.set_reference(on); }
+  void set_unknown_aware_heuristic(bool on) { planner_.set_unknown_aware_heuristic(on); }
+  // The last search's cell path and A*'s times along it (PathPlanner::cells and times).
+  const std::vector<CellIndex>& plan_cells() const { return planner_.cells(); }
+  const std::vector<double>& plan_times() const { return planner_.times(); }
 
-  // Every control step: pure-pursuit steering toward the point one lookahead (lookahead_min +
-  // lookahead_gain v) along the path, the lookahead shortened until the chord stays within
-  // clearance / 2 of the path (no corner cutting into inflated cells), curvature clamped to
-  // max_curvature; and the §9 speed (see the file comment), rate-limited by a_accel / a_brake
-  // over dt (from the previous command; at the first call, from measured_speed). With no path
-  // (kNoPath) or the goal reached it brakes to a stop at a_brake.
+  // Every control step: pure-pursuit steering along the path (PathFollower::PurePursuit),
+  // curvature clamped to max_curvature; and the §9 speed of the speed governor (see the file
+  // comment), rate-limited by a_accel / a_brake over dt (from the previous command; at the
+  // first call, from measured_speed). With no path (kNoPath) or the goal reached it brakes to
+  // a stop at a_brake.
   NavCommand Control(const Pose2& pose, double measured_speed, double dt);
 
-  const std::vector<Eigen::Vector2d>& path() const { return path_; }  // world metres
+  const std::vector<Eigen::Vector2d>& path() const { return follower_.path(); }  // world metres
   int current_waypoint() const { return current_; }
   bool goal_reached() const { return goal_reached_; }
   PlanStatus last_plan_status() const { return status_; }
-  const NavStats& stats() const { return stats_; }
+  NavStats stats() const {
+    return {planner_.plans(), planner_.nodes_expanded(), control_steps_};
+  }
   const ControllerParams& params() const { return params_; }
   // Recoveries started so far, and what each did (file comment).
   int recoveries() const { return static_cast<int>(recovery_log_.size()); }
   const std::vector<RecoveryRecord>& recovery_log() const { return recovery_log_; }
   bool recovering() const { return phase_ != Phase::kDrive; }
 
-  // The speed (m/s) the map gives cell c for the controller: the map's value if known, v_max
-  // if driven, else NaN (unknown).
-  double CellSpeed(CellIndex c) const;
-  // min over wheels of the wheel statistic at `pose`, and 0 if a known blocked cell lies under
-  // the outline; unknown cells count as `unknown_value` (m/s). NaN-free.
-  double FootprintSpeed(const Pose2& pose, double unknown_value) const;
+  // The parts, for inspection.
+  const CostGrid& cost_grid() const { return grid_; }
+  const PathPlanner& planner() const { return planner_; }
+  const SpeedGovernor& speed_governor() const { return governor_; }
+  const PathFollower& path_follower() const { return follower_; }
+
+  // CostGrid::CellSpeed: the map's value if known, v_max if driven, else NaN (unknown).
+  double CellSpeed(CellIndex c) const { return grid_.CellSpeed(c); }
+  // SpeedGovernor::FootprintSpeed over the cost grid.
+  double FootprintSpeed(const Pose2& pose, double unknown_value) const {
+    return governor_.FootprintSpeed(grid_, pose, unknown_value);
+  }
 
  private:
-  struct DrivenShape {
-    bool disc = false;
-    Pose2 pose;     // outline at pose, or the disc's centre (x, y)
-    double radius;  // disc only
-  };
-  void Rasterize(const DrivenShape& s);
-  bool IsDriven(CellIndex c) const;
-  double StoppingDistance(double v) const;
-  // m: how far from the rover's centre a wheel's ground patch reaches (any yaw).
-  double WheelReach() const;
-  // A known blocked cell with at least min_blocked_neighbours blocked 8-neighbours.
-  bool IsObstacle(CellIndex c) const;
   void AdvanceWaypoints(const Pose2& pose);
-  // The start of a plan, shared by Search and SearchReference.
-  struct PlanFrame {
-    double cs = 0;       // m, the grid's cell size
-    double inflate = 0;  // m, the obstacles' inflation
-    Eigen::Vector2d start_p, goal_p;
-    CellIndex start, goal;
-    CellBox box;               // the grid
-    bool goal_inside = false;  // the goal's cell is in it
-  };
-  PlanFrame BeginPlan(const Pose2& pose);
-  template <typename Mark>
-  void ForEachDrivenCell(const CellBox& box, double cs, Mark&& mark) const;
-  PlanStatus Search(const Pose2& pose, double speed);
-  PlanStatus SearchReference(const Pose2& pose, double speed);  // set_reference_planner
-  void BuildBlindPath(const Pose2& pose);
+  std::vector<Eigen::Vector2d> BlindPath(const Pose2& pose) const;
   // The command of normal driving (pure pursuit and the braking envelope).
   NavCommand DriveControl(const Pose2& pose, double measured_speed, double dt);
   // Recovery: the trigger (after a DriveControl command), and the command while recovering.
@@ -372,9 +223,6 @@ class Navigator {
   NavCommand RecoveryControl(const Pose2& pose, double measured_speed, double dt);
   void BeginTurnOrFinish(const Pose2& pose);
   void FinishRecovery(const Pose2& pose);
-  // Every cell under the outline at `pose` is driven, or known to the map and not blocked:
-  // where recovery may put the rover.
-  bool KnownAndFree(const Pose2& pose) const;
 
   enum class Phase { kDrive, kReverse, kSettle, kTurn };
 
@@ -384,44 +232,19 @@ class Navigator {
   double goal_radius_ = 0;
   bool blind_ = false;
 
-  Raster speed_;
-  bool have_map_ = false;
-  std::vector<DrivenShape> driven_shapes_;  // all of them, to rasterize at the map's cell size
-  double driven_cell_size_ = 0;             // cell size of driven_ (0: none yet)
-  std::unordered_set<uint64_t> driven_;     // ChunkKey-style keys of driven cells
+  // The parts.
+  CostGrid grid_;
+  PathPlanner planner_;
+  SpeedGovernor governor_;
+  PathFollower follower_;
 
-  std::vector<Eigen::Vector2d> path_;
-  std::vector<double> path_s_;  // arclength at each path vertex, m
-  size_t path_seg_ = 0;         // segment of the last projection
   int current_ = 0;
   bool goal_reached_ = false;
   PlanStatus status_ = PlanStatus::kNoPath;
   bool planned_ = false;
   double last_command_ = 0;
   double last_curvature_ = 0;
-  NavStats stats_;
-  bool reference_planner_ = false;
-  bool unknown_aware_heuristic_ = false;
-  std::vector<CellIndex> plan_cells_;  // plan_cells()
-  std::vector<double> plan_times_;     // plan_times(), s
-  // Search's grids, kept between calls so that a search allocates nothing once the grid's size
-  // is stable (it is the map's box, the same every call in the loop). Each search overwrites
-  // them whole before reading them.
-  struct PlanScratch {
-    struct Cell {
-      double g = std::numeric_limits<double>::infinity();  // s, the best time found to it
-      float cost = 0;     // s/m
-      uint8_t flags = 0;  // Search's kLethal, kInflated, ... bits
-      // The move A* reached the cell by (Search's neighbour number), in the struct's padding:
-      // a relaxation writes one cache line, not two.
-      uint8_t move = 0;
-    };
-    std::vector<Cell> cells;
-    std::vector<int64_t> lethal;  // the cells the cost pass put in the stamp set
-    std::vector<std::pair<uint64_t, int64_t>> open;  // A*'s heap: (f's bits, cell)
-    std::vector<int32_t> open_pos;                   // heap slot of each queued cell
-  };
-  PlanScratch plan_;
+  int64_t control_steps_ = 0;
 
   // Recovery state.
   std::vector<Pose2> track_;          // the driven track, a stack (backing up pops it)
@@ -440,7 +263,6 @@ class Navigator {
   double turn_target_yaw_ = 0;   // rad
   double turn_start_yaw_ = 0;
   std::vector<RecoveryRecord> recovery_log_;
-  mutable std::vector<double> scratch_;  // FootprintSpeed's cell speeds (not thread-safe)
 };
 
 }  // namespace rover

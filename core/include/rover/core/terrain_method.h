@@ -29,7 +29,7 @@
 #include <vector>
 
 #include "rover/core/grid_index.h"
-#include "rover/core/navigation.h"
+#include "rover/core/nav/speed_map.h"
 #include "rover/core/param_table.h"
 #include "rover/core/point.h"
 #include "rover/core/pta.h"

@@ -1,7 +1,7 @@
 // The parameters of the algorithms by the names files and flags use: `map.<name>`
 // (RoughnessParams, ALGORITHMS.md §1-6), `pta.<name>` (PtaParams, §7) and `controller.<name>`
-// (ControllerParams, §9, in rover/core/navigation.h). Values in files are in the units INTERFACE.md gives (angles in
-// degrees); the structs hold radians. scenarios/ owns this table because it is the vocabulary of
+// (ControllerParams, §9, in rover/core/nav/controller_params.h). Values in files are in the
+// units INTERFACE.md gives (angles in degrees); the structs hold radians. scenarios/ owns this table because it is the vocabulary of
 // scenario files; bench/ uses it for `rover-bench map --set`.
 #ifndef ROVER_SCENARIOS_PARAMS_TABLE_H_
 #define ROVER_SCENARIOS_PARAMS_TABLE_H_
@@ -12,7 +12,7 @@
 #include <string_view>
 #include <vector>
 
-#include "rover/core/navigation.h"
+#include "rover/core/nav/controller_params.h"
 #include "rover/core/param_table.h"
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"

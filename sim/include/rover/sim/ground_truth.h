@@ -44,6 +44,7 @@
 #include <functional>
 #include <numbers>
 
+#include "rover/core/units.h"
 #include "rover/core/grid_index.h"
 #include "rover/core/raster.h"
 #include "rover/sim/terrain.h"
@@ -54,8 +55,8 @@ namespace rover::sim {
 struct GroundTruthParams {
   double wheel_radius = 0.35;    // m, (0, 10]: the window reaches this far beyond the cell
   double obstacle_height = 0.3;  // m, (0, 10]: step above this is a hazard
-  double roll_limit = 30.0 * std::numbers::pi / 180.0;   // rad, (0, pi/2)
-  double pitch_limit = 30.0 * std::numbers::pi / 180.0;  // rad, (0, pi/2)
+  double roll_limit = 30.0 * kRadiansPerDegree;  // rad, (0, pi/2)
+  double pitch_limit = 30.0 * kRadiansPerDegree;  // rad, (0, pi/2)
   double rough_rms = 0.03;           // m, (0, 10]: rms above this is rough (if not hazard)
   double severity_rms_scale = 0.06;  // m, (0, 10]: rms / this is the rms term of severity
   // m, >= 0: a further cap on the sample spacing; 0 = only section 8's
