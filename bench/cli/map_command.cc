@@ -276,7 +276,6 @@ int RunMap(const MapOptions& o) {
   std::vector<MapRun> runs;
   for (const MethodInfo* info : MapMethods(o.methods)) {
     MethodContext context;
-    context.cell_size = cs;
     context.map = params.map;
     context.pta = params.pta;
     if (const auto it = params.methods.find(info->section); it != params.methods.end()) {

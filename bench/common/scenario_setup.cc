@@ -49,7 +49,6 @@ sim::GroundTruthParams TruthParamsFor(const scenarios::Scenario& s) {
 MethodContext MethodContextFor(const scenarios::Scenario& s, const MethodInfo& method,
                                const sim::GroundTruth* truth) {
   MethodContext c;
-  c.cell_size = s.map.cell_size;
   c.map = s.map;
   c.pta = s.pta;
   c.controller = s.controller;

@@ -67,7 +67,7 @@ Raster TerrainMethod::Layer(std::string_view name, const CellBox&) const {
 std::unique_ptr<TerrainMethod> MakeMethod(const MethodInfo& info, MethodContext context) {
   if (context.params.empty() && info.default_params) {
     RoverLimits limits;
-    limits.cell_size = context.cell_size;
+    limits.cell_size = context.map.cell_size;
     context.params = info.default_params(limits);
   }
   return info.make(context);

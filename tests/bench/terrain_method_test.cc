@@ -43,7 +43,7 @@ const std::vector<Field<SpanParams>>& SpanFields() {
 class SpanMethod : public TerrainMethod {
  public:
   explicit SpanMethod(const MethodContext& c)
-      : params_(*c.params.As<SpanParams>()), cs_(c.cell_size), v_max_(c.controller.v_max) {}
+      : params_(*c.params.As<SpanParams>()), cs_(c.map.cell_size), v_max_(c.controller.v_max) {}
 
   void AddPoints(std::span<const Point> points) override {
     for (const Point& p : points) {

@@ -31,7 +31,6 @@ std::unique_ptr<TerrainMethod> Make(const RoughnessParams& map = {}) {
   const MethodInfo* info = FindMethod("roughness_hazard");
   EXPECT_NE(info, nullptr);
   MethodContext c;
-  c.cell_size = map.cell_size;
   c.map = map;
   return info->make(c);
 }

@@ -51,7 +51,7 @@ class Gestalt : public TerrainMethod {
   explicit Gestalt(const MethodContext& c)
       : map_(WithGrid(c.params.As<GestaltParams>() ? *c.params.As<GestaltParams>()
                                                    : GestaltParams{},
-                      c.cell_size)),
+                      c.map.cell_size)),
         controller_(c.controller) {}
 
   void AddPoints(std::span<const Point> points) override { map_.AddPoints(points); }

@@ -50,9 +50,9 @@ struct RoverLimits {
 
 // What a method is built from.
 struct MethodContext {
-  double cell_size = 0.2;  // m, the bench's grid: the speed map's, the truth's, the pictures'
-  // The scenario's standing sections: `map` (the roughness map, whose cell size is the grid)
-  // and `pta`. Methods built on either read them here.
+  // The scenario's standing sections: `map` (the roughness map; map.cell_size is the bench's
+  // grid, the speed map's, the truth's and the pictures', for every method) and `pta`. Methods
+  // built on either read them here.
   RoughnessParams map;
   PtaParams pta;
   ControllerParams controller;  // the speed map's v_min, v_max, kappa, r_stop
