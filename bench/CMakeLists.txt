@@ -28,6 +28,7 @@ add_library(rover_bench_lib
   cli/scene_command.cc
   cli/terrain_command.cc
   common/atomic_file.cc
+  common/interrupt.cc
   common/output_dir.cc
   common/scenario_setup.cc
   io/point_cloud.cc

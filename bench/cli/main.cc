@@ -17,6 +17,7 @@
 #include "rover/bench/cli/scene_command.h"
 #include "rover/bench/cli/terrain_command.h"
 #include "rover/bench/common/input_error.h"
+#include "rover/bench/common/interrupt.h"
 #include "rover/bench/version.h"
 #include "rover/core/terrain_method.h"
 
@@ -227,11 +228,13 @@ int main(int argc, char** argv) {
       return rover::bench::RunTerrain(terrain);
     }
     if (run_cmd->parsed()) {
+      rover::bench::InstallInterruptHandlers();
       TakeScenarioArgs(run_args, &run);
       run.command_line = command_line;
       return rover::bench::RunRun(run);
     }
     if (suite_cmd->parsed()) {
+      rover::bench::InstallInterruptHandlers();
       if (shard_opt->count() > 0) suite.shard = shard;
       suite.command_line = command_line;
       return rover::bench::RunSuite(suite);
@@ -249,6 +252,10 @@ int main(int argc, char** argv) {
       scene.command_line = command_line;
       return rover::bench::RunScene(scene);
     }
+  } catch (const rover::bench::Interrupted& e) {
+    std::cerr << "rover-bench: interrupted by " << rover::bench::SignalName(e.signal()) << ": "
+              << e.what() << "\n";
+    return 128 + e.signal();
   } catch (const rover::bench::InputError& e) {
     std::cerr << "rover-bench: " << e.what() << "\n";
     return 2;

@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "rover/bench/common/input_error.h"
+#include "rover/bench/common/interrupt.h"
 #include "rover/bench/common/output_dir.h"
 #include "rover/bench/report/map_image.h"
 #include "rover/bench/report/plots.h"
@@ -638,27 +639,38 @@ int RunSuite(const SuiteOptions& o) {
   StagedOutput out(o.out);  // the summary's staging folder, committed at the end
   std::mutex commit_mutex;
   bool first_commit = true;
-  RunWorlds(to_run, o.jobs, o.quiet,
-            [&](const WorldPlan& plan, const World& world, std::vector<ScoredRun>& runs) {
-              for (size_t m = 0; m < runs.size(); ++m) {
-                runs[m].json = WithSuiteIndex(runs[m].json, plan.first_run + m);
-              }
-              StagedOutput world_out(o.out, "world" + std::to_string(plan.first_run));
-              WriteWorld(world_out, plan.dir, world, runs);
-              {
-                // The directory is changing: the summary of an earlier suite no longer holds.
-                std::lock_guard<std::mutex> lock(commit_mutex);
-                if (first_commit) {
-                  fs::remove(o.out / "summary.json");
-                  fs::remove(o.out / "summary.md");
-                  first_commit = false;
+  std::atomic<size_t> committed{0};
+  try {
+    RunWorlds(to_run, o.jobs, o.quiet,
+              [&](const WorldPlan& plan, const World& world, std::vector<ScoredRun>& runs) {
+                for (size_t m = 0; m < runs.size(); ++m) {
+                  runs[m].json = WithSuiteIndex(runs[m].json, plan.first_run + m);
                 }
-              }
-              for (const MethodInfo* m : plan.methods) {
-                fs::remove(o.out / plan.dir / m->name / "run.json");
-              }
-              world_out.Commit();
-            });
+                StagedOutput world_out(o.out, "world" + std::to_string(plan.first_run));
+                WriteWorld(world_out, plan.dir, world, runs);
+                {
+                  // The directory is changing: the summary of an earlier suite no longer holds.
+                  std::lock_guard<std::mutex> lock(commit_mutex);
+                  if (first_commit) {
+                    fs::remove(o.out / "summary.json");
+                    fs::remove(o.out / "summary.md");
+                    first_commit = false;
+                  }
+                }
+                for (const MethodInfo* m : plan.methods) {
+                  fs::remove(o.out / plan.dir / m->name / "run.json");
+                }
+                world_out.Commit();
+                ++committed;
+              });
+  } catch (const Interrupted& e) {
+    // The worlds committed so far stay; the summary is not written (it would not cover the
+    // suite), so `suite --resume` is how it goes on.
+    const size_t kept = mine.size() - to_run.size() + committed;
+    throw Interrupted(e.signal(), std::string(e.what()) + "; " + std::to_string(kept) + " of " +
+                                      std::to_string(mine.size()) + " worlds complete in " +
+                                      o.out.string() + " (suite --resume continues)");
+  }
 
   // The summary over every world of the shard, those of this command and those kept.
   std::vector<fs::path> run_files;

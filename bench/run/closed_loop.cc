@@ -15,6 +15,7 @@
 
 #include "rover/bench/common/format.h"
 #include "rover/bench/common/input_error.h"
+#include "rover/bench/common/interrupt.h"
 #include "rover/bench/common/scenario_setup.h"
 #include "rover/bench/run/lidar_stage.h"
 #include "rover/bench/run/pose_error.h"
@@ -557,6 +558,8 @@ void ClosedLoop::Finish() {
 RunRecord ClosedLoop::Run() {
   if (!Settle()) return std::move(rec_);
   for (int64_t step = 0; !done_; ++step) {
+    // Ctrl-C or SIGTERM (rover/bench/common/interrupt.h): the run ends here, unwritten.
+    ThrowIfInterrupted("the runs in progress were stopped and are not written");
     const double t0 = d_->time - t_start_;
     Control(step, t0);
     if (!Physics(t0)) break;

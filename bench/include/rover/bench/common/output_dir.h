@@ -1,6 +1,8 @@
 // All-or-nothing output: files are written into a hidden staging folder beside the target and
-// moved into place only when the command succeeded, so a failed command leaves nothing
-// half-written behind (INTERFACE.md, exit codes).
+// moved into place only when the command succeeded, so a failed or interrupted command leaves
+// nothing half-written behind (INTERFACE.md, exit codes). The staging folder of a process that
+// was killed (SIGKILL, a second Ctrl-C, a crash) is removed by the next command that stages
+// into the same directory on the same host.
 #ifndef ROVER_BENCH_COMMON_OUTPUT_DIR_H_
 #define ROVER_BENCH_COMMON_OUTPUT_DIR_H_
 
@@ -12,9 +14,12 @@ namespace rover::bench {
 
 class StagedOutput {
  public:
-  // Creates `dir` if needed and a staging folder inside it (.staging-<pid>, or
-  // .staging-<pid>-<tag> so that one process can stage several outputs into the same `dir` at
-  // once). Throws InputError if `dir` cannot be created or written.
+  // Creates `dir` if needed and a staging folder inside it (.staging-<host>-<pid>, or
+  // .staging-<host>-<pid>-<tag> so that one process can stage several outputs into the same
+  // `dir` at once; the host keeps the shards of a suite on a shared file system apart), holding
+  // an owner file ("<host> <pid>"). Removes the staging folders in `dir` whose owner was a
+  // process of this host that no longer runs. Throws InputError if `dir` cannot be created or
+  // written.
   explicit StagedOutput(std::filesystem::path dir, const std::string& tag = "");
   // Removes the staging folder and whatever is still in it (everything, without Commit()).
   ~StagedOutput();
@@ -29,6 +34,10 @@ class StagedOutput {
   }
   // Moves every staged file into dir, replacing files of the same name, in the order they were
   // staged (so a file staged last, e.g. run.json, appears only after the others are in place).
+  // All or nothing: a target that cannot take its file (a directory where a file goes, a file
+  // where a directory goes) is found before anything moves, and a failure while moving puts
+  // back the files already moved and those they replaced; either throws InputError naming the
+  // place.
   void Commit();
 
   const std::filesystem::path& dir() const { return dir_; }
@@ -37,6 +46,8 @@ class StagedOutput {
   const std::vector<std::filesystem::path>& files() const { return files_; }
 
  private:
+  static void RemoveAbandonedStaging(const std::filesystem::path& dir, const std::string& host);
+
   std::filesystem::path dir_;
   std::filesystem::path staging_;
   std::vector<std::filesystem::path> files_;
