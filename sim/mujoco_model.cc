@@ -1,6 +1,8 @@
 #include "rover/sim/mujoco_model.h"
 
 #include <algorithm>
+#include <atomic>
+#include <mutex>
 #include <stdexcept>
 
 namespace rover::sim {
@@ -12,7 +14,21 @@ constexpr const char* kWarningNames[mjNWARNING] = {
     "bad qpos (mjWARN_BADQPOS)",                  "bad qvel (mjWARN_BADQVEL)",
     "bad qacc (mjWARN_BADQACC)",                  "bad ctrl (mjWARN_BADCTRL)"};
 
+constexpr const char* kWarningKeys[mjNWARNING] = {
+    "inertia",  "contact_full", "constraint_full", "vgeom_full",
+    "bad_qpos", "bad_qvel",     "bad_qacc",        "bad_ctrl"};
+
+std::atomic<int64_t> g_other_warnings{0};
+
+// MuJoCo calls these from C; an exception unwinds through its frames (built with unwind
+// tables, as MuJoCo's own Python bindings rely on).
+void ThrowMujocoError(const char* message) {
+  throw MujocoError(std::string("MuJoCo error: ") + message);
+}
+void CountMujocoWarning(const char*) { ++g_other_warnings; }
+
 ModelPtr Compile(const char* filename, const mjVFS* vfs, const std::string& what) {
+  ContainMujoco();
   char error[1024] = "";
   ModelPtr m(mj_loadXML(filename, vfs, error, sizeof(error)));
   if (!m) throw std::runtime_error(what + ": MuJoCo could not compile the model: " + error);
@@ -65,16 +81,30 @@ ModelPtr LoadModelFromFile(const std::filesystem::path& path) {
   return Compile(path.c_str(), nullptr, path.string());
 }
 
+void ContainMujoco() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mju_user_error = ThrowMujocoError;
+    mju_user_warning = CountMujocoWarning;
+  });
+}
+
+int64_t OtherMujocoWarnings() { return g_other_warnings.load(); }
+
+const char* WarningKey(int k) { return k >= 0 && k < mjNWARNING ? kWarningKeys[k] : "unknown"; }
+
 DataPtr MakeData(const mjModel* m) {
+  ContainMujoco();
   DataPtr d(mj_makeData(m));
   if (!d) throw std::runtime_error("MuJoCo could not allocate mjData");
   return d;
 }
 
-std::string TakeWarnings(mjData* d) {
+std::string TakeWarnings(mjData* d, WarningCounts* counts) {
   std::string text;
   for (int w = 0; w < mjNWARNING; ++w) {
     if (d->warning[w].number == 0) continue;
+    if (counts != nullptr) (*counts)[w] += d->warning[w].number;
     text += (text.empty() ? "" : "; ") + std::string(kWarningNames[w]) + " x" +
             std::to_string(d->warning[w].number) + " (info " +
             std::to_string(d->warning[w].lastinfo) + ")";

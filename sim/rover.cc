@@ -318,7 +318,7 @@ StepEvents Rover::AfterStep(mjData* d) {
   const bool bad = d->warning[mjWARN_BADQPOS].number > 0 ||
                    d->warning[mjWARN_BADQVEL].number > 0 ||
                    d->warning[mjWARN_BADQACC].number > 0;
-  const std::string warnings = TakeWarnings(d);
+  const std::string warnings = TakeWarnings(d, &outcome_.warning_counts);
   if (!warnings.empty()) {
     if (!outcome_.warnings.empty()) outcome_.warnings += "; ";
     outcome_.warnings += "t=" + std::to_string(static_cast<double>(step_) * m_->opt.timestep) +

@@ -77,6 +77,13 @@ ScoredRun Score(const World& world, RunRecord rec) {
     o["final_position_error_m"] = rec.final_position_error_m;
   }
   j["outcome"] = o;
+  ordered_json warnings = ordered_json::object();
+  for (int k = 0; k < mjNWARNING; ++k) warnings[sim::WarningKey(k)] = rec.mujoco_warnings[k];
+  j["mujoco"] = {{"warnings", warnings},
+                 {"max_contacts", rec.max_contacts},
+                 {"nconmax", rec.nconmax},
+                 {"max_constraints", rec.max_constraints},
+                 {"njmax", rec.njmax}};
   if (rec.score.values.size() > 0) {
     run.quality = EvaluateMap(rec.score, world.truth, rec.score_threshold);
     j["map_quality"] = MapQualityJson(*run.quality, rec.score_threshold, /*with_roc=*/false);

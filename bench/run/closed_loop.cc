@@ -337,6 +337,9 @@ void ClosedLoop::Plan(const Pose2& estimate, double t0) {
 }
 
 bool ClosedLoop::Physics(double t0) {
+  if (o_.inject_mujoco_error_at_s >= 0 && t0 >= o_.inject_mujoco_error_at_s) {
+    mju_error("injected error (LoopOptions::inject_mujoco_error_at_s)");
+  }
   if (o_.inject_divergence_at_s >= 0 && t0 >= o_.inject_divergence_at_s) {
     d_->qvel[root_dof_] = std::numeric_limits<double>::quiet_NaN();
   }
@@ -520,6 +523,11 @@ void ClosedLoop::Finish() {
   RecordRecoveries(rec_.time_s, true);
   rec_.recoveries = nav_->recoveries();
   const sim::RoverOutcome& out = rover_.outcome();
+  rec_.mujoco_warnings = out.warning_counts;
+  rec_.max_contacts = d_->maxuse_con;
+  rec_.nconmax = m_->nconmax;
+  rec_.max_constraints = d_->maxuse_efc;
+  rec_.njmax = m_->njmax;
   rec_.collisions = out.collisions;
   rec_.wheel_strikes = out.wheel_strikes;
   rec_.hazard_cells_entered = static_cast<int>(hazard_cells_.size());
@@ -557,15 +565,22 @@ void ClosedLoop::Finish() {
 
 RunRecord ClosedLoop::Run() {
   if (!Settle()) return std::move(rec_);
-  for (int64_t step = 0; !done_; ++step) {
-    // Ctrl-C or SIGTERM (rover/bench/common/interrupt.h): the run ends here, unwritten.
-    ThrowIfInterrupted("the runs in progress were stopped and are not written");
-    const double t0 = d_->time - t_start_;
-    Control(step, t0);
-    if (!Physics(t0)) break;
-    const double t1 = d_->time - t_start_;
-    Sense(t0, t1);
-    Score(step, t1);
+  try {
+    for (int64_t step = 0; !done_; ++step) {
+      // Ctrl-C or SIGTERM (rover/bench/common/interrupt.h): the run ends here, unwritten.
+      ThrowIfInterrupted("the runs in progress were stopped and are not written");
+      const double t0 = d_->time - t_start_;
+      Control(step, t0);
+      if (!Physics(t0)) break;
+      const double t1 = d_->time - t_start_;
+      Sense(t0, t1);
+      Score(step, t1);
+    }
+  } catch (const sim::MujocoError& e) {
+    // The state MuJoCo left is not to be stepped again: the run ends here, as `error`.
+    rec_.status = RunStatus::kError;
+    rec_.time_s = d_->time - t_start_;
+    rec_.end_reason = e.what();
   }
   Finish();
   return std::move(rec_);

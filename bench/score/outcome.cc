@@ -9,8 +9,8 @@
 namespace rover::bench {
 namespace {
 
-constexpr std::array<std::string_view, 5> kStatusNames = {"goal", "timeout", "stuck", "tipover",
-                                                          "diverged"};
+constexpr std::array<std::string_view, 6> kStatusNames = {"goal",    "timeout",  "stuck",
+                                                          "tipover", "diverged", "error"};
 
 }  // namespace
 

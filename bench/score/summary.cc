@@ -578,6 +578,25 @@ std::string SummaryMarkdown(const json& summary) {
     }
     md << "\n";
   }
+
+  // MuJoCo's warnings, which a run counts instead of printing (run.json's "mujoco" block).
+  std::vector<std::string> warned;
+  for (const json& run : summary.at("runs")) {
+    const json* w = Field(run, "mujoco", "warnings");
+    if (w == nullptr || !w->is_object()) continue;
+    std::string kinds;
+    for (const auto& [kind, n] : w->items()) {
+      if (!n.is_number_integer() || n.get<int64_t>() <= 0) continue;
+      kinds += (kinds.empty() ? "" : ", ") + kind + " x" + std::to_string(n.get<int64_t>());
+    }
+    if (kinds.empty()) continue;
+    warned.push_back("- " + run.at("scenario").get<std::string>() + ", " +
+                     run.at("method").get<std::string>() + ", seed " +
+                     std::to_string(run.at("seed").get<uint64_t>()) + ": " + kinds + "\n");
+  }
+  md << "## MuJoCo warnings\n\n";
+  if (warned.empty()) md << "None in any run.\n";
+  for (const std::string& line : warned) md << line;
   return md.str();
 }
 

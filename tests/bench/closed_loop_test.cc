@@ -168,6 +168,34 @@ TEST(ClosedLoopTest, ADivergenceEndsTheRunAsDivergedNotACrash) {
   EXPECT_FALSE(r.reached_goal);
   EXPECT_NEAR(r.time_s, 2.0, 0.01);
   EXPECT_THAT(r.end_reason, HasSubstr("diverged"));
+  // MuJoCo's warnings of the divergence are counted, not printed (sim::ContainMujoco).
+  EXPECT_GT(r.mujoco_warnings[mjWARN_BADQVEL] + r.mujoco_warnings[mjWARN_BADQACC], 0);
+  EXPECT_EQ(r.mujoco_warnings[mjWARN_CONTACTFULL], 0);
+}
+
+TEST(ClosedLoopTest, AMujocoErrorEndsTheRunAsErrorWithItsMessage) {
+  const World world(Load("ci/ci_flat_straight.yaml"));
+  LoopOptions o;
+  o.inject_mujoco_error_at_s = 1.5;
+  ::testing::internal::CaptureStdout();
+  const RunRecord r = RunClosedLoop(world, "roughness", o);
+  EXPECT_EQ(::testing::internal::GetCapturedStdout(), "") << "MuJoCo printed nothing";
+  EXPECT_EQ(r.status, RunStatus::kError);
+  EXPECT_FALSE(r.reached_goal);
+  EXPECT_NEAR(r.time_s, 1.5, 0.01);
+  EXPECT_THAT(r.end_reason, HasSubstr("MuJoCo error: injected error"));
+  EXPECT_GT(r.distance_m, 0.1) << "the run up to the error is kept";
+}
+
+TEST(ClosedLoopTest, TheShippedContactBuffersHoldEveryStep) {
+  // The rover on the CI world with the most contacts (a rock field): the most contacts a
+  // step used stays under the model's buffer, and no warning was raised.
+  const World world(Load("ci/ci_gap_in_rock_wall.yaml"));
+  const RunRecord r = RunClosedLoop(world, "oracle");
+  EXPECT_GT(r.max_contacts, 4) << "four wheels at least";
+  EXPECT_LT(r.max_contacts, r.nconmax);
+  EXPECT_LT(r.max_constraints, r.njmax);
+  for (int k = 0; k < mjNWARNING; ++k) EXPECT_EQ(r.mujoco_warnings[k], 0) << k;
 }
 
 TEST(ClosedLoopTest, AnUnreachableGoalEndsAsStuckOrTimeout) {

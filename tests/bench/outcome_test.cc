@@ -9,11 +9,11 @@
 namespace rover::bench {
 namespace {
 
-TEST(OutcomeTest, StatusNamesRoundTripAndRankGoalBestDivergedWorst) {
-  const RunStatus order[] = {RunStatus::kGoal, RunStatus::kTimeout, RunStatus::kStuck,
-                             RunStatus::kTipover, RunStatus::kDiverged};
-  const char* names[] = {"goal", "timeout", "stuck", "tipover", "diverged"};
-  for (int k = 0; k < 5; ++k) {
+TEST(OutcomeTest, StatusNamesRoundTripAndRankGoalBestErrorWorst) {
+  const RunStatus order[] = {RunStatus::kGoal,    RunStatus::kTimeout,  RunStatus::kStuck,
+                             RunStatus::kTipover, RunStatus::kDiverged, RunStatus::kError};
+  const char* names[] = {"goal", "timeout", "stuck", "tipover", "diverged", "error"};
+  for (int k = 0; k < 6; ++k) {
     EXPECT_EQ(RunStatusName(order[k]), names[k]);
     ASSERT_TRUE(ParseRunStatus(names[k]).has_value());
     EXPECT_EQ(*ParseRunStatus(names[k]), order[k]);

@@ -161,6 +161,20 @@ TEST_F(SummaryTest, MarkdownPutsTheMethodsOfAScenarioSideBySide) {
   EXPECT_EQ(ReadFileText(dir_ / "summary.md"), md);
 }
 
+TEST_F(SummaryTest, MarkdownListsTheRunsWithMujocoWarnings) {
+  json quiet = RunJson("marscape", "roughness", 7);
+  quiet["mujoco"] = {{"warnings", {{"contact_full", 0}, {"bad_qacc", 0}}}, {"max_contacts", 9}};
+  json warned = RunJson("marscape", "pta", 7);
+  warned["mujoco"] = {{"warnings", {{"contact_full", 122}, {"bad_qacc", 1}}}};
+  const json none = {{"runs", {SummaryEntry(quiet, "q")}}};
+  EXPECT_THAT(SummaryMarkdown(none), HasSubstr("## MuJoCo warnings\n\nNone in any run.\n"));
+  const json some = {{"runs", {SummaryEntry(quiet, "q"), SummaryEntry(warned, "w")}}};
+  const std::string md = SummaryMarkdown(some);
+  EXPECT_THAT(md, HasSubstr("## MuJoCo warnings\n\n- marscape, pta, seed 7: bad_qacc x1, "
+                            "contact_full x122\n"));
+  EXPECT_THAT(md, Not(HasSubstr("roughness, seed 7:")));
+}
+
 TEST_F(SummaryTest, MarkdownNamesTheSeedWhenAScenarioHasSeveral) {
   const json s = {{"runs", {RunJson("flat", "pta", 1), RunJson("flat", "pta", 2)}}};
   EXPECT_THAT(SummaryMarkdown(s), HasSubstr("## flat\n\n|  | pta (seed 1) | pta (seed 2) |\n"));

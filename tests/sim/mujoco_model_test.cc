@@ -2,6 +2,10 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
 
 namespace rover::sim {
 namespace {
@@ -58,6 +62,74 @@ TEST(MujocoModelTest, VirtualFilesAreVisibleToTheCompiler) {
   ASSERT_EQ(m->nhfield, 1);
   EXPECT_EQ(m->hfield_nrow[0], 2);
   EXPECT_FLOAT_EQ(m->hfield_data[1], 0.5f);
+}
+
+
+// A box on a plane makes 4 contacts; a buffer of 2 overflows every step.
+constexpr char kFullContactBuffer[] = R"(
+    <mujoco>
+      <size nconmax="2"/>
+      <worldbody>
+        <geom type="plane" size="5 5 0.1"/>
+        <body pos="0 0 0.1"><freejoint/><geom type="box" size="0.2 0.2 0.1" mass="1"/></body>
+      </worldbody>
+    </mujoco>)";
+
+TEST(MujocoModelTest, WarningsAreCountedPerKindNeverPrintedOrLogged) {
+  // In a directory of its own: MuJoCo's default handler would append to MUJOCO_LOG.TXT here.
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("rover_mujoco_warn_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path before = std::filesystem::current_path();
+  std::filesystem::current_path(dir);
+  ::testing::internal::CaptureStdout();
+  const ModelPtr m = LoadModelFromString(kFullContactBuffer);
+  const DataPtr d = MakeData(m.get());
+  WarningCounts counts{};
+  for (int k = 0; k < 50; ++k) {
+    mj_step(m.get(), d.get());
+    TakeWarnings(d.get(), &counts);  // as the rover takes them, every step
+  }
+  const std::string printed = ::testing::internal::GetCapturedStdout();
+  std::filesystem::current_path(before);
+  EXPECT_EQ(printed, "");
+  EXPECT_FALSE(std::filesystem::exists(dir / "MUJOCO_LOG.TXT"));
+  std::filesystem::remove_all(dir);
+  // Once for each step whose contacts overflowed: the box rests on 4 contacts, on 2 for a
+  // step now and then as it settles.
+  EXPECT_GE(counts[mjWARN_CONTACTFULL], 45);
+  EXPECT_LE(counts[mjWARN_CONTACTFULL], 50);
+  EXPECT_EQ(counts[mjWARN_BADQACC], 0);
+  EXPECT_STREQ(WarningKey(mjWARN_CONTACTFULL), "contact_full");
+}
+
+TEST(MujocoModelTest, AnErrorIsAnExceptionNotAnExit) {
+  ContainMujoco();
+  try {
+    mju_error("a test error 7");
+    ADD_FAILURE() << "mju_error returned";
+  } catch (const MujocoError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("MuJoCo error: a test error 7"));
+  }
+  // A real one, from inside mj_step: a stack large enough for the box in the air (the
+  // compiler's forward pass) but not for its contacts with the ground once it lands.
+  const ModelPtr m = LoadModelFromString(R"(
+    <mujoco>
+      <size nstack="150"/>
+      <worldbody>
+        <geom type="plane" size="5 5 0.1"/>
+        <body pos="0 0 0.5"><freejoint/><geom type="box" size="0.2 0.2 0.1" mass="1"/></body>
+      </worldbody>
+    </mujoco>)");
+  const DataPtr d = MakeData(m.get());
+  int steps = 0;
+  try {
+    for (; steps < 1000; ++steps) mj_step(m.get(), d.get());
+    ADD_FAILURE() << "no error in 1000 steps";
+  } catch (const MujocoError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("Stack overflow"));
+  }
+  EXPECT_GT(steps, 10) << "it fell first";
 }
 
 }  // namespace

@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+#include "rover/sim/mujoco_model.h"
+
 namespace rover::sim {
 
 inline constexpr int kNumWheels = 4;
@@ -82,6 +84,7 @@ struct RoverOutcome {
   SimHealth health = SimHealth::kOk;
   double diverged_at_s = -1;  // simulated time of the divergence, -1 if none
   std::string warnings;       // MuJoCo's warnings, as sim::TakeWarnings words them
+  WarningCounts warning_counts{};  // the same, counted per kind (mjWARN_*)
 };
 
 class Rover {

@@ -16,6 +16,7 @@
 #include "rover/core/terrain_method.h"
 #include "rover/scenarios/scenario.h"
 #include "rover/sim/ground_truth.h"
+#include "rover/sim/mujoco_model.h"
 #include "rover/sim/terrain.h"
 
 namespace rover::bench {
@@ -54,6 +55,9 @@ struct LoopOptions {
   // chassis velocity is set to NaN before the physics step, as a blown-up integration would
   // leave it. Negative: never.
   double inject_divergence_at_s = -1.0;
+  // Fault injection for tests of the error path: at this simulated time (s, >= 0) MuJoCo's
+  // error handler is called (mju_error), as a stack too small for a step would. Negative: never.
+  double inject_mujoco_error_at_s = -1.0;
   // Called about once per simulated second (progress display); may be empty.
   std::function<void(double t, double x, double y, double speed)> progress;
 };
@@ -113,6 +117,10 @@ struct RunRecord {
   // without a map (blind).
   Raster score;
   double score_threshold = 0.5;  // score >= this: the method calls the cell a hazard
+  // MuJoCo's side of the run: its warnings per kind (never printed; sim::ContainMujoco), and
+  // the most contacts and constraint rows a step used against the model's buffers.
+  sim::WarningCounts mujoco_warnings{};
+  int max_contacts = 0, nconmax = 0, max_constraints = 0, njmax = 0;
   LoopPerf perf;
 };
 

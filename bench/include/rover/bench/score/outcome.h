@@ -10,13 +10,14 @@ namespace rover::bench {
 
 // The end of a run, best first: the goal was reached; the timeout passed; the rover stopped
 // making progress; it exceeded its roll/pitch limits; the simulation became numerically invalid.
-enum class RunStatus { kGoal, kTimeout, kStuck, kTipover, kDiverged };
+// kError: MuJoCo raised an error (sim::MujocoError) and the run could not go on.
+enum class RunStatus { kGoal, kTimeout, kStuck, kTipover, kDiverged, kError };
 
-// "goal", "timeout", "stuck", "tipover", "diverged".
+// "goal", "timeout", "stuck", "tipover", "diverged", "error".
 std::string_view RunStatusName(RunStatus status);
 // The inverse of RunStatusName; nullopt for any other string.
 std::optional<RunStatus> ParseRunStatus(std::string_view name);
-// 0 for kGoal (best) up to 4 for kDiverged (worst): a larger rank is a worse run.
+// 0 for kGoal (best) up to 5 for kError (worst): a larger rank is a worse run.
 int RunStatusRank(RunStatus status);
 
 // T_opt, s: the straight-line length of the mission (start -> waypoint 1 -> ... -> last
