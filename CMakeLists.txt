@@ -14,6 +14,14 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 option(ROVER_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(ROVER_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(ROVER_BUILD_BENCH "Build the rover-bench command and micro-benchmarks" ON)
+# AddressSanitizer and UndefinedBehaviorSanitizer on every target. The test suite builds
+# core's and scenarios' tests so in build/sanitized and runs them (tests/sanitized_tests.sh).
+option(ROVER_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(ROVER_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Warnings for the project's own targets (not for third-party headers).
 # -Wno-restrict: GCC 12 reports std::string concatenation at -O3 as overlapping memcpy, a

@@ -59,6 +59,10 @@ add_executable(rover-bench cli/main.cc)
 target_link_libraries(rover-bench PRIVATE rover_bench_lib CLI11::CLI11)
 
 add_executable(example_dem tools/example_dem.cc)
+# The soak (issue 11): one long run, memory and real-time factor every 5 simulated minutes.
+add_executable(rover_soak tools/soak.cc)
+target_link_libraries(rover_soak PRIVATE rover_bench_lib)
+rover_warnings(rover_soak)
 target_link_libraries(example_dem PRIVATE rover_bench_lib rover_terrain opencv::imgcodecs)
 
 find_package(benchmark REQUIRED)

@@ -247,8 +247,8 @@ struct Range {
     } else if (lo == -kInf) {
       s += (hi_open ? " < " : " <= ") + ReadableText(hi);
     } else {
-      s += std::string(" in ") + (lo_open ? "(" : "[") + ReadableText(lo) + ", " + ReadableText(hi) +
-           (hi_open ? ")" : "]");
+      s += std::string(" in ") + (lo_open ? "(" : "[") + ReadableText(lo) + ", " +
+           ReadableText(hi) + (hi_open ? ")" : "]");
     }
     if (!unit.empty()) s += " (" + unit + ")";
     return s;
@@ -559,7 +559,8 @@ struct Extent {
 void CheckInside(const Item& it, double x, double y, const Extent& e, const std::string& what) {
   if (std::abs(x) <= e.half_x && std::abs(y) <= e.half_y) return;
   Fail(it.at, it.path,
-       what + " inside the terrain (|x| <= " + ReadableText(e.half_x) + ", |y| <= " + ReadableText(e.half_y) + " m)",
+       what + " inside the terrain (|x| <= " + ReadableText(e.half_x) +
+           ", |y| <= " + ReadableText(e.half_y) + " m)",
        "[" + ReadableText(x) + ", " + ReadableText(y) + "]");
 }
 
@@ -668,9 +669,11 @@ void ReadTerrain(const MapView& root, sim::TerrainSpec& t, double& physics_resol
   }
   if (samples > kMaxSamples) {
     Fail(size_item.at, size_item.path,
-         "at most " + ReadableText(kMaxSamples) + " heightfield samples (size / resolution per axis)",
-         ReadableText(std::round(size[0] / t.resolution)) + " x " + ReadableText(std::round(size[1] / t.resolution)) +
-             " at resolution " + ReadableText(t.resolution) + " m");
+         "at most " + ReadableText(kMaxSamples) +
+             " heightfield samples (size / resolution per axis)",
+         ReadableText(std::round(size[0] / t.resolution)) + " x " +
+             ReadableText(std::round(size[1] / t.resolution)) + " at resolution " +
+             ReadableText(t.resolution) + " m");
   }
 
   const Item base_item = m.Get("base");
@@ -766,7 +769,8 @@ void ValidateSection(const MapView& root, std::string_view section, const P& p) 
     }
     const std::string name = msg.substr(dot + 1, eq - dot - 1);
     const Item it = m.Get(name);
-    std::string found = it.present() ? it.node->text : ReadableText(ParamValue(p, name)) + " (the default)";
+    std::string found =
+        it.present() ? it.node->text : ReadableText(ParamValue(p, name)) + " (the default)";
     Fail(it.at, it.path, msg.substr(expected + 9), found);
   }
 }
@@ -904,7 +908,8 @@ Scenario Build(Node& root, const std::string& source) {
   if (s.pta.cell_size != s.map.cell_size) {
     // Every method's speed map, the ground truth and the pictures share map.cell_size's grid.
     const Item it = MapView::Checked(m.Get("pta")).Get("cell_size");
-    Fail(it.at, it.path, ReadableText(s.map.cell_size) + " (map.cell_size: every map shares one grid)",
+    Fail(it.at, it.path,
+         ReadableText(s.map.cell_size) + " (map.cell_size: every map shares one grid)",
          it.node->text);
   }
   {
@@ -925,9 +930,10 @@ Scenario Build(Node& root, const std::string& source) {
     const MapView c = MapView::Checked(m.Get("controller"));
     const Item v_max = c.Get("v_max");
     if (s.controller.v_max > s.rover.max_speed) {
-      Fail(v_max.at, v_max.path,
-           "a number in (0, " + ReadableText(s.rover.max_speed) + "] (m/s, at most rover.max_speed)",
-           v_max.node->text);
+      Fail(
+          v_max.at, v_max.path,
+          "a number in (0, " + ReadableText(s.rover.max_speed) + "] (m/s, at most rover.max_speed)",
+          v_max.node->text);
     }
   }
   ValidateSection(m, "controller", s.controller);

@@ -1,7 +1,6 @@
 #include "rover/sim/mujoco_model.h"
 
 #include <algorithm>
-#include <atomic>
 #include <mutex>
 #include <stdexcept>
 
@@ -18,14 +17,12 @@ constexpr const char* kWarningKeys[mjNWARNING] = {
     "inertia",  "contact_full", "constraint_full", "vgeom_full",
     "bad_qpos", "bad_qvel",     "bad_qacc",        "bad_ctrl"};
 
-std::atomic<int64_t> g_other_warnings{0};
-
 // MuJoCo calls these from C; an exception unwinds through its frames (built with unwind
 // tables, as MuJoCo's own Python bindings rely on).
 void ThrowMujocoError(const char* message) {
   throw MujocoError(std::string("MuJoCo error: ") + message);
 }
-void CountMujocoWarning(const char*) { ++g_other_warnings; }
+void DropMujocoWarning(const char*) {}  // counted in mjData::warning
 
 ModelPtr Compile(const char* filename, const mjVFS* vfs, const std::string& what) {
   ContainMujoco();
@@ -85,11 +82,9 @@ void ContainMujoco() {
   static std::once_flag once;
   std::call_once(once, [] {
     mju_user_error = ThrowMujocoError;
-    mju_user_warning = CountMujocoWarning;
+    mju_user_warning = DropMujocoWarning;
   });
 }
-
-int64_t OtherMujocoWarnings() { return g_other_warnings.load(); }
 
 const char* WarningKey(int k) { return k >= 0 && k < mjNWARNING ? kWarningKeys[k] : "unknown"; }
 

@@ -115,8 +115,9 @@ std::string PlaceRoverText(std::string xml, const std::string& name, double x, d
   }
   const size_t value = pos + 6;
   const size_t value_end = xml.find('"', value);
-  const std::string placed = ShortestText(x) + " " + ShortestText(y) + " " + ShortestText(z) + "\" quat=\"" +
-                             ShortestText(std::cos(0.5 * yaw)) + " 0 0 " + ShortestText(std::sin(0.5 * yaw));
+  const std::string placed = ShortestText(x) + " " + ShortestText(y) + " " + ShortestText(z) +
+                             "\" quat=\"" + ShortestText(std::cos(0.5 * yaw)) + " 0 0 " +
+                             ShortestText(std::sin(0.5 * yaw));
   xml.replace(value, value_end - value, placed);
   return xml;
 }
@@ -229,12 +230,13 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
     << "  <visual>\n    <map znear=\"0.01\" zfar=\"" << ShortestText(4 * std::max(hx, hy) + 100)
     << "\"/>\n  </visual>\n"
     << "  <asset>\n"
-    << "    <hfield name=\"terrain\" file=\"" << Escape(p.hfield_file) << "\" size=\"" << ShortestText(hx)
-    << " " << ShortestText(hy) << " " << ShortestText(field.elevation) << " " << ShortestText(p.base_m) << "\"/>\n";
+    << "    <hfield name=\"terrain\" file=\"" << Escape(p.hfield_file) << "\" size=\""
+    << ShortestText(hx) << " " << ShortestText(hy) << " " << ShortestText(field.elevation) << " "
+    << ShortestText(p.base_m) << "\"/>\n";
   if (physics) {
     w << "    <hfield name=\"terrain_physics\" file=\"" << Escape(p.physics_hfield_file)
-      << "\" size=\"" << ShortestText(hx) << " " << ShortestText(hy) << " " << ShortestText(physics->elevation) << " "
-      << ShortestText(p.base_m) << "\"/>\n";
+      << "\" size=\"" << ShortestText(hx) << " " << ShortestText(hy) << " "
+      << ShortestText(physics->elevation) << " " << ShortestText(p.base_m) << "\"/>\n";
   }
   w << "    <material name=\"ground\" rgba=\"0.62 0.45 0.32 1\"/>\n"
     << "    <material name=\"rock\" rgba=\"0.45 0.4 0.36 1\"/>\n"
@@ -245,9 +247,10 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
     << ShortestText(field.z_min) << "\" group=\"0\" material=\"ground\""
     << (physics ? " contype=\"0\" conaffinity=\"0\"" : "") << "/>\n";
   if (physics) {
-    w << "    <!-- the contact field: the same terrain at " << ShortestText(out.physics_resolution_x)
-      << " x " << ShortestText(out.physics_resolution_y) << " m (" << physics->ncol << " x "
-      << physics->nrow << " vertices), invisible to rays and viewers -->\n"
+    w << "    <!-- the contact field: the same terrain at "
+      << ShortestText(out.physics_resolution_x) << " x " << ShortestText(out.physics_resolution_y)
+      << " m (" << physics->ncol << " x " << physics->nrow
+      << " vertices), invisible to rays and viewers -->\n"
       << "    <geom name=\"ground_physics\" type=\"hfield\" hfield=\"terrain_physics\" "
          "pos=\"0 0 "
       << ShortestText(physics->z_min) << "\" group=\"4\" rgba=\"0 0 0 0\"/>\n";
@@ -260,8 +263,9 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
     if (rock.shape == RockShape::kEllipsoid) {
       // The half-ellipsoid dome of Terrain: centred at the ground, its lower half buried.
       w << "    <geom name=\"rock:" << Escape(rock.name) << "\" type=\"ellipsoid\" size=\""
-        << ShortestText(a) << " " << ShortestText(b) << " " << ShortestText(rock.height) << "\" pos=\"" << ShortestText(rock.x)
-        << " " << ShortestText(rock.y) << " " << ShortestText(rock.base_z) << "\" quat=\"" << quat
+        << ShortestText(a) << " " << ShortestText(b) << " " << ShortestText(rock.height)
+        << "\" pos=\"" << ShortestText(rock.x) << " " << ShortestText(rock.y) << " "
+        << ShortestText(rock.base_z) << "\" quat=\"" << quat
         << "\" group=\"1\" material=\"rock\"/>\n";
     } else {
       // A box whose top is at ground + height and whose bottom is buried below the lowest
@@ -277,9 +281,10 @@ SceneFiles BuildScene(const Terrain& terrain, const SceneParams& p) {
         }
       }
       bottom -= 0.05;
-      w << "    <geom name=\"rock:" << Escape(rock.name) << "\" type=\"box\" size=\"" << ShortestText(a)
-        << " " << ShortestText(b) << " " << ShortestText(0.5 * (top - bottom)) << "\" pos=\"" << ShortestText(rock.x) << " "
-        << ShortestText(rock.y) << " " << ShortestText(0.5 * (top + bottom)) << "\" quat=\"" << quat
+      w << "    <geom name=\"rock:" << Escape(rock.name) << "\" type=\"box\" size=\""
+        << ShortestText(a) << " " << ShortestText(b) << " " << ShortestText(0.5 * (top - bottom))
+        << "\" pos=\"" << ShortestText(rock.x) << " " << ShortestText(rock.y) << " "
+        << ShortestText(0.5 * (top + bottom)) << "\" quat=\"" << quat
         << "\" group=\"1\" material=\"rock\"/>\n";
     }
     ++out.num_rocks;

@@ -1,6 +1,15 @@
 # GoogleTest suites, mirroring the modules: tests/core tests core/, tests/sim sim/,
 # tests/scenarios scenarios/, tests/bench bench/.
 find_package(GTest REQUIRED)
+# core's and scenarios' tests again, under AddressSanitizer and UndefinedBehaviorSanitizer
+# (ROVER_SANITIZE, a build of their own in build/sanitized): any report fails the test.
+if(NOT ROVER_SANITIZE)
+  add_test(NAME SanitizedCoreAndScenariosTests
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sanitized_tests.sh ${CMAKE_SOURCE_DIR}
+                   ${CMAKE_BINARY_DIR}/sanitized)
+  set_tests_properties(SanitizedCoreAndScenariosTests PROPERTIES TIMEOUT 1500)
+endif()
+
 if(ROVER_BUILD_BENCH)
   find_package(TIFF REQUIRED)
 endif()

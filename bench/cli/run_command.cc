@@ -344,12 +344,14 @@ void RunWorlds(const std::vector<WorldPlan>& plans, int jobs, bool quiet, const 
   auto worker = [&]() {
     for (size_t k = next++; k < tasks.size(); k = next++) {
       try {
+        ThrowIfInterrupted("the runs in progress were stopped and are not written");
         const Task& task = tasks[k];
         const WorldPlan& plan = plans[task.world];
         WorldState& state = states[task.world];
         const MethodInfo& method = *plan.methods[task.method];
         std::call_once(state.built,
                        [&]() { state.world = std::make_unique<World>(plan.scenario); });
+        ThrowIfInterrupted("the runs in progress were stopped and are not written");
         const World& world = *state.world;
         LoopOptions options;
         options.lidar_threads = lidar_threads;
@@ -487,6 +489,7 @@ int RunRun(const RunOptions& o) {
   const nlohmann::json summary = SummaryFromRunFiles(run_files, out.StagedPath(""));
   WriteSummary(out.Path("summary.json"), summary);
   WriteSummaryMarkdown(out.Path("summary.md"), summary);
+  ThrowIfInterrupted("nothing was written");
   out.Commit();
   if (!o.quiet) std::cout << SummaryMarkdown(summary);
   return 0;
@@ -636,11 +639,7 @@ int RunSuite(const SuiteOptions& o) {
   // --resume takes the directory over: the staging folders of a killed command go (their
   // worlds never reached the directory).
   std::error_code ec;
-  if (o.resume && fs::is_directory(o.out, ec)) {
-    for (const fs::directory_entry& e : fs::directory_iterator(o.out)) {
-      if (StagedOutput::IsStagingFolder(e.path())) fs::remove_all(e.path());
-    }
-  }
+  if (o.resume && fs::is_directory(o.out, ec)) StagedOutput::RemoveStaleStaging(o.out, true);
   // Each world is committed as soon as its runs are done, from its own staging folder, so a
   // failure later leaves the completed worlds in place and the interrupted ones not at all.
   StagedOutput out(o.out);  // the summary's staging folder, committed at the end
@@ -689,6 +688,11 @@ int RunSuite(const SuiteOptions& o) {
   const nlohmann::json summary = SummaryFromRunFiles(run_files, o.out);
   WriteSummary(out.Path("summary.json"), summary);
   WriteSummaryMarkdown(out.Path("summary.md"), summary);
+  if (const int sig = PendingInterrupt(); sig != 0) {
+    throw Interrupted(sig, "the summary was not written; the " + std::to_string(mine.size()) +
+                               " worlds are complete in " + o.out.string() +
+                               " (suite --resume writes it)");
+  }
   out.Commit();
   if (!o.quiet) std::cout << SummaryMarkdown(summary);
   return 0;

@@ -30,8 +30,13 @@ void InstallInterruptHandlers() {
   sa.sa_handler = OnInterrupt;
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = SA_RESTART;  // interrupted system calls go on; the loop notices the flag
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  for (const int sig : {SIGINT, SIGTERM}) {
+    // A signal the parent ignores stays ignored (a background job of a non-interactive
+    // shell must not stop on the terminal's Ctrl-C).
+    struct sigaction old {};
+    if (sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
+    sigaction(sig, &sa, nullptr);
+  }
 }
 
 int PendingInterrupt() { return g_pending.load(std::memory_order_relaxed); }

@@ -175,6 +175,7 @@ class ClosedLoop {
   void MapTaken();                      // every step of the batch the stage handed back
   void Score(int64_t step, double t1);
   void RecordRecoveries(double t, bool run_ended);
+  void RecordMujoco();  // run.json's "mujoco" block, on every way a run ends
   void Finish();
   int64_t RevolutionOf(double t) const {
     return static_cast<int64_t>(std::floor(t * rate_hz_ + 1e-9));
@@ -512,22 +513,27 @@ void ClosedLoop::Score(int64_t step, double t1) {
     done_ = true;
   }
   if (done_) rec_.time_s = t1;
-  if (o_.progress && t1 >= next_progress_) {
-    o_.progress(t1, pose.x, pose.y, rover_.Speed(d_));
+  if ((o_.progress || o_.observe_method) && t1 >= next_progress_) {
+    if (o_.progress) o_.progress(t1, pose.x, pose.y, rover_.Speed(d_));
+    if (o_.observe_method) o_.observe_method(t1, *method_);
     next_progress_ += 1.0;
   }
 }
 
 // The outcome, the points of the last steps and the map as it stands at the end.
-void ClosedLoop::Finish() {
-  RecordRecoveries(rec_.time_s, true);
-  rec_.recoveries = nav_->recoveries();
-  const sim::RoverOutcome& out = rover_.outcome();
-  rec_.mujoco_warnings = out.warning_counts;
+void ClosedLoop::RecordMujoco() {
+  rec_.mujoco_warnings = rover_.outcome().warning_counts;
   rec_.max_contacts = d_->maxuse_con;
   rec_.nconmax = m_->nconmax;
   rec_.max_constraints = d_->maxuse_efc;
   rec_.njmax = m_->njmax;
+}
+
+void ClosedLoop::Finish() {
+  RecordRecoveries(rec_.time_s, true);
+  rec_.recoveries = nav_->recoveries();
+  const sim::RoverOutcome& out = rover_.outcome();
+  RecordMujoco();
   rec_.collisions = out.collisions;
   rec_.wheel_strikes = out.wheel_strikes;
   rec_.hazard_cells_entered = static_cast<int>(hazard_cells_.size());
@@ -564,7 +570,17 @@ void ClosedLoop::Finish() {
 }
 
 RunRecord ClosedLoop::Run() {
-  if (!Settle()) return std::move(rec_);
+  try {
+    if (!Settle()) {
+      RecordMujoco();
+      return std::move(rec_);
+    }
+  } catch (const sim::MujocoError& e) {  // while settling: nothing else ran
+    rec_.status = RunStatus::kError;
+    rec_.end_reason = e.what();
+    RecordMujoco();
+    return std::move(rec_);
+  }
   try {
     for (int64_t step = 0; !done_; ++step) {
       // Ctrl-C or SIGTERM (rover/bench/common/interrupt.h): the run ends here, unwritten.

@@ -52,9 +52,9 @@ void ValidateRun(const json& run, const std::string& where, const std::string& p
   const json& outcome = Require(run, "outcome", where, p + ".", "an object");
   if (!outcome.is_object()) Fail(where, po, "an object", &outcome);
   const json& status = Require(outcome, "status", where, po + ".",
-                               "one of goal, timeout, stuck, tipover, diverged");
+                               "one of goal, timeout, stuck, tipover, diverged, error");
   if (!status.is_string() || !ParseRunStatus(status.get<std::string>())) {
-    Fail(where, po + ".status", "one of goal, timeout, stuck, tipover, diverged", &status);
+    Fail(where, po + ".status", "one of goal, timeout, stuck, tipover, diverged, error", &status);
   }
   const json& reached = Require(outcome, "reached_goal", where, po + ".", "true or false");
   if (!reached.is_boolean()) Fail(where, po + ".reached_goal", "true or false", &reached);
@@ -581,9 +581,11 @@ std::string SummaryMarkdown(const json& summary) {
 
   // MuJoCo's warnings, which a run counts instead of printing (run.json's "mujoco" block).
   std::vector<std::string> warned;
+  size_t recorded = 0;
   for (const json& run : summary.at("runs")) {
     const json* w = Field(run, "mujoco", "warnings");
     if (w == nullptr || !w->is_object()) continue;
+    ++recorded;
     std::string kinds;
     for (const auto& [kind, n] : w->items()) {
       if (!n.is_number_integer() || n.get<int64_t>() <= 0) continue;
@@ -595,7 +597,12 @@ std::string SummaryMarkdown(const json& summary) {
                      std::to_string(run.at("seed").get<uint64_t>()) + ": " + kinds + "\n");
   }
   md << "## MuJoCo warnings\n\n";
-  if (warned.empty()) md << "None in any run.\n";
+  const size_t runs = summary.at("runs").size();
+  if (recorded < runs) {
+    md << "Not recorded for " << runs - recorded << " of " << runs
+       << " runs (run.json without a \"mujoco\" block: an older binary's).\n";
+  }
+  if (warned.empty() && recorded > 0) md << "None in any run that recorded them.\n";
   for (const std::string& line : warned) md << line;
   return md.str();
 }

@@ -3,7 +3,9 @@
 // and a commit that cannot complete.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -33,6 +35,14 @@ const fs::path kScenarios = fs::path(ROVER_SOURCE_DIR) / "scenarios" / "ci";
 
 class InterruptTest : public ::rover::testing::TempDirTest {
  protected:
+  // A child still running when a test fails is killed before its directory goes.
+  void TearDown() override {
+    if (child_ > 0 && !exited_) {
+      kill(child_, SIGKILL);
+      waitpid(child_, &status_, 0);
+    }
+    TempDirTest::TearDown();
+  }
   // Starts `rover-bench args...` with stdout and stderr in files under dir_.
   pid_t Start(const std::vector<std::string>& args) {
     const pid_t pid = fork();
@@ -46,6 +56,8 @@ class InterruptTest : public ::rover::testing::TempDirTest {
       execv(kExe.c_str(), argv.data());
       _exit(98);
     }
+    child_ = pid;
+    exited_ = false;
     return pid;
   }
   // Waits up to `seconds` for `ready` to hold; false if the process ended or time ran out.
@@ -64,8 +76,13 @@ class InterruptTest : public ::rover::testing::TempDirTest {
     }
     return false;
   }
+  // The exit code (1000 + signal if killed by one), waiting at most 120 s (then -1).
   int Finish(pid_t pid) {
-    if (!exited_) waitpid(pid, &status_, 0);
+    for (int k = 0; k < 6000 && !exited_; ++k) {
+      if (waitpid(pid, &status_, WNOHANG) == pid) exited_ = true;
+      if (!exited_) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (!exited_) return -1;
     return WIFEXITED(status_) ? WEXITSTATUS(status_) : 1000 + WTERMSIG(status_);
   }
   std::vector<std::string> StagingLeft(const fs::path& dir) const {
@@ -104,6 +121,7 @@ class InterruptTest : public ::rover::testing::TempDirTest {
     EXPECT_TRUE(fs::is_empty(out)) << "nothing written, no staging left";
   }
 
+  pid_t child_ = -1;
   bool exited_ = false;
   int status_ = 0;
 };
@@ -117,10 +135,14 @@ TEST_F(InterruptTest, RunStoppedBySigtermExits143AndLeavesNothing) {
 }
 
 TEST_F(InterruptTest, SuiteStoppedKeepsTheFinishedWorldsAndResumeContinues) {
+  // A short world first, then two longer ones (20 s simulated in the corridor), so that the
+  // signal sent when the first is written finds the second running.
   const fs::path suite = dir_ / "suite.yaml";
   std::ofstream(suite) << "version: 1\nname: three\nruns:\n  - {scenario: "
                        << (kScenarios / "ci_flat_straight.yaml").string()
-                       << ", methods: [blind], seeds: [7, 8, 9], set: {mission.timeout: 8}}\n";
+                       << ", methods: [blind], seeds: [7], set: {mission.timeout: 8}}\n"
+                       << "  - {scenario: " << (kScenarios / "ci_bump_corridor.yaml").string()
+                       << ", methods: [roughness], seeds: [8, 9], set: {mission.timeout: 20}}\n";
   const fs::path out = dir_ / "out";
   const pid_t pid = Start({"suite", suite.string(), "--quiet", "--out", out.string()});
   const fs::path first = out / "ci_flat_straight-seed7" / "blind" / "run.json";
@@ -132,7 +154,8 @@ TEST_F(InterruptTest, SuiteStoppedKeepsTheFinishedWorldsAndResumeContinues) {
   EXPECT_THAT(err, HasSubstr("interrupted by SIGINT"));
   EXPECT_THAT(err, HasSubstr("suite --resume continues"));
   EXPECT_TRUE(fs::is_regular_file(first)) << "the finished world stays";
-  EXPECT_FALSE(fs::exists(out / "ci_flat_straight-seed9")) << "the last world never started";
+  EXPECT_FALSE(fs::exists(out / "ci_bump_corridor-seed8")) << "stopped while running";
+  EXPECT_FALSE(fs::exists(out / "ci_bump_corridor-seed9")) << "never started";
   EXPECT_FALSE(fs::exists(out / "summary.json"));
   EXPECT_TRUE(StagingLeft(out).empty());
 
@@ -142,7 +165,7 @@ TEST_F(InterruptTest, SuiteStoppedKeepsTheFinishedWorldsAndResumeContinues) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.err, HasSubstr("1 complete already (--resume)"));
   EXPECT_TRUE(fs::is_regular_file(out / "summary.json"));
-  EXPECT_TRUE(fs::is_regular_file(out / "ci_flat_straight-seed9" / "blind" / "run.json"));
+  EXPECT_TRUE(fs::is_regular_file(out / "ci_bump_corridor-seed9" / "roughness" / "run.json"));
 }
 
 TEST_F(InterruptTest, StagingOfAKilledProcessIsCleanedAndOnlyThat) {
@@ -158,21 +181,38 @@ TEST_F(InterruptTest, StagingOfAKilledProcessIsCleanedAndOnlyThat) {
     std::ofstream(out / name / "world" / "run.json") << "{}";
     std::ofstream(out / name / ".owner") << owner << "\n";
   };
+  // Gone: its owner's lock is free. Alive: this test holds the lock. Another host's: its lock
+  // says nothing here, kept. No owner file (an older binary's): kept but for --resume.
   stage(".staging-" + host + "-" + std::to_string(dead), host + " " + std::to_string(dead));
-  stage(".staging-" + host + "-" + std::to_string(getpid()),
-        host + " " + std::to_string(getpid()));  // alive: this test
-  stage(".staging-elsewhere-" + std::to_string(dead),
-        "elsewhere " + std::to_string(dead));  // another host's: cannot tell, kept
+  const std::string live = ".staging-" + host + "-" + std::to_string(getpid());
+  stage(live, host + " " + std::to_string(getpid()));
+  const int lock = open((out / live / ".owner").c_str(), O_RDONLY);
+  ASSERT_GE(lock, 0);
+  ASSERT_EQ(flock(lock, LOCK_EX), 0);
+  stage(".staging-elsewhere-" + std::to_string(dead), "elsewhere " + std::to_string(dead));
+  fs::create_directories(out / ".staging-12345-world2");
   const auto r = RunCommand(ShellQuoted(kExe) + " scene " +
                                 ShellQuoted((kScenarios / "ci_flat_straight.yaml").string()) +
                                 " --quiet --out " + ShellQuoted(out.string()),
                             dir_);
+  close(lock);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::vector<std::string> left = StagingLeft(out);
   std::sort(left.begin(), left.end());
-  EXPECT_EQ(left, (std::vector<std::string>{".staging-elsewhere-" + std::to_string(dead),
-                                            ".staging-" + host + "-" + std::to_string(getpid())}));
+  EXPECT_EQ(left, (std::vector<std::string>{".staging-12345-world2",
+                                            ".staging-elsewhere-" + std::to_string(dead), live}));
   EXPECT_TRUE(fs::is_regular_file(out / "scene.json"));
+}
+
+TEST_F(InterruptTest, AnOutputDirectoryWithATrailingSlashCommits) {
+  const fs::path out = dir_ / "out";
+  const auto r = RunCommand(ShellQuoted(kExe) + " scene " +
+                                ShellQuoted((kScenarios / "ci_flat_straight.yaml").string()) +
+                                " --quiet --out " + ShellQuoted(out.string() + "/"),
+                            dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::is_regular_file(out / "scene.json"));
+  EXPECT_TRUE(StagingLeft(out).empty());
 }
 
 TEST_F(InterruptTest, ACommitThatCannotCompleteChangesNothing) {

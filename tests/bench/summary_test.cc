@@ -83,9 +83,9 @@ TEST_F(SummaryTest, FromRunFilesDropsTheExpandedScenarioAndAddsTheDirectory) {
 }
 
 TEST_F(SummaryTest, WriteThenReadGivesTheSameSummary) {
-  const json s = SummaryFromRunFiles(
-      {WriteRun("a", RunJson("flat", "blind", 1).dump()), WriteRun("b", RunJson("flat", "pta", 1).dump())},
-      dir_);
+  const json s = SummaryFromRunFiles({WriteRun("a", RunJson("flat", "blind", 1).dump()),
+                                      WriteRun("b", RunJson("flat", "pta", 1).dump())},
+                                     dir_);
   WriteSummary(dir_ / "summary.json", s);
   EXPECT_EQ(ReadSummary(dir_ / "summary.json"), s);
 }
@@ -167,7 +167,11 @@ TEST_F(SummaryTest, MarkdownListsTheRunsWithMujocoWarnings) {
   json warned = RunJson("marscape", "pta", 7);
   warned["mujoco"] = {{"warnings", {{"contact_full", 122}, {"bad_qacc", 1}}}};
   const json none = {{"runs", {SummaryEntry(quiet, "q")}}};
-  EXPECT_THAT(SummaryMarkdown(none), HasSubstr("## MuJoCo warnings\n\nNone in any run.\n"));
+  EXPECT_THAT(SummaryMarkdown(none),
+              HasSubstr("## MuJoCo warnings\n\nNone in any run that recorded them.\n"));
+  const json old = {{"runs", {SummaryEntry(RunJson("marscape", "roughness", 7), "o")}}};
+  EXPECT_THAT(SummaryMarkdown(old),
+              HasSubstr("## MuJoCo warnings\n\nNot recorded for 1 of 1 runs"));
   const json some = {{"runs", {SummaryEntry(quiet, "q"), SummaryEntry(warned, "w")}}};
   const std::string md = SummaryMarkdown(some);
   EXPECT_THAT(md, HasSubstr("## MuJoCo warnings\n\n- marscape, pta, seed 7: bad_qacc x1, "

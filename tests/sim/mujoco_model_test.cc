@@ -80,8 +80,17 @@ TEST(MujocoModelTest, WarningsAreCountedPerKindNeverPrintedOrLogged) {
   const std::filesystem::path dir = std::filesystem::temp_directory_path() /
                                     ("rover_mujoco_warn_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
-  const std::filesystem::path before = std::filesystem::current_path();
-  std::filesystem::current_path(dir);
+  struct InDirectory {  // back where it was and the directory gone, however the test ends
+    std::filesystem::path before = std::filesystem::current_path(), dir;
+    explicit InDirectory(std::filesystem::path d) : dir(std::move(d)) {
+      std::filesystem::current_path(dir);
+    }
+    ~InDirectory() {
+      std::error_code ec;
+      std::filesystem::current_path(before, ec);
+      std::filesystem::remove_all(dir, ec);
+    }
+  } in_dir(dir);
   ::testing::internal::CaptureStdout();
   const ModelPtr m = LoadModelFromString(kFullContactBuffer);
   const DataPtr d = MakeData(m.get());
@@ -91,10 +100,8 @@ TEST(MujocoModelTest, WarningsAreCountedPerKindNeverPrintedOrLogged) {
     TakeWarnings(d.get(), &counts);  // as the rover takes them, every step
   }
   const std::string printed = ::testing::internal::GetCapturedStdout();
-  std::filesystem::current_path(before);
   EXPECT_EQ(printed, "");
   EXPECT_FALSE(std::filesystem::exists(dir / "MUJOCO_LOG.TXT"));
-  std::filesystem::remove_all(dir);
   // Once for each step whose contacts overflowed: the box rests on 4 contacts, on 2 for a
   // step now and then as it settles.
   EXPECT_GE(counts[mjWARN_CONTACTFULL], 45);

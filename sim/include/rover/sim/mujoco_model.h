@@ -48,13 +48,10 @@ class MujocoError : public std::runtime_error {
 };
 
 // Installs MuJoCo's handlers once per process (idempotent, thread-safe; the loaders and
-// MakeData call it): an error throws MujocoError with MuJoCo's message; a warning is neither
-// printed nor written to MUJOCO_LOG.TXT: its count stays in mjData::warning, where
-// TakeWarnings reads it. Warnings MuJoCo raises without an mjData (none in 2.2.2's step) are
-// counted by OtherMujocoWarnings.
+// MakeData call it): an error throws MujocoError with MuJoCo's message (the compiler keeps its
+// own, thread-local handler while it compiles); a warning is neither printed nor written to
+// MUJOCO_LOG.TXT: its count stays in mjData::warning, where TakeWarnings reads it.
 void ContainMujoco();
-// Warnings that reached the handler, in this process; each mjData's are in its own counters.
-int64_t OtherMujocoWarnings();
 
 // Per kind of warning (mjWARN_*), how many times MuJoCo raised it.
 using WarningCounts = std::array<int64_t, mjNWARNING>;

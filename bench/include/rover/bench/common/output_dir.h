@@ -14,12 +14,11 @@ namespace rover::bench {
 
 class StagedOutput {
  public:
-  // Creates `dir` if needed and a staging folder inside it (.staging-<host>-<pid>, or
-  // .staging-<host>-<pid>-<tag> so that one process can stage several outputs into the same
-  // `dir` at once; the host keeps the shards of a suite on a shared file system apart), holding
-  // an owner file ("<host> <pid>"). Removes the staging folders in `dir` whose owner was a
-  // process of this host that no longer runs. Throws InputError if `dir` cannot be created or
-  // written.
+  // Creates `dir` if needed and a staging folder inside it, .staging-<host>-<pid>-<nonce>[-tag]
+  // (created exclusively: two processes never share one, on one host or on a shared file
+  // system), holding an owner file ("<host> <pid>") on which this object keeps an exclusive
+  // flock. Removes the staging folders in `dir` of processes of this host that no longer run
+  // (RemoveStaleStaging). Throws InputError if `dir` cannot be created or written.
   explicit StagedOutput(std::filesystem::path dir, const std::string& tag = "");
   // Removes the staging folder and whatever is still in it (everything, without Commit()).
   ~StagedOutput();
@@ -35,22 +34,28 @@ class StagedOutput {
   // Moves every staged file into dir, replacing files of the same name, in the order they were
   // staged (so a file staged last, e.g. run.json, appears only after the others are in place).
   // All or nothing: a target that cannot take its file (a directory where a file goes, a file
-  // where a directory goes) is found before anything moves, and a failure while moving puts
-  // back the files already moved and those they replaced; either throws InputError naming the
-  // place.
+  // where a directory goes) is found before anything moves; each file replaces its target in
+  // one rename; and a failure while moving puts back the files those already replaced (from
+  // hard links kept in the staging folder) and removes the new ones. Throws InputError naming
+  // the place; if an old file could not be put back, the message says where it is and the
+  // staging folder is kept.
   void Commit();
 
   const std::filesystem::path& dir() const { return dir_; }
   // Whether `p` names a staging folder (of any StagedOutput, live or left by a killed process).
   static bool IsStagingFolder(const std::filesystem::path& p);
+  // Removes the staging folders in `dir` whose owner was a process of this host and no longer
+  // runs (nobody holds its lock), and with `ownerless_too` those without an owner file (older
+  // binaries', or a process killed while creating one). Another host's are never touched.
+  static void RemoveStaleStaging(const std::filesystem::path& dir, bool ownerless_too);
   const std::vector<std::filesystem::path>& files() const { return files_; }
 
  private:
-  static void RemoveAbandonedStaging(const std::filesystem::path& dir, const std::string& host);
-
   std::filesystem::path dir_;
   std::filesystem::path staging_;
   std::vector<std::filesystem::path> files_;
+  bool keep_staging_ = false;  // a failed Commit left old files in it
+  int owner_fd_ = -1;          // the owner file, locked
 };
 
 }  // namespace rover::bench

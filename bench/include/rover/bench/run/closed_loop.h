@@ -60,6 +60,9 @@ struct LoopOptions {
   double inject_mujoco_error_at_s = -1.0;
   // Called about once per simulated second (progress display); may be empty.
   std::function<void(double t, double x, double y, double speed)> progress;
+  // Called at the same times with the terrain method (its counters, memory and data bounds:
+  // the soak's measurements, bench/tools/soak.cc); may be empty.
+  std::function<void(double t, const TerrainMethod& method)> observe_method;
 };
 
 // One control step (trajectory.csv): true chassis pose and speed, and the commanded speed.
