@@ -14,6 +14,8 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 option(ROVER_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(ROVER_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(ROVER_BUILD_BENCH "Build the rover-bench command and micro-benchmarks" ON)
+option(ROVER_FUZZ "Build the libFuzzer targets of fuzz/ (clang; every target with ASan + UBSan)"
+       OFF)
 
 # Warnings for the project's own targets (not for third-party headers).
 # -Wno-restrict: GCC 12 reports std::string concatenation at -O3 as overlapping memcpy, a
@@ -33,11 +35,22 @@ if(NOT ROVER_GIT_VERSION)
   set(ROVER_GIT_VERSION "${PROJECT_VERSION}-unknown")
 endif()
 
+# The fuzz build instruments all the project's code it compiles (libFuzzer's coverage, ASan,
+# UBSan), so the flags are set before any target; fuzz/CMakeLists.txt checks for clang.
+if(ROVER_FUZZ)
+  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(core)
 add_subdirectory(sim)
 add_subdirectory(scenarios)
 if(ROVER_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(ROVER_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 if(ROVER_BUILD_TESTS)
   enable_testing()

@@ -13,12 +13,14 @@ packages=(
   libeigen3-dev                                   # core/
   libopencv-imgcodecs-dev libopencv-imgproc-dev   # bench/: pictures, DEM input
   libtiff-dev                                     # bench/: float GeoTIFF layers
+  libpng-dev                                      # bench/: 16-bit PNG DEMs
   libmujoco-dev libmujoco-samples                 # sim/: MuJoCo 2.2.2; mujoco-compile in tests
   nlohmann-json3-dev libcli11-dev libyaml-cpp-dev # bench/, scenarios/
   libgtest-dev libgmock-dev libbenchmark-dev      # tests/, bench/micro
   gdal-bin                                        # tests: gdalinfo reads our TIFFs
   pcl-tools                                       # tests: PCL's own tools read scan.pcd
   parallel                                        # tests: suite shards through GNU Parallel
+  clang-14 libclang-rt-14-dev                     # fuzz/: clang++, libFuzzer, ASan, UBSan
 )
 
 missing=()

@@ -12,6 +12,7 @@ foreach(module core imgproc imgcodecs)
     INTERFACE_INCLUDE_DIRECTORIES ${OPENCV_INCLUDE_DIR})
 endforeach()
 find_package(TIFF REQUIRED)
+find_package(PNG REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
@@ -30,6 +31,7 @@ add_library(rover_bench_lib
   common/atomic_file.cc
   common/output_dir.cc
   common/scenario_setup.cc
+  common/suite_file.cc
   io/point_cloud.cc
   io/raster_io.cc
   report/draw_internal.cc
@@ -51,7 +53,7 @@ target_include_directories(rover_bench_lib PUBLIC
 target_link_libraries(rover_bench_lib
   PUBLIC rover::core rover_scenarios nlohmann_json::nlohmann_json
          opencv::core  # pictures are cv::Mat
-  PRIVATE opencv::imgcodecs opencv::imgproc TIFF::TIFF)
+  PRIVATE opencv::imgcodecs opencv::imgproc TIFF::TIFF PNG::PNG)
 target_link_libraries(rover_bench_lib PUBLIC rover_sim)  # scene (MuJoCo)
 
 add_executable(rover-bench cli/main.cc)

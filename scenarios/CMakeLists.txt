@@ -5,8 +5,10 @@ find_package(yaml-cpp 0.6 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 
 add_library(rover_scenarios
+  memory_limit.cc
   params_table.cc
   scenario.cc
+  yaml_limits.cc
 )
 target_include_directories(rover_scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rover_scenarios

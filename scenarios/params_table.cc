@@ -262,8 +262,8 @@ void ValidateParams(const AlgorithmParams& params) {
   };
   validate("map", [&] { params.map.Validate(); });
   validate("pta", [&] { params.pta.Validate(); });
-  for (const auto& [section, values] : params.methods) {
-    validate(section, [&] { values->Validate(); });
+  for (const auto& section_values : params.methods) {
+    validate(section_values.first, [&] { section_values.second->Validate(); });
   }
 }
 

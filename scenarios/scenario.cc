@@ -12,6 +12,9 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "rover/scenarios/memory_limit.h"
+#include "rover/scenarios/yaml_limits.h"
+
 namespace rover::scenarios {
 namespace {
 
@@ -23,6 +26,13 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // float samples.
 constexpr double kMaxSamples = 64e6;
 constexpr size_t kMaxWaypoints = 10000;
+// What a scene takes per rock (the Rock, its MuJoCo geom in the model and the data, its line of
+// scene.xml), per heightfield sample (the terrain's, the LiDAR's and MuJoCo's copies) and per
+// cell of map.cell_size over the terrain (the ground truth's layers, the speed maps, the
+// planner's grids), for the memory estimate of a scenario before any of it is built.
+constexpr double kBytesPerRock = 4096;
+constexpr double kBytesPerSample = 32;
+constexpr double kBytesPerMapCell = 128;
 
 // ---- A YAML document with the provenance of every node -------------------------------------
 //
@@ -46,33 +56,17 @@ struct Node {
   std::vector<Node> items;  // a mapping's values (keys[i] -> items[i]) or a sequence's items
 };
 
-// What a document may expand to when it is copied. yaml-cpp keeps an alias as a reference to
-// its anchor's node, so an alias inside its own anchor (`m: &m {a: *m}`) is a cycle, and a few
-// lines of aliases of aliases ("billion laughs") stand for billions of nodes: the copy stops at
-// these limits with a message instead of recursing without end or exhausting memory. A real
-// scenario is a few levels deep and a few thousand nodes (a feature list of 1,000 rocks is
-// 5,000).
-constexpr int kMaxYamlDepth = 64;
-constexpr int64_t kMaxYamlNodes = 250'000;
-
 [[noreturn]] void Fail(const Origin& at, const std::string& path, const std::string& expected,
                        const std::string& found);
 
-Node FromYaml(const YAML::Node& y, const std::shared_ptr<const std::string>& source,
-              bool positions, int depth, int64_t* nodes) {
+// The copy of a document that FindYamlLimitBreach found within the limits.
+Node CopyYaml(const YAML::Node& y, const std::shared_ptr<const std::string>& source,
+              bool positions) {
   Node n;
   n.origin.source = source;
   if (positions) {
     n.origin.line = y.Mark().line;
     n.origin.column = y.Mark().column;
-  }
-  if (depth > kMaxYamlDepth) {
-    Fail(n.origin, "", "values nested at most " + std::to_string(kMaxYamlDepth) + " deep",
-         "deeper nesting (an alias inside its own anchor?)");
-  }
-  if (++*nodes > kMaxYamlNodes) {
-    Fail(n.origin, "", "at most " + std::to_string(kMaxYamlNodes) + " values with aliases expanded",
-         "more (aliases of aliases that multiply: a 'billion laughs' document?)");
   }
   switch (y.Type()) {
     case YAML::NodeType::Scalar:
@@ -83,7 +77,7 @@ Node FromYaml(const YAML::Node& y, const std::shared_ptr<const std::string>& sou
     case YAML::NodeType::Sequence:
       n.kind = Node::Kind::kSequence;
       for (const YAML::Node& item : y) {
-        n.items.push_back(FromYaml(item, source, positions, depth + 1, nodes));
+        n.items.push_back(CopyYaml(item, source, positions));
       }
       break;
     case YAML::NodeType::Map:
@@ -98,7 +92,7 @@ Node FromYaml(const YAML::Node& y, const std::shared_ptr<const std::string>& sou
           n.keys.push_back(it->first.Scalar());
         }
         n.key_origins.push_back(key_origin);
-        n.items.push_back(FromYaml(it->second, source, positions, depth + 1, nodes));
+        n.items.push_back(CopyYaml(it->second, source, positions));
       }
       break;
     case YAML::NodeType::Null:
@@ -108,11 +102,15 @@ Node FromYaml(const YAML::Node& y, const std::shared_ptr<const std::string>& sou
   return n;
 }
 
-// A whole document's copy, within the limits above.
+// A whole document's copy, within the limits of rover/scenarios/yaml_limits.h (bad input
+// beyond them).
 Node FromYaml(const YAML::Node& y, const std::shared_ptr<const std::string>& source,
               bool positions) {
-  int64_t nodes = 0;
-  return FromYaml(y, source, positions, 0, &nodes);
+  if (const std::optional<YamlLimitBreach> breach = FindYamlLimitBreach(y)) {
+    Fail({source, positions ? breach->line : -1, positions ? breach->column : -1}, "",
+         breach->expected, breach->found);
+  }
+  return CopyYaml(y, source, positions);
 }
 
 // ---- Messages --------------------------------------------------------------------------------
@@ -440,11 +438,9 @@ void ApplySet(Node& root, const Setting& set) {
   }
   Node value;
   try {
-    const std::vector<YAML::Node> docs = YAML::LoadAll(set.second);
-    if (docs.size() > 1) {
-      Fail(origin, set.first, "one YAML value", "several YAML documents");
-    }
-    if (!docs.empty()) value = FromYaml(docs[0], source, /*positions=*/false);
+    const FirstYamlDocument doc = LoadFirstYamlDocument(set.second);
+    if (doc.more) Fail(origin, set.first, "one YAML value", "several YAML documents");
+    if (!doc.empty) value = FromYaml(doc.node, source, /*positions=*/false);
   } catch (const YAML::Exception& e) {
     Fail(origin, set.first, "a YAML value (a number, text, [list] or {mapping})",
          "invalid YAML (" + e.msg + ")");
@@ -646,6 +642,15 @@ sim::Feature ReadFeature(const Item& it, size_t index, const Extent& extent) {
   return f;
 }
 
+// Bad input at `it` when `bytes` exceed the input memory limit (rover/scenarios/memory_limit.h).
+void CheckMemory(const Item& it, const std::string& what, double bytes) {
+  const double limit = static_cast<double>(InputMemoryLimit());
+  if (bytes <= limit) return;
+  Fail(it.at, it.path,
+       "what fits in the " + MegabytesText(limit) + " of memory one input may take",
+       what + ", about " + MegabytesText(bytes));
+}
+
 void ReadTerrain(const MapView& root, sim::TerrainSpec& t, double& physics_resolution,
                  std::optional<bool>& wheel_contact) {
   const MapView m(root.Get("terrain"), {"size", "resolution", "physics_resolution",
@@ -711,6 +716,12 @@ void ReadTerrain(const MapView& root, sim::TerrainSpec& t, double& physics_resol
            "'" + t.features[j].name + "', the name of terrain.features." + std::to_string(j));
     }
   }
+  double rocks = 0;
+  for (const sim::Feature& f : t.features) {
+    if (f.type == sim::FeatureType::kRock) rocks += 1;
+    if (f.type == sim::FeatureType::kRockField) rocks += sim::MostRocksOfField(f);
+  }
+  CheckMemory(features, "up to " + Fmt(rocks) + " rocks", rocks * kBytesPerRock);
 }
 
 // A registered method's own section is a ParamBlock (rover/core/param_table.h): the same
@@ -938,26 +949,35 @@ Scenario Build(Node& root, const std::string& source) {
     }
   }
   ValidateSection(m, "controller", s.controller);
+  {
+    const Item size = MapView::Checked(m.Get("terrain")).Get("size");
+    const double samples =
+        std::round(s.terrain.size_x / s.terrain.resolution) *
+        std::round(s.terrain.size_y / s.terrain.resolution);
+    const double cells = std::ceil(s.terrain.size_x / s.map.cell_size) *
+                         std::ceil(s.terrain.size_y / s.map.cell_size);
+    CheckMemory(size,
+                Fmt(samples) + " heightfield samples and " + Fmt(cells) + " map cells of " +
+                    Fmt(s.map.cell_size) + " m",
+                samples * kBytesPerSample + cells * kBytesPerMapCell);
+  }
   return s;
 }
 
 Scenario Parse(std::string_view text, const std::string& source, const std::vector<Setting>& sets,
                std::optional<uint64_t> seed_override) {
   const auto src = std::make_shared<const std::string>(source);
-  std::vector<YAML::Node> docs;
+  FirstYamlDocument doc;
   try {
-    docs = YAML::LoadAll(std::string(text));
+    doc = LoadFirstYamlDocument(std::string(text));
   } catch (const YAML::Exception& e) {
     const Origin at{src, e.mark.line, e.mark.column};
     Fail(at, "", "valid YAML", "a syntax error (" + e.msg + ")");
   }
   Node root;
   root.origin = {src, 0, 0};
-  if (docs.size() > 1) {
-    Fail({src, docs[1].Mark().line, docs[1].Mark().column}, "", "one YAML document",
-         "a second one");
-  }
-  if (!docs.empty()) root = FromYaml(docs[0], src, /*positions=*/true);
+  if (doc.more) Fail({src, doc.more_line, doc.more_column}, "", "one YAML document", "a second one");
+  if (!doc.empty) root = FromYaml(doc.node, src, /*positions=*/true);
   if (root.kind == Node::Kind::kNull) root.origin = {src, 0, 0};
   for (const Setting& set : sets) ApplySet(root, set);
   Scenario s = Build(root, source);

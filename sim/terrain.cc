@@ -3,10 +3,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace rover::sim {
 namespace {
@@ -53,11 +55,29 @@ double Window(double t, double half, double ramp) {
   return c * c;
 }
 
+// The Golombek-Rapp size-frequency of a rock field (see PlaceRockField): bin(d, expected) for
+// each 1 cm bin of diameter d, largest first, with the expected number of rocks in it.
+template <typename Bin>
+void ForEachRockBin(const Feature& f, Bin&& bin) {
+  const double q = 1.79 + 0.152 / f.k;
+  const double area = kPi * f.radius * f.radius;
+  const double width = 0.01;
+  for (double d = f.max_diameter - 0.5 * width; d > f.min_diameter; d -= width) {
+    bin(d, area * f.k * q * std::exp(-q * d) * width / (kPi * d * d / 4.0));
+  }
+}
+
 void Require(bool ok, const Feature& f, const std::string& what) {
   if (!ok) throw std::invalid_argument("terrain feature '" + f.name + "': " + what);
 }
 
 }  // namespace
+
+double MostRocksOfField(const Feature& f) {
+  double most = 0;
+  ForEachRockBin(f, [&](double, double expected) { most += std::ceil(expected); });
+  return most;
+}
 
 Terrain::Terrain(TerrainSpec spec) : spec_(std::move(spec)) {
   if (!(spec_.size_x > 0 && spec_.size_y > 0 && spec_.resolution > 0)) {
@@ -261,17 +281,39 @@ void Terrain::PlaceRockField(const Feature& f, size_t index) {
   // k q exp(-q D) dD of the area, i.e. that over (pi D^2 / 4) rocks per m^2. Drawn per 1 cm
   // bin, largest first, placed uniformly in the disc without overlapping.
   Random rng(FeatureSeed(spec_.seed, index));
-  const double q = 1.79 + 0.152 / f.k;
   const double area = kPi * f.radius * f.radius;
-  const double bin = 0.01;
   std::vector<double> diameters;
-  for (double d = f.max_diameter - 0.5 * bin; d > f.min_diameter; d -= bin) {
-    const double expected = area * f.k * q * std::exp(-q * d) * bin / (kPi * d * d / 4.0);
+  ForEachRockBin(f, [&](double d, double expected) {
     int count = static_cast<int>(expected);
     if (rng.Uniform() < expected - count) ++count;
     for (int c = 0; c < count; ++c) diameters.push_back(d);
-  }
-  const size_t first = rocks_.size();
+  });
+  // The field's rocks so far, by the cells of a square grid over the field that each one's
+  // footprint disc (with the 2 cm gap) overlaps: a candidate is tested only against the rocks
+  // listed in the cells its own disc overlaps, which hold every rock it could touch, so the
+  // same candidates are accepted, in the same order, as when testing all of them. The cell
+  // side, the mean spacing of the rocks (not below the smallest rock), keeps a rock in a few
+  // cells and a cell to a few rocks: placement is O(n), not O(n^2).
+  const double side =
+      std::max(f.min_diameter,
+               std::sqrt(area / static_cast<double>(std::max<size_t>(diameters.size(), 1))));
+  const double x0 = f.center_x - f.radius, y0 = f.center_y - f.radius;
+  const int64_t n = std::max<int64_t>(1, static_cast<int64_t>(std::ceil(2 * f.radius / side)));
+  std::vector<std::vector<uint32_t>> grid(static_cast<size_t>(n * n));
+  constexpr double kMargin = 1e-3;  // m, far above the rounding of the positions
+  auto cell_of = [&](double v, double v0) {
+    return std::clamp<int64_t>(static_cast<int64_t>(std::floor((v - v0) / side)), 0, n - 1);
+  };
+  // Calls visit(cell) for each cell the square [x -+ reach] x [y -+ reach] overlaps.
+  auto for_cells = [&](double x, double y, double reach, auto&& visit) {
+    const int64_t i0 = cell_of(x - reach, x0), i1 = cell_of(x + reach, x0);
+    const int64_t j0 = cell_of(y - reach, y0), j1 = cell_of(y + reach, y0);
+    for (int64_t j = j0; j <= j1; ++j) {
+      for (int64_t i = i0; i <= i1; ++i) {
+        if (!visit(grid[static_cast<size_t>(j * n + i)])) return;
+      }
+    }
+  };
   int placed = 0;
   for (double d : diameters) {
     for (int attempt = 0; attempt < 60; ++attempt) {
@@ -279,14 +321,22 @@ void Terrain::PlaceRockField(const Feature& f, size_t index) {
       const double a = rng.Uniform(0, 2 * kPi);
       const double x = f.center_x + r * std::cos(a), y = f.center_y + r * std::sin(a);
       bool free = true;
-      for (size_t k = first; k < rocks_.size() && free; ++k) {
-        const Rock& o = rocks_[k];
-        free = std::hypot(x - o.x, y - o.y) > 0.5 * (d + o.length) + 0.02;
-      }
+      for_cells(x, y, 0.5 * d + 0.02 + kMargin, [&](const std::vector<uint32_t>& rocks) {
+        for (size_t k = 0; k < rocks.size() && free; ++k) {
+          const Rock& o = rocks_[rocks[k]];
+          free = std::hypot(x - o.x, y - o.y) > 0.5 * (d + o.length) + 0.02;
+        }
+        return free;
+      });
       if (!free) continue;
       const double width = d * rng.Uniform(0.6, 1.0);
+      const auto placed_index = static_cast<uint32_t>(rocks_.size());
       rocks_.push_back({f.name + "/" + std::to_string(placed++), x, y, rng.Uniform(0, kPi), d,
                         width, 0.5 * d, GroundHeight(x, y), RockShape::kEllipsoid});
+      for_cells(x, y, 0.5 * d + kMargin, [&](std::vector<uint32_t>& rocks) {
+        rocks.push_back(placed_index);
+        return true;
+      });
       break;
     }
   }

@@ -61,3 +61,12 @@ if(ROVER_BUILD_BENCH)
                    ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/ci_suite)
   set_tests_properties(CiSuite.NoRegressionAgainstBaseline PROPERTIES TIMEOUT 1500 PROCESSORS 2)
 endif()
+
+# The fuzz targets (fuzz/), each run for 20 s on its seed corpus, two at a time, from a clang
+# build of their own (fuzz/run.sh builds it): a finding fails the test.
+if(ROVER_BUILD_BENCH AND NOT ROVER_FUZZ)
+  add_test(NAME Fuzz.ReadersRunCleanOnTheirSeeds
+           COMMAND bash ${CMAKE_SOURCE_DIR}/fuzz/run.sh --seconds 20
+                   --build ${CMAKE_BINARY_DIR}/fuzz-build)
+  set_tests_properties(Fuzz.ReadersRunCleanOnTheirSeeds PROPERTIES TIMEOUT 1200 PROCESSORS 2)
+endif()

@@ -1,6 +1,7 @@
 // rover-bench: the command line of the bench (INTERFACE.md). Exit codes: 0 done, 1 regression
 // found (check), 2 bad input, 3 internal failure.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdint>
 #include <exception>
 #include <filesystem>
@@ -52,7 +53,17 @@ void AddScenarioOptions(CLI::App* cmd, std::filesystem::path* scenario, Scenario
   cmd->add_option("--set", args->sets,
                   "KEY=VALUE: override any scenario key by its dotted path, e.g. "
                   "--set terrain.size=[20,20]");
-  args->seed_option = cmd->add_option("--seed", args->seed, "overrides the scenario's seed");
+  // Digits only: CLI11 alone reads "-1" as 2^64 - 1.
+  const CLI::Validator digits(
+      [](std::string& text) {
+        const bool ok = !text.empty() && std::all_of(text.begin(), text.end(), [](char c) {
+          return c >= '0' && c <= '9';
+        });
+        return ok ? std::string() : "expected an integer in [0, 2^64 - 1], found '" + text + "'";
+      },
+      "UINT");
+  args->seed_option =
+      cmd->add_option("--seed", args->seed, "overrides the scenario's seed")->check(digits);
 }
 
 // Moves the parsed --set and --seed into a subcommand's options.

@@ -8,6 +8,7 @@
 #include <iomanip>
 #include <iostream>
 #include <limits>
+#include <span>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -24,6 +25,7 @@
 #include "rover/core/pta.h"
 #include "rover/core/roughness.h"
 #include "rover/core/terrain_method.h"
+#include "rover/scenarios/memory_limit.h"
 #include "rover/scenarios/params_table.h"
 
 namespace rover::bench {
@@ -43,6 +45,9 @@ double Seconds(Clock::time_point since) {
 // A raster over the whole box is allocated per layer: refuse inputs whose extent would make
 // that absurd (an outlier point 1000 km away) with a message instead of running out of memory.
 constexpr int64_t kMaxRasterCells = 64'000'000;
+// What each cell of the box costs besides the maps' own cells, in the memory estimate: a float
+// per layer written and the pictures' pixels, for a few layers.
+constexpr double kRasterBytesPerCell = 64;
 
 struct Input {
   std::vector<Point> points;
@@ -74,9 +79,21 @@ void CheckDemGeometry(const MapOptions& o, double cell_size) {
 
 // The caller has run CheckDemGeometry.
 Input ReadDemInput(const MapOptions& o, double cell_size) {
-  const RasterValues heights = ReadDem(o.dem, o.z_scale, o.z_offset);
+  // Each pixel becomes a point, and the maps cover the DEM's cells: counted in the reader's
+  // memory estimate before it decodes a pixel.
+  const double cells_per_pixel = (o.resolution / cell_size) * (o.resolution / cell_size);
+  const RasterValues heights = ReadDem(o.dem, o.z_scale, o.z_offset,
+                                       sizeof(Point) + cells_per_pixel * kRasterBytesPerCell);
   Input in;
   const auto rows = heights.rows(), cols = heights.cols();
+  const double span = static_cast<double>(std::max(rows, cols)) * o.resolution;
+  if (span > kMaxMapCoordinate) {
+    std::ostringstream m;
+    m << "--dem " << o.dem.string() << ": " << cols << " x " << rows << " pixels at --resolution "
+      << o.resolution << " span " << span << " m; expected at most " << kMaxMapCoordinate
+      << " m (the maps' coordinate range)";
+    throw InputError(m.str());
+  }
   in.points.reserve(static_cast<size_t>(rows * cols));
   int64_t nodata = 0;
   for (int64_t r = 0; r < rows; ++r) {
@@ -160,6 +177,7 @@ nlohmann::json StatsJson(const LayerStats& s, double threshold) {
 // One map the command builds: the method and its state.
 struct MapRun {
   const MethodInfo* info = nullptr;
+  MethodContext context;
   std::unique_ptr<TerrainMethod> method;
   double ingest_s = 0, update_s = 0;
 };
@@ -174,6 +192,59 @@ std::vector<const MethodInfo*> MapMethods(const std::string& list) {
     }
   }
   return methods;
+}
+
+std::string InputName(const MapOptions& o) { return (o.dem.empty() ? o.points : o.dem).string(); }
+
+std::string ReadableNumber(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+// The cells the maps will cover: the DEM's, or those of the points the maps take.
+CellBox BoxOfInput(const Input& in, double cell_size) {
+  if (in.extent) return *in.extent;
+  CellBox box{std::numeric_limits<int64_t>::max(), std::numeric_limits<int64_t>::max(),
+              std::numeric_limits<int64_t>::min(), std::numeric_limits<int64_t>::min()};
+  for (const Point& p : in.points) {
+    if (!InMapDomain(p.x, p.y, p.z, p.t)) continue;
+    const CellIndex c = CellOf(p.x, p.y, cell_size);
+    box = {std::min(box.i_min, c.i), std::min(box.j_min, c.j), std::max(box.i_max, c.i + 1),
+           std::max(box.j_max, c.j + 1)};
+  }
+  return box.i_min <= box.i_max ? box : CellBox{};
+}
+
+// Before any map takes a point: the box must fit one raster, and the maps' chunks and the
+// rasters the memory limit. A method's memory per chunk is measured on a map of one point.
+void CheckMapSize(const MapOptions& o, const Input& in, const std::vector<MapRun>& runs,
+                  double cell_size) {
+  const CellBox box = BoxOfInput(in, cell_size);
+  if (box.empty()) return;  // no usable point: reported after the maps
+  const double cols = static_cast<double>(box.cols()), rows = static_cast<double>(box.rows());
+  if (cols * rows > static_cast<double>(kMaxRasterCells)) {
+    std::ostringstream m;
+    m << InputName(o) << ": the points span " << cols * cell_size << " m x " << rows * cell_size
+      << " m, " << box.cols() << " x " << box.rows() << " cells at " << cell_size
+      << " m; at most " << kMaxRasterCells
+      << " cells fit in one raster (use a larger --cell, or crop the input)";
+    throw InputError(m.str());
+  }
+  const double box_chunks = (cols / kChunkSide + 1) * (rows / kChunkSide + 1);
+  const double chunks = std::min(box_chunks, static_cast<double>(in.points.size()));
+  double bytes = cols * rows * kRasterBytesPerCell * static_cast<double>(runs.size());
+  for (const MapRun& run : runs) {
+    std::unique_ptr<TerrainMethod> probe = MakeMethod(*run.info, run.context);
+    const Point one{0.5 * cell_size, 0.5 * cell_size, 0.0, 0.0};
+    probe->AddPoints(std::span<const Point>(&one, 1));
+    probe->Finish();
+    bytes += chunks * static_cast<double>(probe->counters().memory_bytes);
+  }
+  std::ostringstream what;
+  what << "maps of " << box.cols() << " x " << box.rows() << " cells (" << in.points.size()
+       << " points at --cell " << cell_size << " m)";
+  CheckInputMemory(InputName(o), what.str(), bytes);
 }
 
 // One --layers entry: (method, layer, file name). `all`, `NAME`, `METHOD.NAME`, `METHOD.all`;
@@ -283,7 +354,7 @@ int RunMap(const MapOptions& o) {
       context.params = it->second;
     }
     try {
-      runs.push_back({info, MakeMethod(*info, context)});
+      runs.push_back({info, context, MakeMethod(*info, context)});
     } catch (const std::invalid_argument& e) {  // a parameter bad only with this grid
       throw InputError(info->section + " parameters: " + e.what());
     }
@@ -293,6 +364,7 @@ int RunMap(const MapOptions& o) {
   Clock::time_point t = Clock::now();
   Input in = o.dem.empty() ? ReadPointsInput(o) : ReadDemInput(o, cs);
   const double read_s = Seconds(t);
+  CheckMapSize(o, in, runs, cs);
 
   CellBox data_box;
   for (MapRun& run : runs) {
@@ -306,17 +378,9 @@ int RunMap(const MapOptions& o) {
   }
 
   const CellBox box = in.extent ? *in.extent : data_box;
-  if (box.empty()) {
-    throw InputError((o.dem.empty() ? o.points : o.dem).string() +
-                     ": no usable point (every point was NaN, infinite or missing)");
-  }
-  if (box.rows() * box.cols() > kMaxRasterCells) {
-    std::ostringstream m;
-    m << (o.dem.empty() ? o.points : o.dem).string() << ": the points span "
-      << box.cols() * cs << " m x " << box.rows() * cs << " m, " << box.cols() << " x "
-      << box.rows() << " cells at " << cs << " m; at most " << kMaxRasterCells
-      << " cells fit in one raster (use a larger --cell, or crop the input)";
-    throw InputError(m.str());
+  if (box.empty() || runs.front().method->counters().points_added == 0) {
+    throw InputError(InputName(o) + ": no usable point (every point was NaN, infinite, beyond +-" +
+                     ReadableNumber(kMaxMapCoordinate) + " m or missing)");
   }
 
   StagedOutput out(o.out);

@@ -1,7 +1,6 @@
 #include "rover/bench/cli/run_command.h"
 
 #include <unistd.h>
-#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <atomic>
@@ -21,6 +20,7 @@
 
 #include "rover/bench/common/input_error.h"
 #include "rover/bench/common/output_dir.h"
+#include "rover/bench/common/suite_file.h"
 #include "rover/bench/report/map_image.h"
 #include "rover/bench/report/plots.h"
 #include "rover/bench/report/regions.h"
@@ -491,113 +491,28 @@ int RunSuite(const SuiteOptions& o) {
   }
   CheckJobs(o.jobs);
   const std::string file = o.suite.string();
-  YAML::Node doc;
-  try {
-    doc = YAML::LoadFile(file);
-  } catch (const YAML::BadFile&) {
-    throw InputError(file + ": cannot read the suite file");
-  } catch (const YAML::Exception& e) {
-    throw InputError(file + ":" + std::to_string(e.mark.line + 1) + ":" +
-                     std::to_string(e.mark.column + 1) + ": " + e.msg);
-  }
-  auto fail = [&](const YAML::Node& n, const std::string& key, const std::string& expected) {
-    const YAML::Mark mark = n.Mark();
-    throw InputError(file + ":" + std::to_string(mark.line + 1) + ":" +
-                     std::to_string(mark.column + 1) + ": " + key + ": expected " + expected);
-  };
   std::vector<WorldPlan> plans;
   size_t suite_runs = 0;
-  // A node of the wrong kind where a scalar is read (a list as a version, a mapping as a
-  // method) surfaces as a YAML exception: bad input, named by its place.
-  try {
-    if (!doc.IsMap()) fail(doc, "suite", "a mapping with `runs`");
-    for (const auto& kv : doc) {
-      const std::string key = kv.first.as<std::string>();
-      if (key != "version" && key != "name" && key != "description" && key != "runs") {
-        fail(kv.first, key, "one of version, name, description, runs");
-      }
+  for (const SuiteEntry& e : ReadSuite(o.suite)) {
+    std::vector<const MethodInfo*> method_list;
+    try {
+      method_list = ParseMethods(e.methods);
+    } catch (const InputError& err) {
+      throw InputError(file + ": " + e.key + ".methods: " + err.what());
     }
-    if (doc["version"] && doc["version"].as<std::string>() != "1") {
-      fail(doc["version"], "version", "1");
+    for (const std::optional<uint64_t>& seed : e.seeds) {
+      WorldPlan plan{scenarios::LoadScenario(e.scenario, e.sets, seed), {}, method_list,
+                     suite_runs};
+      plan.dir = plan.scenario.name + "-seed" + std::to_string(plan.scenario.seed);
+      for (const WorldPlan& other : plans) {
+        if (other.dir == plan.dir) {
+          throw InputError(e.place + ": expected runs of distinct (scenario, seed): " +
+                           plan.dir.string() + " is listed twice");
+        }
+      }
+      suite_runs += method_list.size();
+      plans.push_back(std::move(plan));
     }
-    const YAML::Node runs_node = doc["runs"];
-    if (!runs_node || !runs_node.IsSequence() || runs_node.size() == 0) {
-      fail(runs_node ? runs_node : doc, "runs", "a non-empty list of {scenario, methods, seeds}");
-    }
-    const fs::path base = o.suite.parent_path();
-    for (size_t k = 0; k < runs_node.size(); ++k) {
-      const YAML::Node e = runs_node[k];
-      const std::string where = "runs." + std::to_string(k);
-      if (!e.IsMap()) fail(e, where, "a mapping {scenario, methods, seeds, set}");
-      for (const auto& kv : e) {
-        const std::string key = kv.first.as<std::string>();
-        if (key != "scenario" && key != "methods" && key != "seeds" && key != "set") {
-          fail(kv.first, where + "." + key, "one of scenario, methods, seeds, set");
-        }
-      }
-      if (!e["scenario"] || !e["scenario"].IsScalar()) {
-        fail(e, where + ".scenario", "a scenario file, relative to the suite file");
-      }
-      const fs::path scenario_file = base / e["scenario"].as<std::string>();
-      std::string methods = "roughness,pta";
-      if (const YAML::Node m = e["methods"]) {
-        if (m.IsScalar()) {
-          methods = m.as<std::string>();
-        } else if (m.IsSequence()) {
-          methods.clear();
-          for (const YAML::Node& x : m) {
-            methods += (methods.empty() ? "" : ",") + x.as<std::string>();
-          }
-        } else {
-          fail(m, where + ".methods", "a method, a list of methods or all");
-        }
-      }
-      std::vector<const MethodInfo*> method_list;
-      try {
-        method_list = ParseMethods(methods);
-      } catch (const InputError& err) {
-        throw InputError(file + ": " + where + ".methods: " + err.what());
-      }
-      std::vector<std::pair<std::string, std::string>> sets;
-      if (const YAML::Node set = e["set"]) {
-        if (!set.IsMap()) fail(set, where + ".set", "a mapping of dotted keys to values");
-        for (const auto& kv : set) {
-          YAML::Emitter em;
-          em << YAML::Flow << kv.second;
-          sets.emplace_back(kv.first.as<std::string>(), em.c_str());
-        }
-      }
-      std::vector<std::optional<uint64_t>> seeds;
-      if (const YAML::Node sn = e["seeds"]) {
-        if (!sn.IsSequence() || sn.size() == 0) fail(sn, where + ".seeds", "a list of integers");
-        for (const YAML::Node& x : sn) {
-          try {
-            seeds.emplace_back(x.as<uint64_t>());
-          } catch (const YAML::Exception&) {
-            fail(x, where + ".seeds", "an integer >= 0");
-          }
-        }
-      } else {
-        seeds.emplace_back(std::nullopt);
-      }
-      for (const std::optional<uint64_t>& seed : seeds) {
-        WorldPlan plan{scenarios::LoadScenario(scenario_file, sets, seed), {}, method_list,
-                       suite_runs};
-        plan.dir = plan.scenario.name + "-seed" + std::to_string(plan.scenario.seed);
-        for (const WorldPlan& other : plans) {
-          if (other.dir == plan.dir) {
-            fail(e, where,
-                 "runs of distinct (scenario, seed): " + plan.dir.string() + " is listed twice");
-          }
-        }
-        suite_runs += method_list.size();
-        plans.push_back(std::move(plan));
-      }
-    }
-  } catch (const YAML::Exception& e) {
-    throw InputError(file + ":" + std::to_string(e.mark.line + 1) + ":" +
-                     std::to_string(e.mark.column + 1) + ": expected a suite of version 1 " +
-                     "(runs of {scenario, methods, seeds, set}): " + e.msg);
   }
 
   // This machine's worlds, then those of them still to run.

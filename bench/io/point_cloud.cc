@@ -566,8 +566,16 @@ PcdHeader ParsePcdHeader(const fs::path& path, std::string_view text) {
     }
     f.offset = h.point_step;
     f.first_value = h.values_per_point;
-    h.point_step += f.size * f.count;
-    h.values_per_point += f.count;
+    // A huge COUNT must not wrap the step to 0 or put an offset outside the point.
+    size_t field_bytes = 0;
+    if (__builtin_mul_overflow(f.size, f.count, &field_bytes) ||
+        __builtin_add_overflow(h.point_step, field_bytes, &h.point_step) ||
+        __builtin_add_overflow(h.values_per_point, f.count, &h.values_per_point)) {
+      FailAtLine(path, count.line,
+                 "field " + Quote(f.name) + ": COUNT " + std::to_string(f.count) +
+                     " makes a point larger than 2^64 bytes (expected SIZE x COUNT summed over "
+                     "the fields to fit in 64 bits)");
+    }
     if (f.name == "x" && h.x < 0) h.x = static_cast<int>(i);
     if (f.name == "y" && h.y < 0) h.y = static_cast<int>(i);
     if (f.name == "z" && h.z < 0) h.z = static_cast<int>(i);
@@ -704,7 +712,12 @@ void ReadPcdCompressed(const fs::path& path, std::string_view text, const PcdHea
   }
   const uint32_t compressed = Raw<uint32_t, !kLittleEndianHost>(data);
   const uint32_t uncompressed = Raw<uint32_t, !kLittleEndianHost>(data + 4);
-  const uint64_t expected = static_cast<uint64_t>(h.points) * h.point_step;
+  uint64_t expected = 0;
+  if (__builtin_mul_overflow(static_cast<uint64_t>(h.points), h.point_step, &expected)) {
+    FailAtByte(path, h.data_offset,
+               "binary_compressed data of " + std::to_string(h.points) + " points x " +
+                   std::to_string(h.point_step) + " bytes: more than 2^64 bytes");
+  }
   if (uncompressed != expected) {
     FailAtByte(path, h.data_offset + 4,
                "binary_compressed uncompressed size is " + std::to_string(uncompressed) +
@@ -1004,6 +1017,16 @@ size_t WalkEntry(const fs::path& path, const unsigned char* data, size_t size, s
         FailAtByte(path, pos, "list property " + Quote(p.name) + " has a negative length");
       }
       pos += ScalarSize(p.count_type);
+      // Compared as a double first: a 64-bit length would overflow size_t (or the product).
+      if (len * static_cast<double>(ScalarSize(p.type)) > static_cast<double>(size - pos)) {
+        char items[32];
+        std::snprintf(items, sizeof(items), "%.0f", len);
+        FailAtByte(path, pos,
+                   "truncated binary data in element " + e.name + " (entry " +
+                       std::to_string(index) + " of " + std::to_string(e.count) + "): list " +
+                       Quote(p.name) + " of " + items + " items, found " +
+                       std::to_string(size - pos) + " bytes");
+      }
       const size_t bytes = static_cast<size_t>(len) * ScalarSize(p.type);
       need(bytes);
       pos += bytes;
@@ -1182,7 +1205,11 @@ std::string ShortestDouble(double v) {
 
 PointCloud ReadPointCloud(const std::filesystem::path& path) {
   const std::unique_ptr<FileBuffer> file = FileBuffer::Read(path);
-  const std::string_view text = file->view();
+  return ParsePointCloud(file->view(), path);
+}
+
+PointCloud ParsePointCloud(std::string_view text, const std::filesystem::path& path) {
+  if (text.empty()) Fail(path, "file is empty (expected a point cloud)");
   PointCloud cloud;
   const std::string ext = LowerExtension(path);
   const bool ply_magic = text.starts_with("ply\n") || text.starts_with("ply\r\n");

@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <bit>
+#include <csetjmp>
 #include <atomic>
 #include <cerrno>
 #include <cmath>
@@ -21,16 +23,12 @@
 #include <system_error>
 #include <vector>
 
-// OpenCV before libtiff: libtiff 4.5 deprecates the int64 / uint64 typedefs OpenCV also
-// declares, and OpenCV's headers must not see the deprecated ones.
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-// clang-format off
+#include <png.h>
 #include <tiffio.h>
-// clang-format on
 
 #include "rover/bench/common/atomic_file.h"
 #include "rover/bench/common/input_error.h"
+#include "rover/scenarios/memory_limit.h"
 
 namespace rover::bench {
 namespace {
@@ -171,7 +169,9 @@ uint32_t BigEndian32(const std::string& s, size_t at) {
          static_cast<uint32_t>(static_cast<unsigned char>(s[at + 3]));
 }
 
-void CheckSize(const fs::path& path, uint64_t width, uint64_t height) {
+// `bytes_per_pixel`: what reading the image and using it will hold per pixel, for the memory
+// estimate.
+void CheckSize(const fs::path& path, uint64_t width, uint64_t height, double bytes_per_pixel) {
   if (width == 0 || height == 0) {
     Fail(path, "empty image (" + std::to_string(width) + " x " + std::to_string(height) +
                    " pixels), expected at least one pixel");
@@ -180,12 +180,65 @@ void CheckSize(const fs::path& path, uint64_t width, uint64_t height) {
     Fail(path, "image of " + std::to_string(width) + " x " + std::to_string(height) +
                    " pixels, expected at most " + std::to_string(kMaxPixels) + " pixels");
   }
+  CheckInputMemory(path.string(),
+                   "an image of " + std::to_string(width) + " x " + std::to_string(height) +
+                       " pixels",
+                   static_cast<double>(width * height) * bytes_per_pixel);
+}
+
+// libpng reports an error by calling this, which must not return: the message is kept and
+// control goes back to the setjmp of DecodeGrey16.
+[[noreturn]] void PngError(png_structp png, png_const_charp message) {
+  auto* error = static_cast<std::string*>(png_get_error_ptr(png));
+  if (error->empty()) *error = message;
+  std::longjmp(png_jmpbuf(png), 1);
+}
+
+void PngWarning(png_structp, png_const_charp) {}  // a warning is no reason to fail
+
+// Decodes a 16-bit grey PNG of width x height pixels (already checked from its header) into
+// `pixels` (width * height values, host byte order) through `rows` (height pointers). False,
+// with libpng's message in *error, on any libpng error. libpng longjmps into this function on
+// an error: nothing here has a destructor, and the buffers are the caller's.
+bool DecodeGrey16(std::FILE* file, uint32_t width, uint32_t height, uint16_t* pixels,
+                  png_bytep* rows, std::string* error) {
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, error, PngError, PngWarning);
+  if (png == nullptr) return false;
+  png_infop info = png_create_info_struct(png);
+  if (info == nullptr) {
+    png_destroy_read_struct(&png, nullptr, nullptr);
+    *error = "libpng could not start";
+    return false;
+  }
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    return false;
+  }
+  png_init_io(png, file);
+  png_set_user_limits(png, 0x7fffffff, 0x7fffffff);
+  png_read_info(png, info);
+  if (png_get_image_width(png, info) != width || png_get_image_height(png, info) != height ||
+      png_get_bit_depth(png, info) != 16 || png_get_color_type(png, info) != PNG_COLOR_TYPE_GRAY) {
+    *error = "the image header read by libpng differs from the file's first IHDR";
+    png_destroy_read_struct(&png, &info, nullptr);
+    return false;
+  }
+  if (std::endian::native == std::endian::little) png_set_swap(png);
+  png_set_interlace_handling(png);
+  png_read_update_info(png, info);
+  for (uint32_t r = 0; r < height; ++r) {
+    rows[r] = reinterpret_cast<png_bytep>(pixels + static_cast<size_t>(r) * width);
+  }
+  png_read_image(png, rows);
+  png_read_end(png, nullptr);
+  png_destroy_read_struct(&png, &info, nullptr);
+  return true;
 }
 
 // A 16-bit grey PNG: the header is checked here (so the message can say what the file holds),
-// the pixels are decoded by OpenCV.
+// the pixels are decoded by libpng, whose messages become the InputError's.
 RasterValues ReadPngDem(const fs::path& path, const std::string& head, double z_scale,
-                        double z_offset) {
+                        double z_offset, double extra_bytes_per_pixel) {
   // Signature (8), IHDR length (4), "IHDR" (4), width (4), height (4), depth (1), colour (1).
   if (head.size() < 26 || head.compare(12, 4, "IHDR") != 0) {
     Fail(path, "corrupt PNG: no image header (IHDR)");
@@ -218,23 +271,21 @@ RasterValues ReadPngDem(const fs::path& path, const std::string& head, double z_
     Fail(path,
          std::string(kDemExpected) + ", found " + std::to_string(depth) + "-bit " + found + " PNG");
   }
-  CheckSize(path, width, height);
+  // The decoded 16-bit pixels, a row pointer each row and the float heights.
+  CheckSize(path, width, height, 2 + 4 + extra_bytes_per_pixel + 8.0 / width);
 
-  cv::Mat image;
-  try {
-    image = cv::imread(path.string(), cv::IMREAD_UNCHANGED | cv::IMREAD_ANYDEPTH);
-  } catch (const cv::Exception& e) {
-    Fail(path, std::string("corrupt PNG: ") + e.what());
-  }
-  if (image.empty()) Fail(path, "corrupt or truncated PNG: the pixels cannot be decoded");
-  if (image.type() != CV_16UC1 || image.cols != static_cast<int>(width) ||
-      image.rows != static_cast<int>(height)) {
-    Fail(path, "corrupt PNG: the decoded image does not match its header");
-  }
-  RasterValues heights(image.rows, image.cols);
-  for (int r = 0; r < image.rows; ++r) {
-    const uint16_t* row = image.ptr<uint16_t>(r);
-    for (int c = 0; c < image.cols; ++c) {
+  std::vector<uint16_t> pixels(static_cast<size_t>(width) * height);
+  std::vector<png_bytep> rows(height);
+  std::string error;
+  std::FILE* file = std::fopen(path.c_str(), "rb");
+  if (file == nullptr) Fail(path, std::string("cannot open for reading: ") + std::strerror(errno));
+  const bool decoded = DecodeGrey16(file, width, height, pixels.data(), rows.data(), &error);
+  std::fclose(file);
+  if (!decoded) Fail(path, "corrupt or truncated PNG: " + error);
+  RasterValues heights(height, width);
+  for (uint32_t r = 0; r < height; ++r) {
+    const uint16_t* row = pixels.data() + static_cast<size_t>(r) * width;
+    for (uint32_t c = 0; c < width; ++c) {
       heights(r, c) = static_cast<float>(static_cast<double>(row[c]) * z_scale + z_offset);
     }
   }
@@ -344,7 +395,8 @@ void ReadSamples(TIFF* tif, const fs::path& path, const TiffLayout& layout,
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 // A DEM TIFF: 16-bit integers scaled to metres, or floats in metres.
-RasterValues ReadTiffDem(const fs::path& path, double z_scale, double z_offset) {
+RasterValues ReadTiffDem(const fs::path& path, double z_scale, double z_offset,
+                         double extra_bytes_per_pixel) {
   std::string errors;
   TiffHandle tif = OpenTiff(path, "r", &errors);
   if (tif == nullptr) Fail(path, "corrupt TIFF: " + errors);
@@ -356,7 +408,8 @@ RasterValues ReadTiffDem(const fs::path& path, double z_scale, double z_offset) 
   if (layout.channels != 1 || (!is_int16 && !is_float)) {
     Fail(path, std::string(kDemExpected) + ", found " + DescribeTiffPixels(layout));
   }
-  CheckSize(path, layout.width, layout.height);
+  // The float heights, and a row or tile of samples.
+  CheckSize(path, layout.width, layout.height, 4 + 8 + extra_bytes_per_pixel);
   RasterValues heights(layout.height, layout.width);
   const bool nodata = layout.has_nodata && !std::isnan(layout.nodata);
   auto scaled = [&](auto v) {
@@ -484,7 +537,8 @@ bool WriteGeoTiffContents(TIFF* tif, const Raster& raster, const std::string& de
 
 }  // namespace
 
-RasterValues ReadDem(const fs::path& path, double z_scale, double z_offset) {
+RasterValues ReadDem(const fs::path& path, double z_scale, double z_offset,
+                     double extra_bytes_per_pixel) {
   if (!std::isfinite(z_scale) || z_scale == 0.0 || !std::isfinite(z_offset)) {
     Fail(path, "expected a finite non-zero z scale and a finite z offset, found scale " +
                    FormatDouble(z_scale) + ", offset " + FormatDouble(z_offset));
@@ -492,9 +546,9 @@ RasterValues ReadDem(const fs::path& path, double z_scale, double z_offset) {
   const std::string head = ReadHead(path, 64);
   switch (KindOf(head)) {
     case FileKind::kPng:
-      return ReadPngDem(path, head, z_scale, z_offset);
+      return ReadPngDem(path, head, z_scale, z_offset, extra_bytes_per_pixel);
     case FileKind::kTiff:
-      return ReadTiffDem(path, z_scale, z_offset);
+      return ReadTiffDem(path, z_scale, z_offset, extra_bytes_per_pixel);
     case FileKind::kOther:
       break;
   }
@@ -548,7 +602,7 @@ Raster ReadGeoTiff(const fs::path& path) {
   if (layout.channels != 1 || layout.bits != 32 || layout.format != SAMPLEFORMAT_IEEEFP) {
     Fail(path, std::string(kGeoTiffExpected) + ", found " + DescribeTiffPixels(layout));
   }
-  CheckSize(path, layout.width, layout.height);
+  CheckSize(path, layout.width, layout.height, 4 + 8);
 
   const std::vector<double> scale = GetArrayTag<double>(tif.get(), kModelPixelScaleTag);
   const std::vector<double> tiepoint = GetArrayTag<double>(tif.get(), kModelTiepointTag);

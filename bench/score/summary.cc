@@ -6,6 +6,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <string_view>
 #include <tuple>
 
 #include "rover/bench/common/input_error.h"
@@ -76,16 +77,34 @@ void ValidateRun(const json& run, const std::string& where, const std::string& p
   }
 }
 
+// How deep arrays and objects may nest in a summary or a run.json: a real one is 5 levels
+// deep. The parser builds, and dump() and the destructor walk, a nested value recursively, so
+// an input 100,000 levels deep would overflow the stack.
+constexpr int kMaxJsonDepth = 64;
+
+json ParseJson(std::string_view text, const std::string& where) {
+  const json::parser_callback_t depth_check = [&](int depth, json::parse_event_t event,
+                                                  json&) {
+    if (depth >= kMaxJsonDepth && (event == json::parse_event_t::object_start ||
+                                   event == json::parse_event_t::array_start)) {
+      throw InputError(where + ": expected JSON nested at most " + std::to_string(kMaxJsonDepth) +
+                       " levels deep, found deeper nesting");
+    }
+    return true;
+  };
+  try {
+    return json::parse(text, depth_check);
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number like 1e999
+    throw InputError(where + ": not valid JSON: " + e.what());
+  }
+}
+
 json ParseFile(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string() + ": cannot open the file (missing or unreadable)");
   std::stringstream text;
   text << in.rdbuf();
-  try {
-    return json::parse(text.str());
-  } catch (const json::parse_error& e) {
-    throw InputError(path.string() + ": not valid JSON: " + e.what());
-  }
+  return ParseJson(text.str(), path.string());
 }
 
 std::string RunKey(const json& run) {
@@ -155,6 +174,12 @@ json SummaryFromRunFiles(const std::vector<fs::path>& run_files, const fs::path&
 json ReadSummary(const fs::path& path) {
   json summary = ParseFile(path);
   ValidateSummary(summary, path.string());
+  return summary;
+}
+
+json ParseSummary(std::string_view text, const std::string& where) {
+  json summary = ParseJson(text, where);
+  ValidateSummary(summary, where);
   return summary;
 }
 

@@ -2,6 +2,7 @@
 // binary compares summaries written here, each changed in one field, and its exit code and
 // report lines are checked against the regression rules of bench/cli/check_command.h.
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -278,6 +279,22 @@ TEST_F(CheckCommandTest, BadJsonIsExit2NamingTheFile) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr(bad.string()));
   EXPECT_THAT(r.err, HasSubstr("not valid JSON"));
+}
+
+// 1e999 (exit 3 without the file's name before) and nesting 100,000 deep (a segfault before):
+// exit 2, one message naming the file.
+TEST_F(CheckCommandTest, HugeNumberAndDeepNestingAreExit2NamingTheFile) {
+  const fs::path base = Write("base.json", Baseline().dump());
+  const fs::path huge = Write("huge.json", "{\"runs\": [], \"time\": 1e999}");
+  const fs::path deep =
+      Write("deep.json", std::string(100000, '[') + std::string(100000, ']'));
+  for (const fs::path& bad : {huge, deep}) {
+    const RunResult r = Bench({"check", base.string(), bad.string()});
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("rover-bench: " + bad.string() + ": "));
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_EQ(r.out, "");
+  }
 }
 
 TEST_F(CheckCommandTest, InvalidSummaryIsExit2NamingTheFileAndKey) {

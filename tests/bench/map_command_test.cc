@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -517,6 +518,58 @@ TEST_F(MapCommandTest, PointsWithHugeCoordinatesAreDroppedAndCounted) {
   EXPECT_EQ(j["cols"], 15);
 }
 
+// The same through each binary reader and the DEM: FLT_MAX and 1e30 in a binary PCD, a PLY's
+// doubles beyond 3e7 m, a float TIFF pixel of 1e30 m: dropped and counted, the map that of the
+// other points.
+TEST_F(MapCommandTest, HugeCoordinatesFromEveryReaderAreDroppedAndCounted) {
+  std::vector<PcdPoint> pcd;
+  for (int r = 0; r < 10; ++r) {
+    for (int c = 0; c < 10; ++c) {
+      pcd.push_back({0.1f * c + 0.05f, 0.1f * r + 0.05f, 0.0f, 0.0f, 0, 0.0});
+    }
+  }
+  const float flt_max = std::numeric_limits<float>::max();
+  pcd.push_back({flt_max, 0.5f, 0.0f, 0.0f, 0, 0.0});
+  pcd.push_back({0.5f, -1e30f, 0.0f, 0.0f, 0, 0.0});
+  WritePcd(dir_ / "huge.pcd", pcd, PcdViewpoint{});
+  std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 101\nproperty double x\n"
+      "property double y\nproperty double z\nend_header\n";
+  auto put = [&](double v) {
+    const uint64_t bits = std::bit_cast<uint64_t>(v);
+    for (int k = 0; k < 8; ++k) ply += static_cast<char>((bits >> (8 * k)) & 0xff);
+  };
+  for (int k = 0; k < 100; ++k) put(0.1 * (k % 10) + 0.05), put(0.1 * (k / 10) + 0.05), put(0.0);
+  put(0.5), put(0.5), put(-3.0e7 - 1.0);
+  WriteText(dir_ / "huge.ply", ply);
+  Raster dem;
+  dem.cell_size = kRes;
+  dem.box = CellBox{0, 0, 20, 20};
+  dem.values = RasterValues::Constant(20, 20, 1.0f);
+  dem.values(3, 4) = 1e30f;
+  WriteGeoTiff(dir_ / "huge.tif", dem, "one pixel of 1e30 m");
+  struct Case {
+    std::vector<std::string> input;
+    int64_t used, out_of_range;
+  };
+  const std::vector<Case> cases = {
+      {{"--points", (dir_ / "huge.pcd").string()}, 100, 2},
+      {{"--points", (dir_ / "huge.ply").string()}, 100, 1},
+      {{"--dem", (dir_ / "huge.tif").string(), "--resolution", "0.05"}, 399, 1}};
+  for (const Case& c : cases) {
+    const fs::path out = dir_ / ("out_" + std::to_string(&c - cases.data()));
+    std::vector<std::string> args = {"map", "--out", out.string()};
+    args.insert(args.end(), c.input.begin(), c.input.end());
+    const RunResult r = Run(args);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const nlohmann::json j = ReadJson(out / "map.json");
+    EXPECT_EQ(j["input"]["points_used"], c.used) << c.input[1];
+    EXPECT_EQ(j["input"]["dropped_out_of_range"], c.out_of_range) << c.input[1];
+    EXPECT_EQ(j["origin"], nlohmann::json::array({0.0, 0.0})) << c.input[1];
+    EXPECT_EQ(j["cols"], 5) << c.input[1];
+  }
+}
+
 TEST_F(MapCommandTest, TextAndBinaryPcdOfTheSamePointsGiveTheSameMaps) {
   const cv::Mat1w counts = DemCounts(GroundWithRock, kRows, kCols);
   // The DEM's points as floats (what a PCD holds), times 1 ms apart row by row.
@@ -618,6 +671,67 @@ TEST_F(MapCommandTest, TruncatedPngIsRejected) {
   const std::string bytes = ReadFileText(png);
   WriteText(png, bytes.substr(0, bytes.size() / 2));
   ExpectRejected({"map", "--dem", png.string(), "--resolution", "0.05"}, {png.string()});
+}
+
+// libpng's own "libpng error: ..." line went to stderr before the message (OpenCV's decoder
+// printed it): now its text is in the one message.
+TEST_F(MapCommandTest, CorruptPngGivesOneMessageWithoutLibpngsOwnLine) {
+  const fs::path png = dir_ / "corrupt.png";
+  WriteRockPng(png);
+  std::string bytes = ReadFileText(png);
+  const size_t idat = bytes.find("IDAT");
+  ASSERT_NE(idat, std::string::npos);
+  bytes[idat + 10] = static_cast<char>(bytes[idat + 10] ^ 0x55);  // a bad CRC / inflate error
+  WriteText(png, bytes);
+  ExpectRejected({"map", "--dem", png.string(), "--resolution", "0.05"},
+                 {png.string(), "corrupt or truncated PNG: "});
+  const RunResult r = Run({"map", "--dem", png.string(), "--resolution", "0.05", "--out",
+                           (dir_ / "o").string()});
+  EXPECT_EQ(r.err.find("libpng"), std::string::npos) << r.err;
+}
+
+// A 1.7 MB PNG that declares 30,000 x 30,000 pixels ended in bad_alloc (exit 3): its size is
+// checked against the memory limit before a pixel is decoded.
+TEST_F(MapCommandTest, PngThatDeclaresTooManyPixelsIsRejectedBeforeDecoding) {
+  const fs::path png = dir_ / "huge.png";
+  WriteRockPng(png);
+  std::string bytes = ReadFileText(png);
+  for (const size_t at : {size_t{16}, size_t{20}}) {  // IHDR width, height: 30000 big-endian
+    bytes[at] = 0, bytes[at + 1] = 0, bytes[at + 2] = 0x75, bytes[at + 3] = 0x30;
+  }
+  WriteText(png, bytes);
+  ExpectRejected({"map", "--dem", png.string(), "--resolution", "0.05"},
+                 {png.string(), "an image of 30000 x 30000 pixels would take about",
+                  "MB of memory, more than the 8192 MB one input may take"});
+}
+
+// An all-NaN float TIFF made a map of nothing (exit 0), where an all-NaN cloud exits 2.
+TEST_F(MapCommandTest, AllNanTiffIsRejectedLikeAnAllNanCloud) {
+  Raster nan;
+  nan.cell_size = kRes;
+  nan.box = CellBox{0, 0, 40, 30};
+  nan.values = RasterValues::Constant(30, 40, std::numeric_limits<float>::quiet_NaN());
+  const fs::path tif = dir_ / "all_nan.tif";
+  WriteGeoTiff(tif, nan, "no data");
+  ExpectRejected({"map", "--dem", tif.string(), "--resolution", "0.05"},
+                 {tif.string(), "no usable point"});
+}
+
+// Points scattered over 10^6 m: the raster limit is checked on the points' box before the maps
+// allocate a chunk per point (bad_alloc or an out-of-memory kill before).
+TEST_F(MapCommandTest, ScatteredPointsAreRejectedBeforeTheMapsAllocate) {
+  std::ostringstream text;
+  for (int k = 0; k < 20000; ++k) {
+    text << (k * 7919 % 20000) * 50.0 << " " << (k * 104729 % 20000) * 50.0 << " 0\n";
+  }
+  const fs::path txt = dir_ / "scattered.xyz";
+  WriteText(txt, text.str());
+  ExpectRejected({"map", "--points", txt.string()},
+                 {txt.string(), "cells fit in one raster"});
+  // Every point beyond the maps' range: counted, and no usable point.
+  WriteText(txt, "3.4e38 0 0\n0 -1e30 0\n");
+  ExpectRejected({"map", "--points", txt.string()},
+                 {txt.string(), "no usable point", "beyond +-3e+07 m"});
 }
 
 TEST_F(MapCommandTest, EightBitColourPngIsRejected) {

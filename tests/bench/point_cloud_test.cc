@@ -967,5 +967,82 @@ TEST_F(PointCloudTest, WritePcdFailureIsARuntimeErrorNotAnInputError) {
   EXPECT_FALSE(fs::exists(path));
 }
 
+// ---------------------------------------------------------------------------------------------
+// Hostile headers and coordinates (issue 11): bad input, never a wrap, a crash or a huge
+// allocation; finite coordinates beyond the maps' range dropped and counted like NaN.
+
+// A COUNT whose SIZE x COUNT wraps the point step to 0 (SIGFPE before) or past the data.
+TEST_F(PointCloudTest, PcdCountThatOverflowsThePointStepIsAnErrorNamingTheLine) {
+  std::string pcd =
+      "VERSION 0.7\nFIELDS x y z pad\nSIZE 4 4 4 4\nTYPE F F F U\n"
+      "COUNT 1 1 1 4611686018427387901\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA binary\n";
+  F32(pcd, 1), F32(pcd, 2), F32(pcd, 3);
+  EXPECT_THAT(ReadError(Write("wrap.pcd", pcd)),
+              AllOf(HasSubstr("wrap.pcd:5:"), HasSubstr("'pad': COUNT 4611686018427387901"),
+                    HasSubstr("larger than 2^64 bytes")));
+  std::string compressed =
+      "VERSION 0.7\nFIELDS x y z\nSIZE 8 8 8\nTYPE F F F\nCOUNT 1 1 768614336404564651\n"
+      "WIDTH 4\nHEIGHT 1\nDATA binary_compressed\n";
+  PutLE(compressed, 16, 4), PutLE(compressed, 16, 4);
+  EXPECT_THAT(ReadError(Write("wrap_compressed.pcd", compressed)),
+              AllOf(HasSubstr("wrap_compressed.pcd: byte offset"), HasSubstr("more than 2^64")));
+}
+
+// A 64-bit list length in a binary PLY: compared with the bytes left, not cast to size_t.
+TEST_F(PointCloudTest, PlyListOfA64BitLengthIsTruncatedData) {
+  std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 1\n"
+      "property list uint32 double n\nproperty float x\nproperty float y\nproperty float z\n"
+      "end_header\n";
+  PutLE(ply, 0xffffffffu, 4);
+  F32(ply, 1), F32(ply, 2), F32(ply, 3);
+  EXPECT_THAT(ReadError(Write("list.ply", ply)),
+              AllOf(HasSubstr("list.ply: byte offset"), HasSubstr("list 'n' of 4294967295 items")));
+  std::string ply64 =
+      "ply\nformat binary_big_endian 1.0\nelement face 1\nproperty list uint8 double i\n"
+      "element vertex 0\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  ply64 += '\xff';
+  EXPECT_THAT(ReadError(Write("list64.ply", ply64)), HasSubstr("truncated binary data"));
+}
+
+// FLT_MAX ("no return") and 1e30 (a shifted byte) are finite: every reader keeps them as they
+// are, for the maps to drop and count (MapCommandTest.HugeCoordinatesFromEveryReaderAre...);
+// a reader from memory gives what the same file gives.
+TEST_F(PointCloudTest, HugeFiniteCoordinatesAreKeptExactlyAndNonFiniteOnesDropped) {
+  const float flt_max = std::numeric_limits<float>::max();
+  std::string pcd =
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 3\nDATA binary\n";
+  for (const float v : {1.0f, flt_max, 1e30f}) F32(pcd, v), F32(pcd, 0), F32(pcd, -v);
+  std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty double x\n"
+      "property double y\nproperty double z\nend_header\n";
+  for (const double v : {1.7976931348623157e308, std::nan("")}) F64(ply, 0), F64(ply, v), F64(ply, 2);
+  for (const auto& [name, bytes] : {std::pair<std::string, std::string>{"huge.pcd", pcd},
+                                    {"huge.ply", ply}}) {
+    const PointCloud file = ReadPointCloud(Write(name, bytes));
+    const PointCloud memory = ParsePointCloud(bytes, name);
+    ASSERT_EQ(file.points.size(), memory.points.size()) << name;
+    for (size_t k = 0; k < file.points.size(); ++k) {
+      EXPECT_EQ(file.points[k].x, memory.points[k].x) << name;
+      EXPECT_EQ(file.points[k].y, memory.points[k].y) << name;
+      EXPECT_EQ(file.points[k].z, memory.points[k].z) << name;
+    }
+  }
+  const PointCloud cloud = ReadPointCloud(Write("huge.pcd", pcd));
+  ASSERT_EQ(cloud.points.size(), 3u);
+  EXPECT_EQ(cloud.points[1].x, static_cast<double>(flt_max));
+  EXPECT_EQ(cloud.points[2].z, -static_cast<double>(1e30f));
+  const PointCloud ply_cloud = ReadPointCloud(Write("huge.ply", ply));
+  EXPECT_EQ(ply_cloud.points.size(), 1u);
+  EXPECT_EQ(ply_cloud.stats.dropped_nonfinite, 1);
+  EXPECT_THAT(ReadError(Write("empty.xyz", "")), HasSubstr("empty.xyz: file is empty"));
+  try {
+    ParsePointCloud("", "empty.xyz");
+    ADD_FAILURE() << "no InputError for empty bytes";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("empty.xyz: file is empty"));
+  }
+}
+
 }  // namespace
 }  // namespace rover::bench

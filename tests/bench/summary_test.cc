@@ -23,6 +23,7 @@ using ::rover::testing::ReadFileText;
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
@@ -120,6 +121,28 @@ TEST_F(SummaryTest, ReadSummaryNamesTheFileAndTheKey) {
   EXPECT_THAT(InputErrorOf([&] { ReadSummary(p); }), HasSubstr(p.string()));
   EXPECT_THAT(InputErrorOf([&] { ReadSummary(dir_ / "none.json"); }),
               HasSubstr((dir_ / "none.json").string()));
+}
+
+// A number beyond double's range and nesting 100,000 deep (a stack overflow in the parser's
+// callers before): bad input naming the file, from a file or from text.
+TEST_F(SummaryTest, HugeNumbersAndDeepNestingAreErrorsNamingTheFile) {
+  const fs::path p = dir_ / "summary.json";
+  std::ofstream(p) << "{\"runs\": [], \"x\": 1e999}";
+  EXPECT_THAT(InputErrorOf([&] { ReadSummary(p); }),
+              AllOf(HasSubstr(p.string() + ": not valid JSON"), HasSubstr("1e999")));
+  const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+  std::ofstream(p, std::ios::trunc) << deep;
+  EXPECT_THAT(InputErrorOf([&] { ReadSummary(p); }),
+              HasSubstr(p.string() + ": expected JSON nested at most 64 levels deep"));
+  EXPECT_THAT(InputErrorOf([&] { ParseSummary("{\"runs\": [], \"a\": " + deep + "}", "t.json"); }),
+              HasSubstr("t.json: expected JSON nested at most 64 levels deep"));
+  const fs::path run = WriteRun("deep", "{\"scenario\": " + deep + "}");
+  EXPECT_THAT(InputErrorOf([&] { ReadRunFile(run); }), HasSubstr(run.string()));
+  // 63 levels inside the summary's object are fine.
+  json nested = json::array();
+  for (int k = 0; k < 62; ++k) nested = json::array({nested});
+  json ok = {{"version", "v"}, {"runs", {RunJson("s", "m", 1)}}, {"extra", nested}};
+  EXPECT_EQ(ParseSummary(ok.dump(), "t.json"), ok);
 }
 
 TEST_F(SummaryTest, MarkdownPutsTheMethodsOfAScenarioSideBySide) {

@@ -209,6 +209,35 @@ TEST(ScenarioErrorTest, AliasCyclesAndAliasBombsAreErrorsNamingThePlace) {
   EXPECT_EQ(s.mission.waypoints.size(), 1u);
 }
 
+// Sizes known from the file alone, checked against the memory limit before anything is built:
+// an in-range rock field of millions of rocks (placed for minutes, then more memory than the
+// machine), and an 8,000 m terrain at 1 m (64e6 samples, but 1.6e9 map cells of 0.2 m).
+TEST(ScenarioErrorTest, WorldsBeyondTheMemoryLimitAreErrorsSayingWhatAndTheLimit) {
+  EXPECT_THAT(
+      ErrorOf(kMinimal,
+              {{"terrain.size", "[400, 400]"},
+               {"terrain.resolution", "0.1"},
+               {"terrain.features", "[{type: rock_field, center: [0, 0], radius: 199, k: 0.5, "
+                                    "min_diameter: 0.02, max_diameter: 0.05}]"}}),
+      AllOf(HasSubstr("--set terrain.features="), HasSubstr("rocks, about"),
+            HasSubstr("of memory one input may take")));
+  EXPECT_THAT(ErrorOf(std::string(kMinimal) + "terrain: {size: [8000, 8000], resolution: 1}\n"),
+              AllOf(HasSubstr("t.yaml:3:"), HasSubstr("terrain.size: expected what fits in the "),
+                    HasSubstr("64000000 heightfield samples and 1600000000 map cells of 0.2 m")));
+  // The shipped scenarios are far below it.
+  const Scenario yard = LoadScenario(fs::path(ROVER_SOURCE_DIR) / "scenarios" / "rockyard.yaml");
+  EXPECT_LT(sim::MostRocksOfField(yard.terrain.features[0]), 2000);
+}
+
+// yaml-cpp 0.7's LoadAll reads a tag or an anchor before a stray ',' as one empty document
+// after another without end (a hang, found by fuzz_scenario): two documents at most are read.
+TEST(ScenarioErrorTest, TagBeforeAStrayCommaIsASecondDocumentNotAHang) {
+  EXPECT_THAT(ErrorOf("!versio ngoal}\n,"), HasSubstr("expected one YAML document, found a second"));
+  EXPECT_THAT(ErrorOf("&a ,\n"), HasSubstr("t.yaml:1:"));
+  EXPECT_THAT(ErrorOf(kMinimal, {{"mission.goal_radius", "!a ,"}}),
+              HasSubstr("mission.goal_radius: expected one YAML value, found several"));
+}
+
 TEST(ScenarioTest, WheelContactIsOptionalAndRoundTrips) {
   EXPECT_FALSE(ParseScenario(kMinimal, "t.yaml").wheel_contact.has_value());
   EXPECT_FALSE(

@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 namespace rover::sim {
 namespace {
@@ -84,6 +87,34 @@ TEST(TerrainTest, RockFieldFollowsGolombekRappWithoutOverlap) {
   const double expected = 0.08 * (std::exp(-q * 0.1) - std::exp(-q * 1.0));
   EXPECT_NEAR(area / (std::numbers::pi * 15 * 15), expected, 0.15 * expected);
   EXPECT_GT(t.rocks().size(), 100u);
+}
+
+// Each candidate rock was tested against every rock placed before it: O(n^2), a hang for a
+// field of millions. Through the spatial grid a field of 75,000 rocks takes well under a second;
+// no two rocks overlap (the 2 cm gap kept), checked by sorting along x, so every pair closer
+// than the largest rock is compared.
+TEST(TerrainTest, LargeRockFieldIsPlacedQuicklyWithoutOverlap) {
+  TerrainSpec spec;
+  spec.size_x = spec.size_y = 100;
+  Feature field = Make(FeatureType::kRockField, "field", 3, -2);
+  field.radius = 45, field.k = 0.3, field.min_diameter = 0.05, field.max_diameter = 0.6;
+  spec.features = {field};
+  const auto start = std::chrono::steady_clock::now();
+  const Terrain t(spec);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_GT(t.rocks().size(), 50000u);
+  EXPECT_LT(MostRocksOfField(field), 1.01 * static_cast<double>(t.rocks().size()) + 60);
+  EXPECT_LT(seconds, 10.0) << t.rocks().size() << " rocks";
+  std::vector<const Rock*> by_x;
+  for (const Rock& r : t.rocks()) by_x.push_back(&r);
+  std::sort(by_x.begin(), by_x.end(), [](const Rock* a, const Rock* b) { return a->x < b->x; });
+  for (size_t a = 0; a < by_x.size(); ++a) {
+    for (size_t b = a + 1; b < by_x.size() && by_x[b]->x - by_x[a]->x < 0.7; ++b) {
+      const Rock &ra = *by_x[a], &rb = *by_x[b];
+      ASSERT_GT(std::hypot(ra.x - rb.x, ra.y - rb.y), 0.5 * (ra.length + rb.length) + 0.02);
+    }
+  }
 }
 
 TEST(TerrainTest, SameSeedSameTerrainOtherSeedOther) {

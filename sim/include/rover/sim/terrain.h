@@ -70,6 +70,11 @@ struct FeatureExtent {
   double x_min = 0, y_min = 0, x_max = 0, y_max = 0;
 };
 
+// The most rocks a rock field `f` can have (the expected count of each 1 cm diameter bin rounded
+// up, summed), known before any is placed: what a scenario reader checks against the memory
+// limit.
+double MostRocksOfField(const Feature& f);
+
 class Terrain {
  public:
   // Deterministic in spec (seed included). Throws std::invalid_argument on a bad feature.

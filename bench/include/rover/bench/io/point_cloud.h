@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "rover/core/point.h"
@@ -38,11 +39,18 @@ struct PointCloud {
 //         as such; anything else is text, one point per line `x y z [t]` separated by
 //         whitespace or a comma, blank lines and lines starting with '#' skipped.
 // Time values are taken as they are (seconds, any epoch); a missing time gives t = 0.
-// Points with a non-finite coordinate or time are dropped and counted, never an error.
+// Points with a non-finite coordinate or time are dropped and counted, never an error; finite
+// values are kept as they are (the maps drop and count those beyond kMaxMapCoordinate). Header
+// arithmetic (SIZE x COUNT, POINTS x point size, list lengths) is checked for overflow before
+// it is used.
 // Throws InputError (message names the file, the line or byte offset, what was expected and
 // what was found) on a missing, unreadable or empty file, a malformed header, a missing x/y/z
 // field, POINTS != WIDTH * HEIGHT, truncated or corrupt binary data, or a bad text line.
 PointCloud ReadPointCloud(const std::filesystem::path& path);
+
+// The same for a file's bytes already in memory: `name` stands for the file (its extension
+// chooses the format as above, and every message names it).
+PointCloud ParsePointCloud(std::string_view bytes, const std::filesystem::path& name);
 
 // One return of the simulated LiDAR as it is written to scan files.
 struct PcdPoint {

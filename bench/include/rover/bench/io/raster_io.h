@@ -18,8 +18,12 @@ namespace rover::bench {
 // A TIFF's GDAL_NODATA value (tag 42113), when present, marks no-data pixels; they become NaN.
 // Throws InputError naming the file on a missing, unreadable, corrupt or empty image, on
 // any other pixel type or channel count, on an infinite float pixel, and on a z_scale or
-// z_offset that is not finite or a z_scale of 0.
-RasterValues ReadDem(const std::filesystem::path& path, double z_scale, double z_offset);
+// z_offset that is not finite or a z_scale of 0. Before any pixel is decoded, the image's
+// size is checked against the input memory limit (rover/scenarios/memory_limit.h): what the
+// reader holds per pixel plus `extra_bytes_per_pixel`, what the caller will make of each pixel.
+// libpng's and libtiff's own messages go into the InputError, never to stderr.
+RasterValues ReadDem(const std::filesystem::path& path, double z_scale, double z_offset,
+                     double extra_bytes_per_pixel = 0.0);
 
 // Writes `raster` as a single-band 32-bit float GeoTIFF, one pixel per map cell, north up,
 // deflate-compressed strips: ModelPixelScaleTag = (cell_size, cell_size, 0), ModelTiepointTag

@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace rover::bench {
@@ -44,8 +45,12 @@ nlohmann::json SummaryEntry(const nlohmann::json& run, const std::string& dir);
 nlohmann::json SummaryFromRunFiles(const std::vector<std::filesystem::path>& run_files,
                                    const std::filesystem::path& relative_to = {});
 
-// Reads and validates a summary.json. Throws InputError naming the file.
+// Reads and validates a summary.json. Throws InputError naming the file: missing, not JSON
+// (a syntax error, a number beyond double's range such as 1e999, arrays or objects nested more
+// than 64 deep) or not a valid summary.
 nlohmann::json ReadSummary(const std::filesystem::path& path);
+// The same for a summary's text; `where` names it in messages.
+nlohmann::json ParseSummary(std::string_view text, const std::string& where);
 // Writes it indented, one key per line (stable: keys sorted).
 void WriteSummary(const std::filesystem::path& path, const nlohmann::json& summary);
 

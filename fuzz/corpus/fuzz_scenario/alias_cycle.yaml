@@ -1,0 +1,2 @@
+version: 1
+mission: &m {goal_radius: *m}
