@@ -7,29 +7,32 @@ if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
                       "-DCMAKE_CXX_COMPILER=clang++ (fuzz/run.sh does)")
 endif()
 
-# clang 14 does not take lambdas that capture structured bindings yet (C++20; clang 16 does),
-# and core/src/navigation.cc has some: in this build it is compiled by g++ instead, without
-# instrumentation (the planner reads no user file), and linked into rover_core as an object.
+# clang 14 does not take lambdas that capture structured bindings yet (C++20; clang 16 does).
+# The core sources that have some are compiled by g++ in this build instead, without
+# instrumentation (the planner reads no user file), and linked into rover_core as objects.
+set(ROVER_FUZZ_GXX_SOURCES core/src/nav/path_planner.cc)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-set(navigation_source ${CMAKE_SOURCE_DIR}/core/src/navigation.cc)
-set(navigation_object ${CMAKE_CURRENT_BINARY_DIR}/navigation_gxx.o)
-set_source_files_properties(${navigation_source} DIRECTORY ${CMAKE_SOURCE_DIR}/core
-                            PROPERTIES HEADER_FILE_ONLY ON)
 set(core_includes "$<TARGET_PROPERTY:rover_core,INCLUDE_DIRECTORIES>"
                   "$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>")
-add_custom_command(
-  OUTPUT ${navigation_object}
-  COMMAND g++ -std=c++20 -O2 -g -fPIC "-I$<JOIN:${core_includes},;-I>"
-          -MD -MF ${navigation_object}.d -c ${navigation_source} -o ${navigation_object}
-  DEPENDS ${navigation_source}
-  DEPFILE ${navigation_object}.d
-  COMMAND_EXPAND_LISTS
-  COMMENT "Compiling core/src/navigation.cc with g++ (clang 14 cannot)")
-add_custom_target(rover_core_navigation_gxx DEPENDS ${navigation_object})
-set_source_files_properties(${navigation_object} DIRECTORY ${CMAKE_SOURCE_DIR}/core
-                            PROPERTIES EXTERNAL_OBJECT ON GENERATED ON)
-target_sources(rover_core PRIVATE ${navigation_object})
-add_dependencies(rover_core rover_core_navigation_gxx)
+foreach(source ${ROVER_FUZZ_GXX_SOURCES})
+  get_filename_component(name ${source} NAME_WE)
+  set(object ${CMAKE_CURRENT_BINARY_DIR}/gxx/${name}.o)
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/${source} DIRECTORY ${CMAKE_SOURCE_DIR}/core
+                              PROPERTIES HEADER_FILE_ONLY ON)
+  add_custom_command(
+    OUTPUT ${object}
+    COMMAND g++ -std=c++20 -O2 -g -fPIC "-I$<JOIN:${core_includes},;-I>"
+            -MD -MF ${object}.d -c ${CMAKE_SOURCE_DIR}/${source} -o ${object}
+    DEPENDS ${CMAKE_SOURCE_DIR}/${source}
+    DEPFILE ${object}.d
+    COMMAND_EXPAND_LISTS
+    COMMENT "Compiling ${source} with g++ (clang 14 cannot)")
+  add_custom_target(rover_core_gxx_${name} DEPENDS ${object})
+  set_source_files_properties(${object} DIRECTORY ${CMAKE_SOURCE_DIR}/core
+                              PROPERTIES EXTERNAL_OBJECT ON GENERATED ON)
+  target_sources(rover_core PRIVATE ${object})
+  add_dependencies(rover_core rover_core_gxx_${name})
+endforeach()
 
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(TIFF REQUIRED)

@@ -10,13 +10,13 @@
 #                                         a campaign of 10^6 executions, growing DIR/fuzz_ply
 #                                         (created from the seeds if missing) instead of a copy
 #
-# Options: --seconds N (each target's time, default 20), --runs N (each target's executions
-# instead of a time), --jobs J (targets at once, default 2), --build DIR (default build-fuzz),
+# Options: --seconds N (each target's time, default 20), --runs N (each target's executions;
+# with --seconds too, whichever comes first), --jobs J (targets at once, default 2), --build DIR (default build-fuzz),
 # --corpus DIR (keep the corpora there), --no-build (use the targets already built).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-seconds=20
+seconds=""
 runs=""
 jobs=2
 build=build-fuzz
@@ -60,7 +60,10 @@ mkdir -p "$build/logs" "$build/findings"
 # libFuzzer's own limits: 2 GB of memory (a single allocation above it is a finding too) and
 # 10 s per input (a hang).
 flags=(-rss_limit_mb=2048 -timeout=10 -print_final_stats=1)
-if [[ -n "$runs" ]]; then flags+=(-runs="$runs"); else flags+=(-max_total_time="$seconds"); fi
+# --runs alone: until that many executions; --seconds (default 20 without --runs) caps the time.
+[[ -n "$runs" ]] && flags+=(-runs="$runs")
+[[ -z "$runs" && -z "$seconds" ]] && seconds=20
+[[ -n "$seconds" ]] && flags+=(-max_total_time="$seconds")
 
 run_one() {
   local target=$1 corpus
@@ -83,8 +86,8 @@ run_one() {
   cov=$(grep -Eo 'cov: [0-9]+ ft: [0-9]+' "$build/logs/$target.log" | tail -1 || true)
   execs=$(grep -Eo 'stat::number_of_executed_units: [0-9]+' "$build/logs/$target.log" |
           grep -Eo '[0-9]+$' || echo "?")
-  rate=$(grep -Eo 'stat::average_exec_per_sec: [0-9]+' "$build/logs/$target.log" |
-         grep -Eo '[0-9]+$' || echo "?")
+  rate=$(grep -Eo 'exec/s: [0-9]+' "$build/logs/$target.log" | tail -1 | grep -Eo '[0-9]+$' ||
+         echo "?")
   if ((status == 0)); then
     echo "fuzz: $target: OK, $execs executions ($rate/s), $cov"
   else

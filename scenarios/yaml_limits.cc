@@ -96,4 +96,47 @@ std::optional<YamlLimitBreach> FindYamlLimitBreach(const YAML::Node& document) {
   return Walk(document, 0, &nodes);
 }
 
+std::optional<TextPosition> FindInvalidUtf8(std::string_view text) {
+  TextPosition at;
+  size_t line_start = 0;
+  for (size_t i = 0; i < text.size();) {
+    const auto byte = [&](size_t k) { return static_cast<unsigned char>(text[k]); };
+    const unsigned char c = byte(i);
+    // The length of the sequence c starts and the range of its second byte (RFC 3629: no
+    // overlong forms, no surrogates, nothing beyond U+10FFFF).
+    size_t length = 1;
+    unsigned char low = 0x80, high = 0xbf;
+    if (c < 0x80) {
+      length = 1;
+    } else if (c >= 0xc2 && c <= 0xdf) {
+      length = 2;
+    } else if (c >= 0xe0 && c <= 0xef) {
+      length = 3;
+      if (c == 0xe0) low = 0xa0;
+      if (c == 0xed) high = 0x9f;
+    } else if (c >= 0xf0 && c <= 0xf4) {
+      length = 4;
+      if (c == 0xf0) low = 0x90;
+      if (c == 0xf4) high = 0x8f;
+    } else {
+      length = 0;
+    }
+    bool valid = length > 0 && i + length <= text.size();
+    for (size_t k = 1; valid && k < length; ++k) {
+      const unsigned char lo = k == 1 ? low : 0x80, hi = k == 1 ? high : 0xbf;
+      valid = byte(i + k) >= lo && byte(i + k) <= hi;
+    }
+    if (!valid) {
+      at.column = static_cast<int>(i - line_start);
+      return at;
+    }
+    if (c == '\n') {
+      ++at.line;
+      line_start = i + 1;
+    }
+    i += length;
+  }
+  return std::nullopt;
+}
+
 }  // namespace rover::scenarios

@@ -22,6 +22,11 @@ std::string Place(const std::string& source, const YAML::Mark& mark) {
 
 std::vector<SuiteEntry> ParseSuite(std::string_view yaml, const std::string& source,
                                    const fs::path& base) {
+  if (const auto bad = scenarios::FindInvalidUtf8(yaml)) {
+    throw InputError(source + ":" + std::to_string(bad->line + 1) + ":" +
+                     std::to_string(bad->column + 1) +
+                     ": expected text in UTF-8, found a byte that is not");
+  }
   YAML::Node doc;
   try {
     doc = scenarios::LoadFirstYamlDocument(std::string(yaml)).node;

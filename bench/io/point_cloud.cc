@@ -25,6 +25,8 @@
 
 #include "rover/bench/common/atomic_file.h"
 #include "rover/bench/common/input_error.h"
+#include "rover/scenarios/memory_limit.h"
+#include "rover/core/number_text.h"
 
 namespace rover::bench {
 namespace {
@@ -298,6 +300,15 @@ void AdviseHugePages(void* data, size_t bytes) {
   const uintptr_t begin = (reinterpret_cast<uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
   const uintptr_t end = reinterpret_cast<uintptr_t>(data) + bytes;
   if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+}
+
+// The memory of `points` declared points (and `buffer` bytes decoded first), checked against
+// the input memory limit before anything is allocated: a binary header may declare as many
+// points as the data has bytes, and binary_compressed 88 times more.
+void CheckPointsMemory(const fs::path& path, uint64_t points, uint64_t buffer = 0) {
+  CheckInputMemory(path.string(), std::to_string(points) + " points",
+                   static_cast<double>(points) * sizeof(rover::Point) +
+                       static_cast<double>(buffer));
 }
 
 void ReservePoints(size_t n, PointCloud* cloud) {
@@ -695,6 +706,7 @@ void ReadPcdBinary(const fs::path& path, std::string_view text, const PcdHeader&
     return Column{data + f.offset, h.point_step, f.type};
   };
   const Column ct = h.t >= 0 ? column(h.t) : Column{};
+  CheckPointsMemory(path, points);
   AppendColumns(!kLittleEndianHost, h.points, column(h.x), column(h.y), column(h.z),
                 h.t >= 0 ? &ct : nullptr, cloud);
 }
@@ -738,6 +750,7 @@ void ReadPcdCompressed(const fs::path& path, std::string_view text, const PcdHea
                    " compressed bytes cannot decode to the " + std::to_string(expected) +
                    " bytes of " + std::to_string(h.points) + " points");
   }
+  CheckPointsMemory(path, static_cast<uint64_t>(h.points), expected);
   const auto raw = std::make_unique_for_overwrite<unsigned char[]>(expected);
   AdviseHugePages(raw.get(), expected);
   LzfDecompress(data + 8, compressed, raw.get(), expected, path, h.data_offset + 8);
@@ -1085,6 +1098,7 @@ void ReadPlyBinary(const fs::path& path, std::string_view text, const PlyHeader&
       return Column{data + pos + offset, stride, e.properties[k].type};
     };
     const Column ct = h.t >= 0 ? column(h.t) : Column{};
+    CheckPointsMemory(path, static_cast<uint64_t>(e.count));
     AppendColumns<kSwap>(e.count, column(h.x), column(h.y), column(h.z), h.t >= 0 ? &ct : nullptr,
                          cloud);
     return;
@@ -1195,12 +1209,6 @@ void PutLittle(unsigned char* out, uint64_t bits, size_t bytes) {
   for (size_t i = 0; i < bytes; ++i) out[i] = static_cast<unsigned char>(bits >> (8 * i));
 }
 
-std::string ShortestDouble(double v) {
-  std::array<char, 32> buf;
-  const auto [ptr, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), v);
-  return ec == std::errc() ? std::string(buf.data(), ptr) : std::string("0");
-}
-
 }  // namespace
 
 PointCloud ReadPointCloud(const std::filesystem::path& path) {
@@ -1253,10 +1261,10 @@ void WritePcdTo(const fs::path& tmp, std::span<const PcdPoint> points,
       "\n"
       "HEIGHT 1\n"
       "VIEWPOINT " +
-      ShortestDouble(viewpoint.tx) + " " + ShortestDouble(viewpoint.ty) + " " +
-      ShortestDouble(viewpoint.tz) + " " + ShortestDouble(viewpoint.qw) + " " +
-      ShortestDouble(viewpoint.qx) + " " + ShortestDouble(viewpoint.qy) + " " +
-      ShortestDouble(viewpoint.qz) +
+      ShortestText(viewpoint.tx) + " " + ShortestText(viewpoint.ty) + " " +
+      ShortestText(viewpoint.tz) + " " + ShortestText(viewpoint.qw) + " " +
+      ShortestText(viewpoint.qx) + " " + ShortestText(viewpoint.qy) + " " +
+      ShortestText(viewpoint.qz) +
       "\n"
       "POINTS " +
       n +

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "rover/bench/common/input_error.h"
+#include "rover/scenarios/memory_limit.h"
 
 namespace rover::bench {
 namespace {
@@ -1003,6 +1004,30 @@ TEST_F(PointCloudTest, PlyListOfA64BitLengthIsTruncatedData) {
       "element vertex 0\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
   ply64 += '\xff';
   EXPECT_THAT(ReadError(Write("list64.ply", ply64)), HasSubstr("truncated binary data"));
+}
+
+// A binary header may declare as many points as the data has bytes (binary_compressed 88
+// times more): the points' memory is checked against the limit before they are allocated.
+// Here under a limit of 1 MB: 100,000 points of 3 bytes take 3.2 MB as rover::Points.
+TEST_F(PointCloudTest, DeclaredPointsBeyondTheMemoryLimitAreAnErrorBeforeAllocating) {
+  std::string pcd =
+      "VERSION 0.7\nFIELDS x y z\nSIZE 1 1 1\nTYPE I I I\nWIDTH 100000\nDATA binary\n";
+  pcd.append(300000, '\1');
+  std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 100000\nproperty char x\n"
+      "property char y\nproperty char z\nend_header\n";
+  ply.append(300000, '\1');
+  const fs::path pcd_file = Write("many.pcd", pcd), ply_file = Write("many.ply", ply);
+  const int64_t limit = InputMemoryLimit();
+  SetInputMemoryLimit(int64_t{1} << 20);
+  const std::string pcd_error = ReadError(pcd_file), ply_error = ReadError(ply_file);
+  SetInputMemoryLimit(limit);
+  for (const std::string& e : {pcd_error, ply_error}) {
+    EXPECT_THAT(e, AllOf(HasSubstr("100000 points would take about 4 MB of memory"),
+                         HasSubstr("more than the 1 MB one input may take")));
+  }
+  EXPECT_THAT(pcd_error, HasSubstr("many.pcd: "));
+  EXPECT_EQ(ReadPointCloud(pcd_file).points.size(), 100000u);  // under the default limit
 }
 
 // FLT_MAX ("no return") and 1e30 (a shifted byte) are finite: every reader keeps them as they

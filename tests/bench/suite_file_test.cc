@@ -88,6 +88,8 @@ TEST(SuiteFileTest, BadSeedsAndShapesNameTheKey) {
   EXPECT_THAT(ErrorOf("runs: [{scenario: [a]}]\n"), HasSubstr("runs.0.scenario"));
   EXPECT_THAT(ErrorOf("runs: [{scenario: a.yaml\n"), HasSubstr("s.yaml:"));
   EXPECT_THAT(ErrorOf("!a ,\n"), HasSubstr("suite: expected a mapping"));  // a hang in LoadAll
+  EXPECT_EQ(ErrorOf("name: \"\xff\"\nruns: [{scenario: a.yaml}]\n"),
+            "s.yaml:1:8: expected text in UTF-8, found a byte that is not");
 }
 
 class SuiteCommandInputTest : public rover::testing::TempDirTest {

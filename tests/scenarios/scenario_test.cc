@@ -238,6 +238,21 @@ TEST(ScenarioErrorTest, TagBeforeAStrayCommaIsASecondDocumentNotAHang) {
               HasSubstr("mission.goal_radius: expected one YAML value, found several"));
 }
 
+// A byte that is not UTF-8 in a string (found by fuzz_scenario) was kept, and the run ended in
+// exit 3 when run.json's expanded scenario was written: it is bad input at its place.
+TEST(ScenarioErrorTest, TextThatIsNotUtf8IsAnErrorAtItsPlace) {
+  EXPECT_EQ(ErrorOf(std::string(kMinimal) + "description: \"caf\xe9\"\n"),
+            "t.yaml:3:18: expected text in UTF-8, found a byte that is not");
+  EXPECT_THAT(ErrorOf(kMinimal, {{"description", "\xc0\xaf"}}),
+              HasSubstr("--set description=\xc0\xaf: expected text in UTF-8"));
+  EXPECT_THAT(ErrorOf(std::string(kMinimal) + "description: \"\xed\xa0\x80\"\n"),  // surrogate
+              HasSubstr("t.yaml:3:15: expected text in UTF-8"));
+  const Scenario s = ParseScenario(
+      std::string(kMinimal) + "description: \"caf\xc3\xa9 \xf0\x9f\xaa\xa8\"\n", "t.yaml");
+  EXPECT_EQ(s.description, "caf\xc3\xa9 \xf0\x9f\xaa\xa8");
+  EXPECT_NO_THROW(ExpandedJson(s).dump());
+}
+
 TEST(ScenarioTest, WheelContactIsOptionalAndRoundTrips) {
   EXPECT_FALSE(ParseScenario(kMinimal, "t.yaml").wheel_contact.has_value());
   EXPECT_FALSE(

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 
 namespace rover::scenarios {
 
@@ -46,6 +47,15 @@ struct FirstYamlDocument {
   int more_column = -1;
 };
 FirstYamlDocument LoadFirstYamlDocument(const std::string& text);
+
+// Where the first byte that is not part of valid UTF-8 lies in `text` (0-based line and byte
+// column), if any. What a reader keeps ends up in JSON files (run.json's expanded scenario),
+// which must be UTF-8: nlohmann's dump throws on any other text, after the whole run.
+struct TextPosition {
+  int line = 0;
+  int column = 0;
+};
+std::optional<TextPosition> FindInvalidUtf8(std::string_view text);
 
 }  // namespace rover::scenarios
 
