@@ -16,7 +16,7 @@ set(core_includes "$<TARGET_PROPERTY:rover_core,INCLUDE_DIRECTORIES>"
                   "$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>")
 foreach(source ${ROVER_FUZZ_GXX_SOURCES})
   get_filename_component(name ${source} NAME_WE)
-  set(object ${CMAKE_CURRENT_BINARY_DIR}/gxx/${name}.o)
+  set(object ${CMAKE_CURRENT_BINARY_DIR}/${name}_gxx.o)
   set_source_files_properties(${CMAKE_SOURCE_DIR}/${source} DIRECTORY ${CMAKE_SOURCE_DIR}/core
                               PROPERTIES HEADER_FILE_ONLY ON)
   add_custom_command(
