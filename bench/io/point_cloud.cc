@@ -25,6 +25,7 @@
 
 #include "rover/bench/common/atomic_file.h"
 #include "rover/bench/common/input_error.h"
+#include "rover/scenarios/memory_limit.h"
 #include "rover/core/number_text.h"
 
 namespace rover::bench {
@@ -301,6 +302,15 @@ void AdviseHugePages(void* data, size_t bytes) {
   if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
 }
 
+// The memory of `points` declared points (and `buffer` bytes decoded first), checked against
+// the input memory limit before anything is allocated: a binary header may declare as many
+// points as the data has bytes, and binary_compressed 88 times more.
+void CheckPointsMemory(const fs::path& path, uint64_t points, uint64_t buffer = 0) {
+  CheckInputMemory(path.string(), std::to_string(points) + " points",
+                   static_cast<double>(points) * sizeof(rover::Point) +
+                       static_cast<double>(buffer));
+}
+
 void ReservePoints(size_t n, PointCloud* cloud) {
   const size_t before = cloud->points.capacity();
   cloud->points.reserve(cloud->points.size() + n);
@@ -567,8 +577,16 @@ PcdHeader ParsePcdHeader(const fs::path& path, std::string_view text) {
     }
     f.offset = h.point_step;
     f.first_value = h.values_per_point;
-    h.point_step += f.size * f.count;
-    h.values_per_point += f.count;
+    // A huge COUNT must not wrap the step to 0 or put an offset outside the point.
+    size_t field_bytes = 0;
+    if (__builtin_mul_overflow(f.size, f.count, &field_bytes) ||
+        __builtin_add_overflow(h.point_step, field_bytes, &h.point_step) ||
+        __builtin_add_overflow(h.values_per_point, f.count, &h.values_per_point)) {
+      FailAtLine(path, count.line,
+                 "field " + Quote(f.name) + ": COUNT " + std::to_string(f.count) +
+                     " makes a point larger than 2^64 bytes (expected SIZE x COUNT summed over "
+                     "the fields to fit in 64 bits)");
+    }
     if (f.name == "x" && h.x < 0) h.x = static_cast<int>(i);
     if (f.name == "y" && h.y < 0) h.y = static_cast<int>(i);
     if (f.name == "z" && h.z < 0) h.z = static_cast<int>(i);
@@ -688,6 +706,7 @@ void ReadPcdBinary(const fs::path& path, std::string_view text, const PcdHeader&
     return Column{data + f.offset, h.point_step, f.type};
   };
   const Column ct = h.t >= 0 ? column(h.t) : Column{};
+  CheckPointsMemory(path, points);
   AppendColumns(!kLittleEndianHost, h.points, column(h.x), column(h.y), column(h.z),
                 h.t >= 0 ? &ct : nullptr, cloud);
 }
@@ -705,7 +724,12 @@ void ReadPcdCompressed(const fs::path& path, std::string_view text, const PcdHea
   }
   const uint32_t compressed = Raw<uint32_t, !kLittleEndianHost>(data);
   const uint32_t uncompressed = Raw<uint32_t, !kLittleEndianHost>(data + 4);
-  const uint64_t expected = static_cast<uint64_t>(h.points) * h.point_step;
+  uint64_t expected = 0;
+  if (__builtin_mul_overflow(static_cast<uint64_t>(h.points), h.point_step, &expected)) {
+    FailAtByte(path, h.data_offset,
+               "binary_compressed data of " + std::to_string(h.points) + " points x " +
+                   std::to_string(h.point_step) + " bytes: more than 2^64 bytes");
+  }
   if (uncompressed != expected) {
     FailAtByte(path, h.data_offset + 4,
                "binary_compressed uncompressed size is " + std::to_string(uncompressed) +
@@ -726,6 +750,7 @@ void ReadPcdCompressed(const fs::path& path, std::string_view text, const PcdHea
                    " compressed bytes cannot decode to the " + std::to_string(expected) +
                    " bytes of " + std::to_string(h.points) + " points");
   }
+  CheckPointsMemory(path, static_cast<uint64_t>(h.points), expected);
   const auto raw = std::make_unique_for_overwrite<unsigned char[]>(expected);
   AdviseHugePages(raw.get(), expected);
   LzfDecompress(data + 8, compressed, raw.get(), expected, path, h.data_offset + 8);
@@ -1005,6 +1030,16 @@ size_t WalkEntry(const fs::path& path, const unsigned char* data, size_t size, s
         FailAtByte(path, pos, "list property " + Quote(p.name) + " has a negative length");
       }
       pos += ScalarSize(p.count_type);
+      // Compared as a double first: a 64-bit length would overflow size_t (or the product).
+      if (len * static_cast<double>(ScalarSize(p.type)) > static_cast<double>(size - pos)) {
+        char items[32];
+        std::snprintf(items, sizeof(items), "%.0f", len);
+        FailAtByte(path, pos,
+                   "truncated binary data in element " + e.name + " (entry " +
+                       std::to_string(index) + " of " + std::to_string(e.count) + "): list " +
+                       Quote(p.name) + " of " + items + " items, found " +
+                       std::to_string(size - pos) + " bytes");
+      }
       const size_t bytes = static_cast<size_t>(len) * ScalarSize(p.type);
       need(bytes);
       pos += bytes;
@@ -1063,6 +1098,7 @@ void ReadPlyBinary(const fs::path& path, std::string_view text, const PlyHeader&
       return Column{data + pos + offset, stride, e.properties[k].type};
     };
     const Column ct = h.t >= 0 ? column(h.t) : Column{};
+    CheckPointsMemory(path, static_cast<uint64_t>(e.count));
     AppendColumns<kSwap>(e.count, column(h.x), column(h.y), column(h.z), h.t >= 0 ? &ct : nullptr,
                          cloud);
     return;
@@ -1177,7 +1213,11 @@ void PutLittle(unsigned char* out, uint64_t bits, size_t bytes) {
 
 PointCloud ReadPointCloud(const std::filesystem::path& path) {
   const std::unique_ptr<FileBuffer> file = FileBuffer::Read(path);
-  const std::string_view text = file->view();
+  return ParsePointCloud(file->view(), path);
+}
+
+PointCloud ParsePointCloud(std::string_view text, const std::filesystem::path& path) {
+  if (text.empty()) Fail(path, "file is empty (expected a point cloud)");
   PointCloud cloud;
   const std::string ext = LowerExtension(path);
   const bool ply_magic = text.starts_with("ply\n") || text.starts_with("ply\r\n");
