@@ -74,9 +74,9 @@ struct PcdViewpoint {
 };
 
 // Writes a PCD v0.7 file, DATA binary (little-endian), FIELDS x y z intensity ring t,
-// SIZE 4 4 4 4 2 8, TYPE F F F F U F, WIDTH = points.size(), HEIGHT 1. Writes path + ".tmp"
-// and renames it over path, so readers never see a partial file. Throws std::runtime_error on
-// an I/O failure (the temporary file is removed).
+// SIZE 4 4 4 4 2 8, TYPE F F F F U F, WIDTH = points.size(), HEIGHT 1, through
+// WriteFileAtomically (rover/bench/common/atomic_file.h): readers never see a partial file.
+// Throws std::runtime_error on an I/O failure (the temporary file is removed).
 void WritePcd(const std::filesystem::path& path, std::span<const PcdPoint> points,
               const PcdViewpoint& viewpoint);
 
