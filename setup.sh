@@ -11,13 +11,14 @@ cd "$(dirname "$0")"
 packages=(
   build-essential cmake pkg-config git
   libeigen3-dev                                   # core/
-  libopencv-imgcodecs-dev libopencv-imgproc-dev   # bench/: pictures, DEM input
-  libtiff-dev                                     # bench/: float GeoTIFF layers
-  libpng-dev                                      # bench/: 16-bit PNG DEMs
+  libopencv-imgcodecs-dev libopencv-imgproc-dev   # bench/: pictures
+  libgdal-dev                                     # scenarios/: DEMs in (GeoTIFF, PNG, PDS, ISIS3), GeoTIFF layers out
+  libssl-dev                                      # scenarios/: SHA-256 of the DEM a run stood on
+  libtiff-dev                                     # tests: TIFFs written without GDAL
   libmujoco-dev libmujoco-samples                 # sim/: MuJoCo 2.2.2; mujoco-compile in tests
   nlohmann-json3-dev libcli11-dev libyaml-cpp-dev # bench/, scenarios/
   libgtest-dev libgmock-dev libbenchmark-dev      # tests/, bench/micro
-  gdal-bin                                        # tests: gdalinfo reads our TIFFs
+  gdal-bin                                        # tests: gdalinfo reads our TIFFs, gdal_translate makes PDS4/ISIS3
   pcl-tools                                       # tests: PCL's own tools read scan.pcd
   parallel                                        # tests: suite shards through GNU Parallel
   clang-14 libclang-rt-14-dev                     # fuzz/: clang++, libFuzzer, ASan, UBSan
