@@ -11,8 +11,6 @@ foreach(module core imgproc imgcodecs)
     IMPORTED_LOCATION ${OPENCV_${module}_LIBRARY}
     INTERFACE_INCLUDE_DIRECTORIES ${OPENCV_INCLUDE_DIR})
 endforeach()
-find_package(TIFF REQUIRED)
-find_package(PNG REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
@@ -54,7 +52,7 @@ target_include_directories(rover_bench_lib PUBLIC
 target_link_libraries(rover_bench_lib
   PUBLIC rover::core rover_scenarios nlohmann_json::nlohmann_json
          opencv::core  # pictures are cv::Mat
-  PRIVATE opencv::imgcodecs opencv::imgproc TIFF::TIFF PNG::PNG)
+  PRIVATE opencv::imgcodecs opencv::imgproc)
 target_link_libraries(rover_bench_lib PUBLIC rover_sim)  # scene (MuJoCo)
 
 add_executable(rover-bench cli/main.cc)

@@ -35,8 +35,7 @@ foreach(source ${ROVER_FUZZ_GXX_SOURCES})
 endforeach()
 
 find_package(nlohmann_json 3.10 REQUIRED)
-find_package(TIFF REQUIRED)
-find_package(PNG REQUIRED)
+find_package(GDAL 3.6 REQUIRED)
 find_package(yaml-cpp 0.6 REQUIRED)
 
 set(bench_dir ${CMAKE_SOURCE_DIR}/bench)
@@ -54,14 +53,14 @@ target_include_directories(rover_fuzz_readers PUBLIC
   ${bench_dir}/include ${CMAKE_BINARY_DIR}/bench/generated)
 target_link_libraries(rover_fuzz_readers
   PUBLIC rover_scenarios rover::core nlohmann_json::nlohmann_json opencv::core
-  PRIVATE opencv::imgcodecs opencv::imgproc TIFF::TIFF PNG::PNG yaml-cpp)
+  PRIVATE opencv::imgcodecs opencv::imgproc yaml-cpp)
 rover_warnings(rover_fuzz_readers)
 
 set(ROVER_FUZZ_TARGETS fuzz_pcd fuzz_ply fuzz_xyz fuzz_dem_png fuzz_dem_tiff fuzz_scenario
     fuzz_suite fuzz_summary)
 foreach(target ${ROVER_FUZZ_TARGETS})
   add_executable(${target} ${target}.cc)
-  target_link_libraries(${target} PRIVATE rover_fuzz_readers)
+  target_link_libraries(${target} PRIVATE rover_fuzz_readers GDAL::GDAL)  # /vsimem/ inputs
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
   rover_warnings(${target})
 endforeach()

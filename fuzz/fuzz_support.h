@@ -1,4 +1,4 @@
-// What the fuzz targets share: the outcome rule and the file some readers need.
+// What the fuzz targets share: the outcome rule.
 //
 // A reader's documented error on bad input is rover::InputError (the command exits 2 with its
 // message): an input that ends in it is a normal outcome. Anything else that escapes a reader
@@ -7,16 +7,12 @@
 #ifndef ROVER_FUZZ_FUZZ_SUPPORT_H_
 #define ROVER_FUZZ_FUZZ_SUPPORT_H_
 
-#include <unistd.h>
 
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
-#include <filesystem>
-#include <fstream>
-#include <string>
 #include <string_view>
 
 #include "rover/scenarios/input_error.h"
@@ -51,22 +47,6 @@ void RunReader(const char* target, Read&& read) {
                  e.what());
     std::abort();
   }
-}
-
-// A file of this process holding `bytes`, for readers that take a path (libtiff and libpng
-// read files): one per process and extension, rewritten for each input.
-inline std::filesystem::path WriteInputFile(std::string_view bytes, const char* extension) {
-  static const std::filesystem::path dir = [] {
-    const char* tmp = std::getenv("TMPDIR");
-    std::filesystem::path d = std::filesystem::path(tmp != nullptr ? tmp : "/tmp") /
-                              ("rover-fuzz-" + std::to_string(::getpid()));
-    std::filesystem::create_directories(d);
-    return d;
-  }();
-  const std::filesystem::path path = dir / (std::string("input") + extension);
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  return path;
 }
 
 }  // namespace rover::fuzz

@@ -19,6 +19,12 @@ add_library(rover_test_support STATIC support/analytic_terrain.cc)
 target_include_directories(rover_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support/include)
 target_link_libraries(rover_test_support PUBLIC rover::core GTest::gtest)
 rover_warnings(rover_test_support)
+# DEMs made through GDAL (and its gdal_translate) for the readers' tests.
+find_package(GDAL 3.6 REQUIRED)
+add_library(rover_test_gdal STATIC support/gdal_dem.cc)
+target_include_directories(rover_test_gdal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support/include)
+target_link_libraries(rover_test_gdal PUBLIC GTest::gtest PRIVATE GDAL::GDAL)
+rover_warnings(rover_test_gdal)
 
 file(GLOB core_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*_test.cc)
 add_executable(rover_core_tests ${core_test_sources})
@@ -36,7 +42,8 @@ gtest_discover_tests(rover_sim_tests DISCOVERY_TIMEOUT 60)
 file(GLOB scenarios_test_sources CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/*_test.cc)
 add_executable(rover_scenarios_tests ${scenarios_test_sources})
-target_link_libraries(rover_scenarios_tests PRIVATE rover_scenarios GTest::gmock GTest::gtest_main)
+target_link_libraries(rover_scenarios_tests PRIVATE rover_scenarios rover_test_gdal GTest::gmock
+                      GTest::gtest_main)
 target_compile_definitions(rover_scenarios_tests PRIVATE ROVER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 rover_warnings(rover_scenarios_tests)
 gtest_discover_tests(rover_scenarios_tests DISCOVERY_TIMEOUT 60)
@@ -44,7 +51,7 @@ gtest_discover_tests(rover_scenarios_tests DISCOVERY_TIMEOUT 60)
 if(ROVER_BUILD_BENCH)
   file(GLOB bench_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_test.cc)
   add_executable(rover_bench_tests ${bench_test_sources})
-  target_link_libraries(rover_bench_tests PRIVATE rover_bench_lib rover_test_support
+  target_link_libraries(rover_bench_tests PRIVATE rover_bench_lib rover_test_support rover_test_gdal
                         opencv::imgcodecs opencv::core TIFF::TIFF
                         GTest::gmock GTest::gtest_main)
   target_compile_definitions(rover_bench_tests PRIVATE

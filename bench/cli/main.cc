@@ -92,13 +92,21 @@ int main(int argc, char** argv) {
       "map", "The terrain methods' maps (default roughness and PTA) of a DEM or a point cloud, "
              "offline (no simulator)");
   auto* dem_opt = map_cmd->add_option("--dem", map.dem,
-                                      "DEM: 16-bit PNG (height = value * z-scale + z-offset) or "
-                                      "32-bit float TIFF in metres; north-up, lower-left corner "
-                                      "at the world origin");
-  map_cmd->add_option("--resolution", map.resolution, "DEM pixel spacing, m")->needs(dem_opt);
-  map_cmd->add_option("--z-scale", map.z_scale, "m per DEM count (16-bit input)")
+                                      "DEM: any raster GDAL reads, one band of heights "
+                                      "(GeoTIFF, PNG, PDS3, PDS4, ISIS3 cube, ...): 16-bit "
+                                      "counts (height = value * z-scale + z-offset) or floats "
+                                      "in metres; north-up; where the file says where its "
+                                      "pixels are, there, else its lower-left corner at the "
+                                      "world origin");
+  map_cmd->add_option("--resolution", map.resolution,
+                      "DEM pixel spacing, m: required for a DEM without georeferencing, and "
+                      "must agree with one that has it")
+      ->needs(dem_opt);
+  auto* z_scale_opt = map_cmd->add_option("--z-scale", map.z_scale,
+                                          "m per DEM count (16-bit DEMs without units)")
       ->default_val(0.001)->needs(dem_opt);
-  map_cmd->add_option("--z-offset", map.z_offset, "m added to every height (16-bit input)")
+  auto* z_offset_opt = map_cmd->add_option("--z-offset", map.z_offset,
+                                           "m added to every height (16-bit DEMs without units)")
       ->default_val(0.0)->needs(dem_opt);
   auto* points_opt = map_cmd->add_option("--points", map.points,
                                          "point cloud: PCD (ascii, binary, binary_compressed), "
@@ -229,6 +237,7 @@ int main(int argc, char** argv) {
     }
     if (map_cmd->parsed()) {
       if (cell_opt->count() > 0) map.cell = cell;
+      map.z_given = z_scale_opt->count() + z_offset_opt->count() > 0;
       for (const std::string& s : map_sets) map.sets.push_back(SplitSetting(s));
       map.command_line = command_line;
       return rover::bench::RunMap(map);

@@ -53,68 +53,127 @@ struct Input {
   std::vector<Point> points;
   nlohmann::json json;  // what was read, for map.json
   std::optional<CellBox> extent;  // DEM: the cells the raster covers
+  std::string crs_wkt;  // DEM: its CRS, which the layers are written in ("" = the local frame)
 };
 
-// Checks --resolution and the cell size against it. Runs before the parameters are validated,
-// so that a cell too small for the DEM is reported as such rather than as a parameter (omega)
-// that the user never set and that is only out of range because of that cell size.
-void CheckDemGeometry(const MapOptions& o, double cell_size) {
-  if (o.resolution == 0.0) {
-    throw InputError("--dem " + o.dem.string() +
-                     ": --resolution R is required (the DEM pixel spacing in metres, > 0)");
-  }
-  if (!(o.resolution > 0.0) || !std::isfinite(o.resolution)) {
+// Where a DEM's pixels are, before any is read: from its georeferencing, or --resolution with
+// the lower-left corner at the world origin.
+struct DemGeometry {
+  RasterFile file;
+  DemSamples samples;
+  double west = 0, south = 0;    // m, the raster's south-west corner
+  double pixel_x = 0, pixel_y = 0;  // m
+};
+
+// Opens the DEM and checks --resolution, --z-scale and the cell size against it. Runs before
+// the parameters are validated, so that a cell too small for the DEM is reported as such
+// rather than as a parameter (omega) that the user never set and that is only out of range
+// because of that cell size.
+DemGeometry OpenDemInput(const MapOptions& o, double cell_size) {
+  if (o.resolution != 0.0 && !(o.resolution > 0.0 && std::isfinite(o.resolution))) {
     std::ostringstream m;
     m << "--resolution: expected the DEM pixel spacing in metres (> 0), found " << o.resolution;
     throw InputError(m.str());
   }
+  DemGeometry g{OpenRasterFile(o.dem), {}};
+  g.samples = DemSamplesOf(g.file);
+  if (o.z_given && !g.samples.counts) {
+    throw InputError("--dem " + o.dem.string() + ": --z-scale and --z-offset apply to 16-bit " +
+                     "counts without units; this file holds heights (" + g.file.Describe() +
+                     (g.file.scale || g.file.offset || !g.file.unit.empty()
+                          ? ", scaled by the file)"
+                          : ", in metres)"));
+  }
+  if (g.file.georef) {
+    const RasterGeoreference& r = *g.file.georef;
+    g.west = r.west;
+    g.south = r.north - static_cast<double>(g.file.rows) * r.pixel_y;
+    g.pixel_x = r.pixel_x;
+    g.pixel_y = r.pixel_y;
+    if (o.resolution != 0.0 && (std::abs(o.resolution - r.pixel_x) > 1e-9 * r.pixel_x ||
+                                std::abs(o.resolution - r.pixel_y) > 1e-9 * r.pixel_y)) {
+      std::ostringstream m;
+      m << "--resolution " << o.resolution << " contradicts --dem " << o.dem.string()
+        << ", whose georeferencing gives pixels of " << r.pixel_x << " x " << r.pixel_y
+        << " m: leave --resolution out";
+      throw InputError(m.str());
+    }
+  } else {
+    if (o.resolution == 0.0) {
+      throw InputError("--dem " + o.dem.string() +
+                       ": --resolution R is required (the DEM pixel spacing in metres, > 0): "
+                       "the file has no georeferencing");
+    }
+    g.pixel_x = g.pixel_y = o.resolution;
+  }
   // A non-positive or non-finite cell size is left to ValidateParams, which names it.
-  if (cell_size > 0.0 && std::isfinite(cell_size) && cell_size < 2.0 * o.resolution - 1e-12) {
+  const double pixel = std::max(g.pixel_x, g.pixel_y);
+  if (cell_size > 0.0 && std::isfinite(cell_size) && cell_size < 2.0 * pixel - 1e-12) {
     std::ostringstream m;
-    m << "--cell " << cell_size << ": a cell must span at least 2 DEM pixels ("
-      << 2.0 * o.resolution << " m at --resolution " << o.resolution << ")";
+    m << "--cell " << cell_size << ": a cell must span at least 2 DEM pixels (" << 2.0 * pixel
+      << " m with pixels of " << pixel << " m)";
     throw InputError(m.str());
   }
+  return g;
 }
 
-// The caller has run CheckDemGeometry.
-Input ReadDemInput(const MapOptions& o, double cell_size) {
-  // Each pixel becomes a point, and the maps cover the DEM's cells: counted in the reader's
-  // memory estimate before it decodes a pixel.
-  const double cells_per_pixel = (o.resolution / cell_size) * (o.resolution / cell_size);
-  const RasterValues heights = ReadDem(o.dem, o.z_scale, o.z_offset,
-                                       sizeof(Point) + cells_per_pixel * kRasterBytesPerCell);
-  Input in;
-  const auto rows = heights.rows(), cols = heights.cols();
-  const double span = static_cast<double>(std::max(rows, cols)) * o.resolution;
-  if (span > kMaxMapCoordinate) {
+Input ReadDemInput(const MapOptions& o, const DemGeometry& g, double cell_size) {
+  const double px = g.pixel_x, py = g.pixel_y;
+  const auto rows = g.file.rows, cols = g.file.cols;
+  const double east = g.west + static_cast<double>(cols) * px;
+  const double north = g.south + static_cast<double>(rows) * py;
+  if (std::max({std::abs(g.west), std::abs(east), std::abs(g.south), std::abs(north)}) >
+      kMaxMapCoordinate) {
     std::ostringstream m;
-    m << "--dem " << o.dem.string() << ": " << cols << " x " << rows << " pixels at --resolution "
-      << o.resolution << " span " << span << " m; expected at most " << kMaxMapCoordinate
+    m << "--dem " << o.dem.string() << ": " << cols << " x " << rows << " pixels of " << px
+      << " x " << py << " m span x in [" << g.west << ", " << east << "], y in [" << g.south
+      << ", " << north << "] m; expected within +-" << kMaxMapCoordinate
       << " m (the maps' coordinate range)";
     throw InputError(m.str());
   }
+  // Each pixel becomes a point, and the maps cover the DEM's cells: counted in the reader's
+  // memory estimate before it decodes a pixel.
+  const double cells_per_pixel = (px / cell_size) * (py / cell_size);
+  const RasterValues heights = ReadDemHeights(
+      g.file, o.z_scale, o.z_offset, sizeof(Point) + cells_per_pixel * kRasterBytesPerCell);
+  Input in;
   in.points.reserve(static_cast<size_t>(rows * cols));
   int64_t nodata = 0;
   for (int64_t r = 0; r < rows; ++r) {
-    // North-up: row 0 is the largest y; the raster's lower-left corner is the world origin.
-    const double y = (static_cast<double>(rows - 1 - r) + 0.5) * o.resolution;
+    // North-up: row 0 is the largest y.
+    const double y = g.south + (static_cast<double>(rows - 1 - r) + 0.5) * py;
     for (int64_t c = 0; c < cols; ++c) {
       const float z = heights(r, c);
       if (std::isnan(z)) {
         ++nodata;
         continue;
       }
-      in.points.push_back({(static_cast<double>(c) + 0.5) * o.resolution, y, z, 0.0});
+      in.points.push_back({g.west + (static_cast<double>(c) + 0.5) * px, y, z, 0.0});
     }
   }
-  in.extent = CellBox{0, 0, static_cast<int64_t>(std::ceil(cols * o.resolution / cell_size - 1e-9)),
-                      static_cast<int64_t>(std::ceil(rows * o.resolution / cell_size - 1e-9))};
-  in.json = {{"kind", "dem"},         {"file", o.dem.string()},   {"rows", rows},
-             {"cols", cols},          {"resolution", o.resolution}, {"z_scale", o.z_scale},
-             {"z_offset", o.z_offset}, {"nodata_pixels", nodata}};
-  const double per_axis = cell_size / o.resolution;
-  in.json["pixels_per_cell"] = per_axis * per_axis;
+  in.extent = CellBox{static_cast<int64_t>(std::floor(g.west / cell_size + 1e-9)),
+                      static_cast<int64_t>(std::floor(g.south / cell_size + 1e-9)),
+                      static_cast<int64_t>(std::ceil(east / cell_size - 1e-9)),
+                      static_cast<int64_t>(std::ceil(north / cell_size - 1e-9))};
+  in.json = {{"kind", "dem"},
+             {"file", o.dem.string()},
+             {"format", g.file.format},
+             {"rows", rows},
+             {"cols", cols},
+             {"georeferenced", g.file.georef.has_value()},
+             {"pixel_size", {px, py}},
+             {"extent", {g.west, g.south, east, north}},
+             {"heights", g.samples.counts ? "counts * z_scale + z_offset" : "the file's, m"},
+             {"z_scale", o.z_scale},
+             {"z_offset", o.z_offset},
+             {"nodata_pixels", nodata}};
+  if (px == py) in.json["resolution"] = px;
+  if (g.file.georef) {
+    in.json["crs"] = g.file.georef->crs_name;
+    // The layers are written in the DEM's CRS when its coordinates are the maps' (metres).
+    if (g.file.georef->crs_unit_metres == 1.0) in.crs_wkt = g.file.georef->crs_wkt;
+  }
+  in.json["pixels_per_cell"] = (cell_size / px) * (cell_size / py);
   return in;
 }
 
@@ -304,7 +363,7 @@ std::vector<LayerRequest> LayersToWrite(const std::vector<std::string>& specs,
 int RunMap(const MapOptions& o) {
   const Clock::time_point start = Clock::now();
   if (o.dem.empty() == o.points.empty()) {
-    throw InputError("map: give exactly one input, --dem FILE --resolution R or --points FILE");
+    throw InputError("map: give exactly one input, --dem FILE or --points FILE");
   }
   if (o.out.empty()) throw InputError("map: --out DIR is required");
 
@@ -319,7 +378,8 @@ int RunMap(const MapOptions& o) {
     }
   }
   for (const auto& [key, value] : o.sets) SetParam(params, key, value);
-  if (!o.dem.empty()) CheckDemGeometry(o, params.map.cell_size);
+  std::optional<DemGeometry> dem;
+  if (!o.dem.empty()) dem = OpenDemInput(o, params.map.cell_size);
   ValidateParams(params);
   if (params.map.cell_size != params.pta.cell_size) {
     throw InputError("map.cell_size and pta.cell_size differ (" +
@@ -328,13 +388,15 @@ int RunMap(const MapOptions& o) {
                      " m): the two maps share one raster; use --cell to set both");
   }
   const double cs = params.map.cell_size;
-  if (!o.dem.empty()) {
-    // n x n pixel centres per cell have an (x, y) variance of (n^2 - 1) / 12 pixel^2 along each
+  if (dem) {
+    // n pixel centres across a cell have an (x) variance of (n^2 - 1) / 12 pixel^2 along that
     // axis: at or below omega, Eq. 9 gives every cell coverage 0 and so roughness near 1.
-    const double n = std::floor(cs / o.resolution + 1e-9);
-    const double variance = (n * n - 1.0) / 12.0 * o.resolution * o.resolution;
+    const double nx = std::floor(cs / dem->pixel_x + 1e-9);
+    const double ny = std::floor(cs / dem->pixel_y + 1e-9);
+    const double variance = std::min((nx * nx - 1.0) / 12.0 * dem->pixel_x * dem->pixel_x,
+                                     (ny * ny - 1.0) / 12.0 * dem->pixel_y * dem->pixel_y);
     if (variance <= params.map.omega) {
-      std::cerr << "rover-bench: warning: with " << n << " x " << n
+      std::cerr << "rover-bench: warning: with " << nx << " x " << ny
                 << " DEM pixels per cell the (x, y) variance of a cell is " << variance
                 << " m^2 <= map.omega = " << params.map.omega
                 << " m^2, so every cell has coverage 0 (Eq. 9); use a larger --cell or a "
@@ -361,7 +423,7 @@ int RunMap(const MapOptions& o) {
   const std::vector<LayerRequest> extra_layers = LayersToWrite(o.layers, runs);
 
   Clock::time_point t = Clock::now();
-  Input in = o.dem.empty() ? ReadPointsInput(o) : ReadDemInput(o, cs);
+  Input in = dem ? ReadDemInput(o, *dem, cs) : ReadPointsInput(o);
   const double read_s = Seconds(t);
   CheckMapSize(o, in, runs, cs);
 
@@ -385,7 +447,7 @@ int RunMap(const MapOptions& o) {
   StagedOutput out(o.out);
   nlohmann::json files = nlohmann::json::object();
   auto tif = [&](const std::string& name, const Raster& r, const std::string& what) {
-    WriteGeoTiff(out.Path(name), r, what);
+    WriteGeoTiff(out.Path(name), r, what, in.crs_wkt);
     files[name] = what;
   };
   // Each method's hazard score, its picture in the paper's style, and its statistics; then

@@ -40,6 +40,7 @@
 #include "rover/core/roughness.h"
 #include "rover/testing/analytic_terrain.h"
 #include "rover/testing/command.h"
+#include "rover/testing/png_bytes.h"
 
 namespace rover::bench {
 namespace {
@@ -674,7 +675,7 @@ TEST_F(MapCommandTest, TruncatedPngIsRejected) {
 }
 
 // libpng's own "libpng error: ..." line went to stderr before the message (OpenCV's decoder
-// printed it): now its text is in the one message.
+// printed it): now its text is in the one message (GDAL's, "libpng: ..."), the only line.
 TEST_F(MapCommandTest, CorruptPngGivesOneMessageWithoutLibpngsOwnLine) {
   const fs::path png = dir_ / "corrupt.png";
   WriteRockPng(png);
@@ -687,7 +688,9 @@ TEST_F(MapCommandTest, CorruptPngGivesOneMessageWithoutLibpngsOwnLine) {
                  {png.string(), "corrupt or truncated PNG: "});
   const RunResult r = Run({"map", "--dem", png.string(), "--resolution", "0.05", "--out",
                            (dir_ / "o").string()});
-  EXPECT_EQ(r.err.find("libpng"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_EQ(r.err.rfind("rover-bench: ", 0), 0u) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("corrupt or truncated PNG: libpng: ")) << r.err;
 }
 
 // A 1.7 MB PNG that declares 30,000 x 30,000 pixels ended in bad_alloc (exit 3): its size is
@@ -699,6 +702,7 @@ TEST_F(MapCommandTest, PngThatDeclaresTooManyPixelsIsRejectedBeforeDecoding) {
   for (const size_t at : {size_t{16}, size_t{20}}) {  // IHDR width, height: 30000 big-endian
     bytes[at] = 0, bytes[at + 1] = 0, bytes[at + 2] = 0x75, bytes[at + 3] = 0x30;
   }
+  rover::testing::FixChunkCrc(bytes, 8);  // a well-formed header that asks for too much
   WriteText(png, bytes);
   ExpectRejected({"map", "--dem", png.string(), "--resolution", "0.05"},
                  {png.string(), "an image of 30000 x 30000 pixels would take about",

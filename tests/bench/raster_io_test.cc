@@ -25,6 +25,7 @@
 
 #include "rover/bench/common/input_error.h"
 #include "rover/core/raster.h"
+#include "rover/testing/png_bytes.h"
 
 namespace rover::bench {
 namespace {
@@ -266,8 +267,8 @@ TEST_F(RasterIoTest, EightBitColourPngIsRejectedWithWhatItIs) {
   const fs::path path = dir_ / "colour.png";
   ASSERT_TRUE(cv::imwrite(path.string(), cv::Mat(4, 4, CV_8UC3, cv::Scalar(10, 20, 30))));
   ExpectInputError([&] { ReadDem(path, 1.0, 0.0); }, path,
-                   "expected a 16-bit single-channel PNG or a 32-bit float TIFF, found 8-bit "
-                   "3-channel");
+                   "expected a DEM: one band of 16-bit integers, of floats, or of integers the "
+                   "file gives a scale or a unit for, found 8-bit 3-channel PNG");
 }
 
 TEST_F(RasterIoTest, EightBitGreyAnd16BitColourPngAreRejected) {
@@ -304,21 +305,23 @@ TEST_F(RasterIoTest, EmptyAndNonImageFilesAreRejected) {
   ExpectInputError([&] { ReadDem(empty, 1.0, 0.0); }, empty, "empty file");
   const fs::path text = dir_ / "dem.png";
   WriteBytes(text, "x,y,z\n1,2,3\n");
-  ExpectInputError([&] { ReadDem(text, 1.0, 0.0); }, text, "neither PNG nor TIFF");
+  ExpectInputError([&] { ReadDem(text, 1.0, 0.0); }, text, "expected a raster file GDAL reads");
   // A PNG header declaring a 0 x 5 16-bit grey image.
   std::string png("\x89PNG\r\n\x1a\n", 8);
   png += std::string("\0\0\0\x0d", 4) + "IHDR" + std::string("\0\0\0\0", 4) +
          std::string("\0\0\0\x05", 4) + std::string("\x10\0\0\0\0", 5) + std::string("\0\0\0\0", 4);
+  rover::testing::FixChunkCrc(png, 8);  // libpng checks the header's CRC before its width
   const fs::path zero = dir_ / "zero_width.png";
   WriteBytes(zero, png);
-  ExpectInputError([&] { ReadDem(zero, 1.0, 0.0); }, zero, "empty image");
+  ExpectInputError([&] { ReadDem(zero, 1.0, 0.0); }, zero, "corrupt PNG: libpng: Invalid IHDR data");
 }
 
 TEST_F(RasterIoTest, WrongTiffPixelTypesAreRejected) {
   const fs::path bytes = dir_ / "u8.tif";
   WriteTiffWithLibtiff(bytes, 2, 2, 1, SAMPLEFORMAT_UINT, std::vector<uint8_t>(4, 1));
   ExpectInputError([&] { ReadDem(bytes, 1.0, 0.0); }, bytes,
-                   "expected a 16-bit single-channel PNG or a 32-bit float TIFF, found 8-bit");
+                   "expected a DEM: one band of 16-bit integers, of floats, or of integers the "
+                   "file gives a scale or a unit for, found 8-bit unsigned integer 1-channel TIFF");
   const fs::path ints = dir_ / "i32.tif";
   WriteTiffWithLibtiff(ints, 2, 2, 1, SAMPLEFORMAT_INT, std::vector<int32_t>(4, 1));
   ExpectInputError([&] { ReadDem(ints, 1.0, 0.0); }, ints, "found 32-bit signed integer");
@@ -468,7 +471,7 @@ TEST_F(RasterIoTest, WriteGeoTiffOverwritesAndFailsCleanly) {
 TEST_F(RasterIoTest, ReadGeoTiffRejectsFilesWithoutGeoreferencing) {
   const fs::path path = dir_ / "plain.tif";
   WriteTiffWithLibtiff(path, 3, 3, 1, SAMPLEFORMAT_IEEEFP, std::vector<float>(9, 1.0f));
-  ExpectInputError([&] { ReadGeoTiff(path); }, path, "ModelPixelScaleTag");
+  ExpectInputError([&] { ReadGeoTiff(path); }, path, "found no georeferencing");
   const fs::path png = dir_ / "dem.png";
   ASSERT_TRUE(cv::imwrite(png.string(), cv::Mat(2, 2, CV_16UC1, cv::Scalar(5))));
   ExpectInputError([&] { ReadGeoTiff(png); }, png, "not a TIFF");

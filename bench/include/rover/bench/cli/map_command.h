@@ -12,10 +12,13 @@
 namespace rover::bench {
 
 struct MapOptions {
-  std::filesystem::path dem;     // a 16-bit PNG or float TIFF, or empty
-  double resolution = 0.0;       // m per DEM pixel (required with dem)
-  double z_scale = 0.001;        // m per DEM count (16-bit input)
-  double z_offset = 0.0;         // m added to every DEM height (16-bit input)
+  std::filesystem::path dem;     // any raster GDAL reads (one band of heights), or empty
+  // m per DEM pixel: required with a DEM without georeferencing; with one that has it, 0 or
+  // its own pixel size.
+  double resolution = 0.0;
+  double z_scale = 0.001;        // m per DEM count (16-bit DEMs without units)
+  double z_offset = 0.0;         // m added to every DEM count's height (likewise)
+  bool z_given = false;          // --z-scale or --z-offset given: the DEM must be of counts
   std::filesystem::path points;  // a PCD, PLY or text cloud, or empty
   std::optional<double> cell;    // m; sets map.cell_size and pta.cell_size
   std::vector<std::pair<std::string, std::string>> sets;  // --set KEY=VALUE, in order
