@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -14,6 +15,7 @@
 
 #include "rover/core/number_text.h"
 #include "rover/scenarios/memory_limit.h"
+#include "rover/scenarios/raster_file.h"
 #include "rover/scenarios/yaml_limits.h"
 
 namespace rover::scenarios {
@@ -116,16 +118,21 @@ Node FromYaml(const YAML::Node& y, const std::shared_ptr<const std::string>& sou
 
 // ---- Messages --------------------------------------------------------------------------------
 
-[[noreturn]] void Fail(const Origin& at, const std::string& path, const std::string& expected,
-                       const std::string& found) {
+// `SOURCE:LINE:COLUMN: path: message`.
+[[noreturn]] void FailWith(const Origin& at, const std::string& path, const std::string& message) {
   const std::string source = at.source ? *at.source : std::string("<scenario>");
   std::string m = source;
   if (at.line >= 0) m += ":" + std::to_string(at.line + 1) + ":" + std::to_string(at.column + 1);
   m += ": ";
   if (!path.empty()) m += path + ": ";
-  m += "expected " + expected + ", found " + found;
+  m += message;
   throw ScenarioError(m, source, at.line >= 0 ? at.line + 1 : 0, at.line >= 0 ? at.column + 1 : 0,
                       path);
+}
+
+[[noreturn]] void Fail(const Origin& at, const std::string& path, const std::string& expected,
+                       const std::string& found) {
+  FailWith(at, path, "expected " + expected + ", found " + found);
 }
 
 bool LooksNumeric(std::string_view s) {
@@ -647,8 +654,255 @@ void CheckMemory(const Item& it, const std::string& what, double bytes) {
        what + ", about " + MegabytesText(bytes));
 }
 
+constexpr std::string_view kDatumNames[] = {"median", "min", "file"};
+
+// Each no-data (NaN) post takes the height of the nearest post with data, nearest in steps
+// between 4-neighbours: a breadth-first wave from every post with data at once, in row-major
+// order, so that ties go the same way on every run. Some post must have data.
+void FillNearest(RasterValues& h) {
+  const Eigen::Index rows = h.rows(), cols = h.cols();
+  std::vector<Eigen::Index> wave;
+  wave.reserve(static_cast<size_t>(h.size()));
+  for (Eigen::Index k = 0; k < h.size(); ++k) {
+    if (!std::isnan(h.data()[k])) wave.push_back(k);
+  }
+  for (size_t next = 0; next < wave.size(); ++next) {
+    const Eigen::Index k = wave[next], r = k / cols, c = k % cols;
+    const Eigen::Index neighbours[4][2] = {{r - 1, c}, {r, c - 1}, {r, c + 1}, {r + 1, c}};
+    for (const auto& [nr, nc] : neighbours) {
+      if (nr < 0 || nc < 0 || nr >= rows || nc >= cols) continue;
+      float& v = h(nr, nc);
+      if (!std::isnan(v)) continue;
+      v = h.data()[k];
+      wave.push_back(nr * cols + nc);
+    }
+  }
+}
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string Interval(double lo, double hi) {
+  return "[" + ReadableText(lo) + ", " + ReadableText(hi) + "]";
+}
+
+// The directory a relative path given at `at` is relative to: the scenario file's, or the
+// current directory for a --set.
+fs::path BaseDirectory(const Origin& at) {
+  const std::string source = at.source ? *at.source : std::string();
+  if (source.empty() || source.rfind("--set ", 0) == 0) return fs::current_path();
+  return fs::absolute(fs::path(source)).parent_path();
+}
+
+// terrain.base {type: dem, ...}: opens the DEM, checks the keys against what it holds, and
+// reads the crop under the terrain into t.posts (FORMAT.md).
+void ReadDemBase(const Item& base_item, sim::TerrainSpec& t, std::optional<DemBase>& dem) {
+  const MapView b(base_item,
+                  {"type", "file", "origin", "datum", "nodata", "resolution", "z_scale",
+                   "z_offset", "bytes", "sha256"},
+                  "the keys of a dem base");
+  DemBase d;
+  const Item file_item = b.Get("file");
+  const std::string file_text =
+      String(file_item, "the DEM's path (a string, relative to the scenario file)");
+  if (file_text.empty()) Fail(file_item.at, file_item.path, "the DEM's path", "an empty string");
+  d.file = fs::path(file_text);
+  if (d.file.is_relative()) d.file = BaseDirectory(file_item.at) / d.file;
+  d.file = fs::absolute(d.file).lexically_normal();
+  const std::string file = d.file.string();
+  // The reader's messages name the file; they are reported at the key.
+  auto at_file = [&](const auto& read) {
+    try {
+      return read();
+    } catch (const ScenarioError&) {
+      throw;
+    } catch (const InputError& e) {
+      FailWith(file_item.at, file_item.path, e.what());
+    }
+  };
+  const RasterFile raster = at_file([&] { return OpenRasterFile(d.file); });
+  const DemSamples samples = at_file([&] { return DemSamplesOf(raster); });
+  d.format = raster.format;
+
+  // Where its posts are: the file's georeferencing, or terrain.base.resolution.
+  RasterGeoreference g;
+  const Item res_item = b.Get("resolution");
+  if (raster.georef) {
+    g = *raster.georef;
+    d.crs = g.crs_name;
+    if (res_item.present()) {
+      const double r = Number(res_item, Positive(1e4, "m"));
+      if (std::abs(r - g.pixel_x) > 1e-9 * g.pixel_x ||
+          std::abs(r - g.pixel_y) > 1e-9 * g.pixel_y) {
+        Fail(res_item.at, res_item.path,
+             "no resolution: " + file + " is georeferenced, its pixels are " +
+                 ReadableText(g.pixel_x) + " x " + ReadableText(g.pixel_y) + " m",
+             res_item.node->text);
+      }
+    }
+  } else {
+    if (!res_item.present()) {
+      FailMissing(res_item, "the DEM's pixel spacing in m (" + file +
+                                " has no georeferencing; its south-west corner is then at x, y "
+                                "= 0, 0)");
+    }
+    d.resolution = Number(res_item, Positive(1e4, "m"));
+    g.pixel_x = g.pixel_y = *d.resolution;
+    g.north = static_cast<double>(raster.rows) * *d.resolution;
+  }
+  const double px = g.pixel_x, py = g.pixel_y;
+
+  // Heights: the file's own, or counts scaled by z_scale and z_offset.
+  SampleTransform transform{samples.scale, samples.offset, /*finite=*/true};
+  const Item z_scale = b.Get("z_scale"), z_offset = b.Get("z_offset");
+  if (samples.counts) {
+    d.z_scale = Number(z_scale, R(-1e6, 1e6, false, false, "m per count, not 0"), 0.001);
+    if (*d.z_scale == 0.0) Fail(z_scale.at, z_scale.path, "a non-zero number (m per count)", "0");
+    d.z_offset = Number(z_offset, R(-1e6, 1e6, false, false, "m"), 0.0);
+    transform = {*d.z_scale, *d.z_offset, true};
+  } else {
+    for (const Item& it : {z_scale, z_offset}) {
+      if (!it.present()) continue;
+      Fail(it.at, it.path,
+           "no z_scale or z_offset: " + file + " holds heights (" + raster.Describe() +
+               (raster.scale || raster.offset || !raster.unit.empty() ? ", scaled by the file"
+                                                                      : ", in metres") +
+               "); they are for 16-bit counts without units",
+           Found(*it.node));
+    }
+  }
+
+  const std::string datum = Choice(b.Get("datum"), {"median", "min", "file"}, "median");
+  d.datum = datum == "median" ? DemDatum::kMedian
+            : datum == "min"  ? DemDatum::kMin
+                              : DemDatum::kFile;
+  d.fill_nearest = Choice(b.Get("nodata"), {"error", "nearest"}, "error") == "nearest";
+
+  const FileDigest digest = at_file([&] { return DigestFiles(raster.files); });
+  d.bytes = digest.bytes;
+  d.sha256 = digest.sha256;
+  if (const Item it = b.Get("bytes"); it.present()) {
+    const double bytes = Number(it, NonNegative(9e15, "bytes"), std::nullopt, /*integer=*/true);
+    if (bytes != static_cast<double>(d.bytes)) {
+      Fail(it.at, it.path,
+           "the DEM's size now, " + std::to_string(d.bytes) + " bytes (" + file +
+               " changed since the scenario recorded it)",
+           it.node->text);
+    }
+  }
+  if (const Item it = b.Get("sha256"); it.present()) {
+    const std::string sha = String(it, "the DEM's SHA-256 (64 hex digits)");
+    if (Lower(sha) != d.sha256) {
+      Fail(it.at, it.path,
+           "the DEM's SHA-256 now, " + d.sha256 + " (" + file +
+               " changed since the scenario recorded it)",
+           "'" + sha + "'");
+    }
+  }
+
+  // The posts must be dense enough to be terrain, not a few planes.
+  const double shorter = std::min(t.size_x, t.size_y);
+  if (std::max(px, py) > 0.25 * shorter) {
+    Fail(file_item.at, file_item.path,
+         "a DEM whose posts are at most a quarter of the terrain's shorter side (" +
+             ReadableText(shorter) + " m) apart, 4 or more post intervals across it",
+         "posts " + ReadableText(px) + " x " + ReadableText(py) + " m apart in " + file);
+  }
+
+  // The crop: the posts around the terrain's extent, centred on `origin`.
+  const Item origin_item = b.Get("origin");
+  const double centre_x = g.west + 0.5 * static_cast<double>(raster.cols) * px;
+  const double centre_y = g.north - 0.5 * static_cast<double>(raster.rows) * py;
+  const std::vector<double> o = Numbers(origin_item, "[x, y]", {Finite("m"), Finite("m")},
+                                        std::vector<double>{centre_x, centre_y});
+  d.origin_x = o[0], d.origin_y = o[1];
+  const double hx = 0.5 * t.size_x, hy = 0.5 * t.size_y;
+  // In post spacings from the first post; within 1e-7 of a post is on it (HeightPosts).
+  const double c0 = std::floor((o[0] - hx - g.PostX(0)) / px + 1e-7);
+  const double c1 = std::ceil((o[0] + hx - g.PostX(0)) / px - 1e-7);
+  const double r0 = std::floor((g.PostY(0) - (o[1] + hy)) / py + 1e-7);
+  const double r1 = std::ceil((g.PostY(0) - (o[1] - hy)) / py - 1e-7);
+  const auto cols = static_cast<double>(raster.cols), rows = static_cast<double>(raster.rows);
+  if (!(c0 >= 0 && r0 >= 0 && c1 <= cols - 1 && r1 <= rows - 1)) {
+    Fail(origin_item.at, origin_item.path,
+         "the terrain inside the DEM's posts, x in " +
+             Interval(g.PostX(0), g.PostX(raster.cols - 1)) + " and y in " +
+             Interval(g.PostY(raster.rows - 1), g.PostY(0)) + " (m, the DEM's coordinates" +
+             (raster.georef ? "" : "; the file has no georeferencing") + ")",
+         "a terrain of " + ReadableText(t.size_x) + " x " + ReadableText(t.size_y) +
+             " m centred on [" + ReadableText(o[0]) + ", " + ReadableText(o[1]) + "]" +
+             (origin_item.present() ? "" : " (the DEM's centre)") + ": x in " +
+             Interval(o[0] - hx, o[0] + hx) + ", y in " + Interval(o[1] - hy, o[1] + hy));
+  }
+  const PixelWindow window{static_cast<int64_t>(c0), static_cast<int64_t>(r0),
+                           static_cast<int64_t>(c1 - c0) + 1, static_cast<int64_t>(r1 - r0) + 1};
+  d.crop_col = window.col, d.crop_row = window.row;
+  // The posts, and a copy of them for the median.
+  RasterValues h = at_file([&] { return ReadRasterValues(raster, window, transform, 4.0); });
+
+  // Where a post of the crop is, for messages.
+  auto where = [&](Eigen::Index k) {
+    const int64_t col = window.col + k % window.cols, row = window.row + k / window.cols;
+    const double x = g.PostX(col), y = g.PostY(row);
+    return "the DEM's pixel (column " + std::to_string(col) + ", row " + std::to_string(row) +
+           ") at x, y = " + ReadableText(x) + ", " + ReadableText(y) + " m (the terrain's " +
+           ReadableText(x - o[0]) + ", " + ReadableText(y - o[1]) + ")";
+  };
+  int64_t missing = 0;
+  Eigen::Index first_missing = -1;
+  for (Eigen::Index k = 0; k < h.size(); ++k) {
+    const float v = h.data()[k];
+    if (std::isnan(v)) {
+      if (missing++ == 0) first_missing = k;
+    } else if (std::abs(v) > 1e5) {
+      Fail(file_item.at, file_item.path,
+           "heights within +-100 km under the terrain (a no-data value the file does not "
+           "declare, or an ISIS special pixel, is neither)",
+           ReadableText(v) + " m at " + where(k));
+    }
+  }
+  if (missing > 0) {
+    const Item nodata = b.Get("nodata");
+    const Item& at = nodata.present() ? nodata : file_item;
+    if (missing == h.size()) {
+      Fail(at.at, at.path, "posts with data under the terrain",
+           "only no-data posts in the crop of " + std::to_string(window.cols) + " x " +
+               std::to_string(window.rows) + " posts of " + file);
+    }
+    if (!d.fill_nearest) {
+      Fail(at.at, at.path,
+           "no no-data posts under the terrain (or terrain.base.nodata: nearest to fill them)",
+           std::to_string(missing) + " of the crop's " + std::to_string(h.size()) +
+               " posts of " + file + ", the first at " + where(first_missing));
+    }
+    FillNearest(h);
+    d.filled_posts = missing;
+  }
+  d.datum_height = 0.0;
+  if (d.datum == DemDatum::kMin) {
+    d.datum_height = h.minCoeff();
+  } else if (d.datum == DemDatum::kMedian) {
+    // The lower median: a post's own height, so that that post is exactly z = 0.
+    std::vector<float> sorted(h.data(), h.data() + h.size());
+    const auto middle = sorted.begin() + static_cast<std::ptrdiff_t>((sorted.size() - 1) / 2);
+    std::nth_element(sorted.begin(), middle, sorted.end());
+    d.datum_height = *middle;
+  }
+  auto posts = std::make_shared<sim::HeightPosts>();
+  posts->west = g.PostX(window.col) - o[0];
+  posts->north = g.PostY(window.row) - o[1];
+  posts->dx = px;
+  posts->dy = py;
+  posts->heights = std::move(h);
+  posts->datum = d.datum_height;
+  t.posts = std::move(posts);
+  dem = std::move(d);
+}
+
 void ReadTerrain(const MapView& root, sim::TerrainSpec& t, double& physics_resolution,
-                 std::optional<bool>& wheel_contact) {
+                 std::optional<bool>& wheel_contact, std::optional<DemBase>& dem) {
   const MapView m(root.Get("terrain"), {"size", "resolution", "physics_resolution",
                                         "wheel_contact", "base", "features"});
   if (const Item w = m.Get("wheel_contact"); w.present()) {
@@ -684,15 +938,20 @@ void ReadTerrain(const MapView& root, sim::TerrainSpec& t, double& physics_resol
   }
 
   const Item base_item = m.Get("base");
-  const std::string base_what = "a mapping {type: flat} or {type: hills, ...}";
+  const std::string base_what =
+      "a mapping {type: flat}, {type: hills, ...} or {type: dem, file: ...}";
   const std::string base =
-      Choice(RawGet(base_item, "type", base_what), {"flat", "hills"},
+      Choice(RawGet(base_item, "type", base_what), {"flat", "hills", "dem"},
              base_item.present() ? std::nullopt : std::optional<std::string>("flat"));
   t.hills = base == "hills";
+  t.posts = nullptr;
+  dem.reset();
   if (t.hills) {
     const MapView b(base_item, {"type", "amplitude", "wavelength"}, "the keys of a hills base");
     t.hills_amplitude = Number(b.Get("amplitude"), NonNegative(1e2, "m"), 1.0);
     t.hills_wavelength = Number(b.Get("wavelength"), Positive(1e4, "m"), 25.0);
+  } else if (base == "dem") {
+    ReadDemBase(base_item, t, dem);
   } else {
     const MapView b(base_item, {"type"}, "the keys of a flat base");
   }
@@ -844,7 +1103,7 @@ Scenario Build(Node& root, const std::string& source) {
     }
   }
 
-  ReadTerrain(m, s.terrain, s.physics_resolution, s.wheel_contact);
+  ReadTerrain(m, s.terrain, s.physics_resolution, s.wheel_contact, s.dem);
   const Extent extent{0.5 * s.terrain.size_x, 0.5 * s.terrain.size_y};
 
   {
@@ -1020,10 +1279,25 @@ ordered_json Expanded(const Scenario& s) {
   terrain["resolution"] = t.resolution;
   terrain["physics_resolution"] = s.physics_resolution;
   if (s.wheel_contact) terrain["wheel_contact"] = *s.wheel_contact ? "analytic" : "mujoco";
-  terrain["base"] = t.hills ? ordered_json{{"type", "hills"},
-                                           {"amplitude", t.hills_amplitude},
-                                           {"wavelength", t.hills_wavelength}}
-                            : ordered_json{{"type", "flat"}};
+  if (s.dem) {
+    const DemBase& d = *s.dem;
+    ordered_json b{{"type", "dem"},
+                   {"file", d.file.string()},
+                   {"origin", Pair(d.origin_x, d.origin_y)},
+                   {"datum", DemDatumName(d.datum)},
+                   {"nodata", d.fill_nearest ? "nearest" : "error"}};
+    if (d.resolution) b["resolution"] = *d.resolution;
+    if (d.z_scale) b["z_scale"] = *d.z_scale;
+    if (d.z_offset) b["z_offset"] = *d.z_offset;
+    b["bytes"] = d.bytes;
+    b["sha256"] = d.sha256;
+    terrain["base"] = b;
+  } else {
+    terrain["base"] = t.hills ? ordered_json{{"type", "hills"},
+                                             {"amplitude", t.hills_amplitude},
+                                             {"wavelength", t.hills_wavelength}}
+                              : ordered_json{{"type", "flat"}};
+  }
   ordered_json features = ordered_json::array();
   using T = sim::FeatureType;
   for (const sim::Feature& f : t.features) {
@@ -1163,11 +1437,27 @@ bool SameFeature(const sim::Feature& a, const sim::Feature& b) {
          a.min_diameter == b.min_diameter && a.max_diameter == b.max_diameter && a.shape == b.shape;
 }
 
+bool SamePosts(const sim::HeightPosts* a, const sim::HeightPosts* b) {
+  if (a == nullptr || b == nullptr) return a == b;
+  return a->west == b->west && a->north == b->north && a->dx == b->dx && a->dy == b->dy &&
+         a->datum == b->datum && a->heights.rows() == b->heights.rows() &&
+         a->heights.cols() == b->heights.cols() &&
+         (a->heights.array() == b->heights.array()).all();
+}
+
+bool SameDem(const std::optional<DemBase>& a, const std::optional<DemBase>& b) {
+  if (!a || !b) return a.has_value() == b.has_value();
+  return a->file == b->file && a->origin_x == b->origin_x && a->origin_y == b->origin_y &&
+         a->datum == b->datum && a->fill_nearest == b->fill_nearest &&
+         a->resolution == b->resolution && a->z_scale == b->z_scale &&
+         a->z_offset == b->z_offset && a->bytes == b->bytes && a->sha256 == b->sha256;
+}
+
 bool SameTerrain(const sim::TerrainSpec& a, const sim::TerrainSpec& b) {
   if (!(a.size_x == b.size_x && a.size_y == b.size_y && a.resolution == b.resolution &&
         a.hills == b.hills && a.hills_amplitude == b.hills_amplitude &&
         a.hills_wavelength == b.hills_wavelength && a.seed == b.seed &&
-        a.features.size() == b.features.size())) {
+        a.features.size() == b.features.size() && SamePosts(a.posts.get(), b.posts.get()))) {
     return false;
   }
   for (size_t k = 0; k < a.features.size(); ++k) {
@@ -1188,7 +1478,7 @@ bool operator==(const Scenario& a, const Scenario& b) {
     }
   }
   return a.version == b.version && a.name == b.name && a.description == b.description &&
-         a.seed == b.seed && SameTerrain(a.terrain, b.terrain) &&
+         a.seed == b.seed && SameTerrain(a.terrain, b.terrain) && SameDem(a.dem, b.dem) &&
          a.physics_resolution == b.physics_resolution && a.wheel_contact == b.wheel_contact &&
          ra.start_x == rb.start_x &&
          ra.start_y == rb.start_y && ra.start_yaw == rb.start_yaw && ra.max_speed == rb.max_speed &&
@@ -1250,6 +1540,10 @@ std::string ExpandedYaml(const Scenario& scenario) {
 
 std::string_view FeatureTypeName(sim::FeatureType type) {
   return kFeatureNames[static_cast<size_t>(type)];
+}
+
+std::string_view DemDatumName(DemDatum datum) {
+  return kDatumNames[static_cast<size_t>(datum)];
 }
 
 std::string_view LidarModelName(LidarModel model) {

@@ -71,7 +71,32 @@ void Require(bool ok, const Feature& f, const std::string& what) {
   if (!ok) throw std::invalid_argument("terrain feature '" + f.name + "': " + what);
 }
 
+// The post interval a coordinate falls in: index i of its first post (0 <= i <= n - 2) and the
+// fraction t in [0, 1] beyond it, from the coordinate u in post spacings (u = 0 at the first
+// post). Within 1e-7 spacing of a post, u is that post: the rounding of u = (x - west) / dx
+// would otherwise give a weight of 1e-16 to the next post, and the post's height would not be
+// exactly its own.
+void Interval(double u, int64_t n, int64_t* i, double* t) {
+  const double k = std::round(u);
+  if (std::abs(u - k) < 1e-7) u = k;
+  u = std::clamp(u, 0.0, static_cast<double>(n - 1));
+  *i = std::min(static_cast<int64_t>(std::floor(u)), n - 2);
+  *t = u - static_cast<double>(*i);
+}
+
 }  // namespace
+
+double HeightPosts::HeightAt(double x, double y) const {
+  int64_t c = 0, r = 0;
+  double t = 0, s = 0;
+  Interval((x - west) / dx, heights.cols(), &c, &t);
+  Interval((north - y) / dy, heights.rows(), &r, &s);
+  // (1 - t) a + t b is exactly a at t = 0 and exactly b at t = 1.
+  const auto h = [&](int64_t rr, int64_t cc) { return static_cast<double>(heights(rr, cc)); };
+  const double upper = (1.0 - t) * h(r, c) + t * h(r, c + 1);
+  const double lower = (1.0 - t) * h(r + 1, c) + t * h(r + 1, c + 1);
+  return (1.0 - s) * upper + s * lower - datum;
+}
 
 double MostRocksOfField(const Feature& f) {
   double most = 0;
@@ -82,6 +107,15 @@ double MostRocksOfField(const Feature& f) {
 Terrain::Terrain(TerrainSpec spec) : spec_(std::move(spec)) {
   if (!(spec_.size_x > 0 && spec_.size_y > 0 && spec_.resolution > 0)) {
     throw std::invalid_argument("terrain: size and resolution must be > 0");
+  }
+  if (spec_.posts != nullptr) {
+    const HeightPosts& p = *spec_.posts;
+    if (spec_.hills || !(p.dx > 0 && p.dy > 0) || p.heights.rows() < 2 || p.heights.cols() < 2 ||
+        !p.heights.allFinite() || !std::isfinite(p.datum)) {
+      throw std::invalid_argument(
+          "terrain: a base of posts needs no hills, spacings > 0, at least 2 x 2 finite "
+          "heights and a finite datum");
+    }
   }
   Random base(FeatureSeed(spec_.seed, 1u << 20));
   for (double& p : hills_phase_) p = base.Uniform(0, 2 * kPi);
@@ -241,7 +275,9 @@ double Terrain::FeatureHeight(const Feature& f, size_t index, double x, double y
 
 double Terrain::GroundHeight(double x, double y) const {
   double z = 0.0;
-  if (spec_.hills) {
+  if (spec_.posts != nullptr) {
+    z = spec_.posts->HeightAt(x, y);
+  } else if (spec_.hills) {
     const double k = 2 * kPi / spec_.hills_wavelength;
     z = spec_.hills_amplitude *
         (0.7 * std::sin(k * x + hills_phase_[0]) * std::cos(0.8 * k * y + hills_phase_[1]) +

@@ -457,8 +457,8 @@ TEST(ScenarioErrorTest, BadSetKeysAndValues) {
             "--set =1: expected KEY=VALUE with a dotted key such as lidar.range_noise, found "
             "the key ''");
   EXPECT_EQ(ErrorOf(kMinimal, {{"terrain.base.amplitude", "2"}}),
-            "--set terrain.base.amplitude=2: terrain.base.type: expected one of flat, hills "
-            "(required), found no such key");
+            "--set terrain.base.amplitude=2: terrain.base.type: expected one of flat, hills, "
+            "dem (required), found no such key");
   EXPECT_EQ(ErrorOf(std::string(kMinimal) + "terrain: {base: {type: flat}}\n",
                     {{"terrain.base.amplitude", "2"}}),
             "--set terrain.base.amplitude=2: terrain.base.amplitude: expected one of type (the "

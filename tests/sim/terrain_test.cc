@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
+#include <memory>
 #include <numbers>
 #include <vector>
 
@@ -44,6 +46,54 @@ TEST(TerrainTest, FeaturesHaveTheirClosedFormHeights) {
   EXPECT_NEAR(t.GroundHeight(-10, -8.1), 0.35, 1e-12);
   EXPECT_NEAR(t.GroundHeight(-8.9, -10), 0.0, 1e-12);
   EXPECT_NEAR(t.GroundHeight(-9.1, -10), 0.35, 1e-12);
+}
+
+// A base of posts (a DEM's crop): exactly a post's height minus the datum at the post, wherever
+// the coordinate comes from; bilinear between posts; the nearest edge point's beyond them.
+TEST(TerrainTest, PostsAreExactAtPostsBilinearBetweenAndClampedBeyond) {
+  auto posts = std::make_shared<HeightPosts>();
+  posts->west = -3.3;
+  posts->north = 2.1;
+  posts->dx = 0.3;
+  posts->dy = 0.7;
+  posts->datum = 1.25;
+  posts->heights.resize(4, 23);
+  for (Eigen::Index r = 0; r < 4; ++r) {
+    for (Eigen::Index c = 0; c < 23; ++c) {
+      posts->heights(r, c) = static_cast<float>(std::sin(0.9 * c) * 2 + std::cos(1.7 * r) + 7);
+    }
+  }
+  TerrainSpec spec;
+  spec.size_x = 6.6, spec.size_y = 2.1, spec.resolution = 0.1;
+  spec.posts = posts;
+  const Terrain t(spec);
+  const auto& h = posts->heights;
+  for (Eigen::Index r = 0; r < 4; ++r) {
+    for (Eigen::Index c = 0; c < 23; ++c) {
+      // -3.3 + 0.3 c is not exactly representable: the post is found all the same.
+      const double x = -3.3 + 0.3 * static_cast<double>(c), y = 2.1 - 0.7 * static_cast<double>(r);
+      ASSERT_EQ(t.GroundHeight(x, y), static_cast<double>(h(r, c)) - 1.25) << r << ", " << c;
+    }
+  }
+  // Between: the four posts around, weighted by the distances.
+  const double tx = 0.4, ty = 0.8;  // of a spacing, from post (row 1, column 5)
+  const double x = -3.3 + 0.3 * (5 + tx), y = 2.1 - 0.7 * (1 + ty);
+  const double expected = (1 - tx) * (1 - ty) * h(1, 5) + tx * (1 - ty) * h(1, 6) +
+                          (1 - tx) * ty * h(2, 5) + tx * ty * h(2, 6) - 1.25;
+  EXPECT_NEAR(t.GroundHeight(x, y), expected, 1e-12);
+  // Beyond the outer posts: the height at the nearest point of their edge.
+  EXPECT_EQ(t.GroundHeight(-50, 2.1), static_cast<double>(h(0, 0)) - 1.25);
+  EXPECT_EQ(t.GroundHeight(50, -50), static_cast<double>(h(3, 22)) - 1.25);
+  EXPECT_NEAR(t.GroundHeight(-3.3 + 0.3 * (5 + tx), 40), (1 - tx) * h(0, 5) + tx * h(0, 6) - 1.25,
+              1e-12);
+  // Posts and hills do not mix; too few posts or a hole are rejected.
+  spec.hills = true;
+  EXPECT_THROW(Terrain{spec}, std::invalid_argument);
+  spec.hills = false;
+  auto hole = std::make_shared<HeightPosts>(*posts);
+  hole->heights(2, 2) = std::numeric_limits<float>::quiet_NaN();
+  spec.posts = hole;
+  EXPECT_THROW(Terrain{spec}, std::invalid_argument);
 }
 
 TEST(TerrainTest, RockTopStandsItsHeightAboveTheGround) {

@@ -112,6 +112,32 @@ struct LocalizationConfig {
   }
 };
 
+// terrain.base {type: dem, ...} (FORMAT.md): the terrain stands on a crop of a DEM file, read
+// through GDAL (rover/scenarios/raster_file.h) when the scenario is loaded; the crop's posts
+// are terrain.posts. These are the keys as they take effect, and what identifies the file.
+enum class DemDatum { kMedian, kMin, kFile };
+
+struct DemBase {
+  std::filesystem::path file;        // absolute (the key is relative to the scenario file)
+  double origin_x = 0, origin_y = 0;  // m, the DEM's coordinates of the terrain's centre
+  DemDatum datum = DemDatum::kMedian;  // which height becomes z = 0
+  bool fill_nearest = false;           // nodata: nearest (else no-data posts are an error)
+  // Only for a file without georeferencing: its pixel spacing (m).
+  std::optional<double> resolution;
+  // Only for a file of counts (16-bit integers without a scale or unit): height = count *
+  // z_scale + z_offset.
+  std::optional<double> z_scale, z_offset;
+  uint64_t bytes = 0;   // the dataset's files, in GDAL's order (the label first)
+  std::string sha256;   // of their contents
+  // What was read (not keys; results and messages): the file's format and CRS, the crop's
+  // first post (column, row) in the file, the height (m, in the file's heights) that became
+  // z = 0, and the no-data posts that were filled.
+  std::string format, crs;
+  int64_t crop_col = 0, crop_row = 0;
+  double datum_height = 0;
+  int64_t filled_posts = 0;
+};
+
 struct Scenario {
   int version = kFormatVersion;
   std::string name;         // labels the results (run.json "scenario")
@@ -120,6 +146,8 @@ struct Scenario {
   // The world: size, resolution, base and features in order, each with its name. Its seed is
   // `seed`.
   sim::TerrainSpec terrain;
+  // terrain.base of type dem: the file and how it was cropped (terrain.posts holds the posts).
+  std::optional<DemBase> dem;
   // terrain.physics_resolution: the spacing (m, about) of the heightfield the rover's wheels
   // touch, sampled from the same terrain (sim::SceneParams::physics_resolution); the LiDAR
   // always sees the terrain at `resolution`. 0, or not coarser than `resolution`: one field.
@@ -166,6 +194,7 @@ std::string ExpandedYaml(const Scenario& scenario);
 // File names of the enums, for messages and results.
 std::string_view FeatureTypeName(sim::FeatureType type);
 std::string_view LidarModelName(LidarModel model);
+std::string_view DemDatumName(DemDatum datum);
 
 }  // namespace rover::scenarios
 

@@ -12,6 +12,7 @@
 #define ROVER_SIM_TERRAIN_H_
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -43,12 +44,29 @@ struct Feature {
   RockShape shape = RockShape::kBox;              // rock
 };
 
+// A base of heights given at posts on a regular grid (a DEM's crop, read by the scenario
+// reader), interpolated bilinearly between them: at a post the ground is exactly the post's
+// height minus `datum`. Post (row r, column c) is at x = west + c dx, y = north - r dy.
+struct HeightPosts {
+  double west = 0, north = 0;  // m, the x of column 0's posts and the y of row 0's
+  double dx = 0, dy = 0;       // m, > 0: the spacing of the columns (east) and rows (south)
+  RasterValues heights;        // m, rows x cols, at least 2 x 2, finite; row 0 northernmost
+  double datum = 0;            // m, subtracted from every height
+
+  // The base height at (x, y): bilinear between the four posts around it; beyond the outer
+  // posts, that of the nearest point on their edge.
+  double HeightAt(double x, double y) const;
+};
+
 struct TerrainSpec {
   double size_x = 80, size_y = 80;  // m, centred on the origin
   double resolution = 0.05;         // m, heightfield sample spacing
-  bool hills = false;               // base: rolling hills (else flat at 0)
+  bool hills = false;               // base: rolling hills (else flat at 0, or `posts`)
   double hills_amplitude = 1.0;     // m
   double hills_wavelength = 25.0;   // m
+  // Base: a DEM's posts (shared: the terrain and its copies only read them); null: hills or
+  // flat. Not with hills.
+  std::shared_ptr<const HeightPosts> posts;
   std::vector<Feature> features;
   uint64_t seed = 7;                // every random draw derives from it
 };
