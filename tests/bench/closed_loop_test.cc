@@ -6,11 +6,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <numbers>
 
 #include "rover/bench/common/input_error.h"
 #include "rover/bench/run/pose_error.h"
 #include "rover/scenarios/scenario.h"
+#include "rover/testing/command.h"
+#include "rover/testing/gdal_dem.h"
 
 namespace rover::bench {
 namespace {
@@ -301,18 +305,58 @@ TEST(ClosedLoopTest, RecoveryGetsOutOfADeadEndPocket) {
   }
 }
 
+// `r` reached its goal without touching the rock at (0, 0), and its map saw the rock: the cell
+// on it scores high.
+void ExpectWentAroundTheRockAtTheOrigin(const World& world, const RunRecord& r) {
+  EXPECT_EQ(r.status, RunStatus::kGoal) << r.end_reason;
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_EQ(r.wheel_strikes, 0);
+  const CellIndex rock{AxisIndex(0.0, world.scenario.map.cell_size),
+                       AxisIndex(0.0, world.scenario.map.cell_size)};
+  EXPECT_GE(r.score.at(rock), 0.9);
+}
+
 TEST(ClosedLoopTest, BlindHitsTheRockAndRoughnessGoesAround) {
   const World world(Load("ci/ci_rock_in_path.yaml"));
   const RunRecord blind = RunClosedLoop(world, "blind");
   EXPECT_GE(blind.collisions + blind.wheel_strikes, 1) << blind.end_reason;
-  const RunRecord rough = RunClosedLoop(world, "roughness");
-  EXPECT_EQ(rough.status, RunStatus::kGoal) << rough.end_reason;
-  EXPECT_EQ(rough.collisions, 0);
-  EXPECT_EQ(rough.wheel_strikes, 0);
-  // It saw the rock: the cells on it score high.
-  const CellIndex rock{AxisIndex(0.0, world.scenario.map.cell_size),
-                       AxisIndex(0.0, world.scenario.map.cell_size)};
-  EXPECT_GE(rough.score.at(rock), 0.9);
+  ExpectWentAroundTheRockAtTheOrigin(world, RunClosedLoop(world, "roughness"));
+}
+
+// A scenario on a real DEM (terrain.base {type: dem}): a gently sloping, rolling site of 0.5 m
+// posts 1500 m below the datum (kept: `datum: file`), written as a GeoTIFF and converted to PDS4
+// with gdal_translate, with a 0.4572 m rock on the straight line: the roughness rover goes
+// around the rock, which stands on the DEM, to the goal.
+TEST(ClosedLoopTest, RoughnessReachesItsGoalOnAPds4DemAroundARockOnIt) {
+  const std::filesystem::path dir = rover::testing::FreshTempDir("rover_closed_loop_dem");
+  rover::testing::TestDem dem;
+  dem.cols = 60;
+  dem.rows = 40;
+  for (int r = 0; r < dem.rows; ++r) {
+    for (int c = 0; c < dem.cols; ++c) {
+      const double x = 5000.25 + 0.5 * c, y = 7019.75 - 0.5 * r;
+      dem.values.push_back(-1500.0 + 0.03 * (x - 5000.0) +
+                           0.15 * std::sin(0.5 * x) * std::cos(0.4 * y));
+    }
+  }
+  dem.geotransform = {{5000.0, 0.5, 0.0, 7020.0, 0.0, -0.5}};
+  dem.srs = rover::testing::kMarsEquirectangular;
+  rover::testing::WriteTestDem(dir / "site.tif", dem);
+  ASSERT_TRUE(rover::testing::GdalTranslate("-of PDS4", dir / "site.tif", dir / "site.xml"));
+  std::ofstream(dir / "dem_rock.yaml")
+      << "version: 1\n"
+         "terrain:\n"
+         "  size: [20, 10]\n"
+         "  base: {type: dem, file: site.xml, datum: file}\n"
+         "  features:\n"
+         "    - {type: rock, name: rock, center: [0, 0], size: [0.6, 0.6, 0.4572], yaw: 30}\n"
+         "rover: {start: [-8, 0, 0]}\n"
+         "mission: {waypoints: [[8, 0]], goal_radius: 1.0, timeout: 30}\n";
+  const World world(scenarios::LoadScenario(dir / "dem_rock.yaml"));
+  ASSERT_TRUE(world.scenario.dem.has_value());
+  EXPECT_EQ(world.scenario.dem->format, "PDS4");
+  ExpectWentAroundTheRockAtTheOrigin(world, RunClosedLoop(world, "roughness"));
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
