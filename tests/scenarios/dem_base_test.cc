@@ -150,29 +150,34 @@ TEST_F(DemBaseTest, HeightsAreTheDemsAtEveryPostAndBilinearBetween) {
 }
 
 TEST_F(DemBaseTest, TheDatumIsTheCropsLowerMedianItsLowestPostOrTheFilesZero) {
+  // Centred half a post east of a post: the crop is columns 10-31 and rows 8-20, 22 x 13 = 286
+  // posts, an even number, whose lower and upper medians differ.
   std::vector<float> crop;
   for (int r = kCropRow; r < kCropRow + kCropRows; ++r) {
-    for (int c = kCropCol; c < kCropCol + kCropCols; ++c) crop.push_back(Post(c, r));
+    for (int c = kCropCol; c <= kCropCol + kCropCols; ++c) crop.push_back(Post(c, r));
   }
   std::sort(crop.begin(), crop.end());
-  const float median = crop[(crop.size() - 1) / 2], lowest = crop.front();
+  ASSERT_EQ(crop.size(), 286u);
+  ASSERT_LT(crop[142], crop[143]);
+  const float median = crop[142], lowest = crop.front();
   for (const auto& [datum, height] :
        {std::pair{"median", median}, {"min", lowest}, {"file", 0.0f}}) {
     SCOPED_TRACE(datum);
     const std::string base =
-        std::string("{type: dem, file: dem.tif, origin: [1020.5, 2015.5], datum: ") + datum + "}";
+        std::string("{type: dem, file: dem.tif, origin: [1021, 2015.5], datum: ") + datum + "}";
     const Scenario s = Load(Yaml(base));
     EXPECT_EQ(s.dem->datum_height, height);
+    EXPECT_EQ(s.terrain.posts->heights.size(), 286);
     const sim::Terrain terrain(s.terrain);
     for (int r = kCropRow; r < kCropRow + kCropRows; ++r) {
-      for (int c = kCropCol; c < kCropCol + kCropCols; ++c) {
-        ASSERT_EQ(terrain.GroundHeight(SceneX(c), SceneY(r)),
+      for (int c = kCropCol; c <= kCropCol + kCropCols; ++c) {
+        ASSERT_EQ(terrain.GroundHeight(PostX(c) - 1021, SceneY(r)),
                   static_cast<double>(Post(c, r)) - height);
       }
     }
   }
   // The default is the median.
-  const Scenario s = Load(Yaml("{type: dem, file: dem.tif, origin: [1020.5, 2015.5]}"));
+  const Scenario s = Load(Yaml("{type: dem, file: dem.tif, origin: [1021, 2015.5]}"));
   EXPECT_EQ(s.dem->datum, DemDatum::kMedian);
   EXPECT_EQ(s.dem->datum_height, median);
 }
@@ -437,7 +442,7 @@ TEST_F(DemBaseTest, AFileSetOnTheCommandLineIsRelativeToTheCurrentDirectory) {
   std::string error;
   Scenario s;
   try {
-    s = LoadScenario(sub / "s.yaml", {{"terrain.base", "{type: dem, file: dem.tif}"}});
+    s = LoadScenario(sub / "s.yaml", {{"terrain.base", "{type: dem, file: ./dem.tif}"}});
   } catch (const ScenarioError& e) {
     error = e.what();
   }
