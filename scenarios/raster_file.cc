@@ -188,11 +188,14 @@ std::optional<RasterGeoreference> ReadGeoreference(GDALDatasetH ds, const std::s
     const char* name = OSRGetName(srs);
     g.crs_name = name != nullptr ? name : "unnamed";
     if (OSRIsGeographic(srs) || OSRIsGeocentric(srs)) {
+      const bool geographic = OSRIsGeographic(srs);
       Fail(path, "expected a projected CRS in metres, found the " +
-                     std::string(OSRIsGeographic(srs) ? "geographic" : "geocentric") + " CRS '" +
+                     std::string(geographic ? "geographic" : "geocentric") + " CRS '" +
                      g.crs_name +
-                     "' (coordinates in degrees, not lengths); project it first (gdalwarp "
-                     "-t_srs, e.g. an equirectangular projection of the body)");
+                     (geographic ? "' (coordinates in degrees, not lengths)"
+                                 : "' (coordinates from the body's centre, not a map)") +
+                     "; project it first (gdalwarp -t_srs, e.g. an equirectangular projection "
+                     "of the body)");
     }
     char* unit_name = nullptr;
     g.crs_unit_metres = OSRGetLinearUnits(srs, &unit_name);
