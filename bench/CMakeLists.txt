@@ -30,6 +30,7 @@ add_library(rover_bench_lib
   cli/terrain_command.cc
   common/atomic_file.cc
   common/interrupt.cc
+  common/json_input.cc
   common/output_dir.cc
   common/scenario_setup.cc
   common/suite_file.cc

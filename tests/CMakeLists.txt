@@ -71,6 +71,14 @@ if(ROVER_BUILD_BENCH)
   set_tests_properties(CiSuite.NoRegressionAgainstBaseline PROPERTIES TIMEOUT 1500 PROCESSORS 2)
 endif()
 
+# The README's bad-input table is what the binary says now, and every bad input ends in exit
+# 2 with one message and nothing written (bench/tools/bad_input_table.py).
+if(ROVER_BUILD_BENCH)
+  add_test(NAME BadInputTable
+           COMMAND python3 ${CMAKE_SOURCE_DIR}/bench/tools/bad_input_table.py
+                   $<TARGET_FILE:rover-bench> --check ${CMAKE_SOURCE_DIR}/README.md)
+endif()
+
 # The fuzz targets (fuzz/), each run for 20 s on its seed corpus, two at a time, from a clang
 # build of their own (fuzz/run.sh builds it): a finding fails the test.
 if(ROVER_BUILD_BENCH AND NOT ROVER_FUZZ)

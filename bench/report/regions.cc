@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "rover/bench/common/input_error.h"
+#include "rover/bench/common/json_input.h"
 
 namespace rover::bench {
 namespace {
@@ -31,14 +32,7 @@ void ForCellsIn(const Raster& r, const Region& g, F&& f) {
 }  // namespace
 
 std::vector<Region> ReadRegions(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path.string() + ": cannot open the features file");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(path.string() + ": not valid JSON (" + e.what() + ")");
-  }
+  const nlohmann::json j = ReadJsonInput(path);
   if (!j.is_object() || !j.contains("features") || !j["features"].is_array()) {
     throw InputError(path.string() + ": expected an object with a \"features\" array");
   }

@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "rover/bench/common/input_error.h"
+#include "rover/bench/common/json_input.h"
 #include "rover/bench/score/outcome.h"
 #include "rover/bench/score/statistics.h"
 #include "rover/bench/version.h"
@@ -77,36 +78,6 @@ void ValidateRun(const json& run, const std::string& where, const std::string& p
   }
 }
 
-// How deep arrays and objects may nest in a summary or a run.json: a real one is 5 levels
-// deep. The parser builds, and dump() and the destructor walk, a nested value recursively, so
-// an input 100,000 levels deep would overflow the stack.
-constexpr int kMaxJsonDepth = 64;
-
-json ParseJson(std::string_view text, const std::string& where) {
-  const json::parser_callback_t depth_check = [&](int depth, json::parse_event_t event,
-                                                  json&) {
-    if (depth >= kMaxJsonDepth && (event == json::parse_event_t::object_start ||
-                                   event == json::parse_event_t::array_start)) {
-      throw InputError(where + ": expected JSON nested at most " + std::to_string(kMaxJsonDepth) +
-                       " levels deep, found deeper nesting");
-    }
-    return true;
-  };
-  try {
-    return json::parse(text, depth_check);
-  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number like 1e999
-    throw InputError(where + ": not valid JSON: " + e.what());
-  }
-}
-
-json ParseFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string() + ": cannot open the file (missing or unreadable)");
-  std::stringstream text;
-  text << in.rdbuf();
-  return ParseJson(text.str(), path.string());
-}
-
 std::string RunKey(const json& run) {
   return run.at("scenario").get<std::string>() + "/" + run.at("method").get<std::string>() +
          "/" + std::to_string(run.at("seed").get<uint64_t>());
@@ -142,7 +113,7 @@ json SummaryEntry(const json& run, const std::string& dir) {
 }
 
 json ReadRunFile(const fs::path& file) {
-  json run = ParseFile(file);
+  json run = ReadJsonInput(file);
   ValidateRun(run, file.string(), "run");
   return run;
 }
@@ -172,13 +143,13 @@ json SummaryFromRunFiles(const std::vector<fs::path>& run_files, const fs::path&
 }
 
 json ReadSummary(const fs::path& path) {
-  json summary = ParseFile(path);
+  json summary = ReadJsonInput(path);
   ValidateSummary(summary, path.string());
   return summary;
 }
 
 json ParseSummary(std::string_view text, const std::string& where) {
-  json summary = ParseJson(text, where);
+  json summary = ParseJsonInput(text, where);
   ValidateSummary(summary, where);
   return summary;
 }

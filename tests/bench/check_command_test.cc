@@ -278,7 +278,7 @@ TEST_F(CheckCommandTest, BadJsonIsExit2NamingTheFile) {
   const RunResult r = Bench({"check", base.string(), bad.string()});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr(bad.string()));
-  EXPECT_THAT(r.err, HasSubstr("not valid JSON"));
+  EXPECT_THAT(r.err, HasSubstr("expected valid JSON"));
 }
 
 // 1e999 (exit 3 without the file's name before) and nesting 100,000 deep (a segfault before):

@@ -19,6 +19,8 @@
 #include <thread>
 #include <vector>
 
+#include "rover/bench/common/input_error.h"
+#include "rover/bench/common/output_dir.h"
 #include "rover/testing/command.h"
 
 namespace rover::bench {
@@ -232,6 +234,36 @@ TEST_F(InterruptTest, ACommitThatCannotCompleteChangesNothing) {
   for (const auto& e : fs::directory_iterator(out)) names.push_back(e.path().filename().string());
   std::sort(names.begin(), names.end());
   EXPECT_EQ(names, (std::vector<std::string>{"scene.json", "scene.xml"}));
+}
+
+// A rename that fails after others succeeded (the staged file of the third is gone, which the
+// check before moving cannot see): the files already replaced get their old contents back, the
+// new file and the new folder go, and no staging is left.
+TEST_F(InterruptTest, ACommitThatFailsHalfWayPutsBackWhatItReplaced) {
+  const fs::path out = dir_ / "out";
+  fs::create_directories(out);
+  std::ofstream(out / "a.txt") << "old a\n";
+  std::ofstream(out / "c.txt") << "old c\n";
+  {
+    StagedOutput staged(out);
+    std::ofstream(staged.Path("a.txt")) << "new a\n";
+    std::ofstream(staged.Path("sub/b.txt")) << "new b\n";
+    std::ofstream(staged.Path("c.txt")) << "new c\n";
+    fs::remove(staged.StagedPath("c.txt"));
+    try {
+      staged.Commit();
+      ADD_FAILURE() << "Commit succeeded without c.txt";
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), HasSubstr("nothing was changed"));
+    }
+    EXPECT_EQ(ReadFileText(out / "a.txt"), "old a\n");
+    EXPECT_EQ(ReadFileText(out / "c.txt"), "old c\n");
+    EXPECT_FALSE(fs::exists(out / "sub"));
+  }
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(out)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"a.txt", "c.txt"}));
 }
 
 }  // namespace

@@ -658,6 +658,24 @@ TEST_F(MapCommandTest, FeaturesAreScoredInMapJson) {
   EXPECT_GT(flat["cells"].get<int>(), 0);
 }
 
+// A features file is read with the summary's limits: `1e999` ended in exit 3 (nlohmann's
+// out_of_range was not caught) and nesting 100,000 deep overflowed the stack.
+TEST_F(MapCommandTest, FeaturesFileWithHugeNumberOrDeepNestingIsRejected) {
+  const fs::path huge = dir_ / "huge.features.json", deep = dir_ / "deep.features.json";
+  WriteText(huge, R"({"features": [{"name": "rock", "box": [0, 0, 1e999, 1]}]})");
+  WriteText(deep, std::string(100000, '[') + std::string(100000, ']'));
+  WriteRockPng(dir_ / "rock.png");
+  for (const auto& [file, says] : {std::pair{huge, "number overflow"},
+                                   std::pair{deep, "nested at most 64 levels deep"}}) {
+    const fs::path out = dir_ / "out";
+    const RunResult r = Run({"map", "--dem", (dir_ / "rock.png").string(), "--resolution",
+                             "0.05", "--features", file.string(), "--out", out.string()});
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_THAT(r.err, AllOf(HasSubstr(file.string() + ": expected"), HasSubstr(says)));
+    EXPECT_FALSE(fs::exists(out));
+  }
+}
+
 // ---- Bad input: exit 2, one message, nothing written --------------------------------------
 
 TEST_F(MapCommandTest, MissingDemIsRejected) {

@@ -96,7 +96,7 @@ TEST_F(SummaryTest, BadRunFilesNameTheFileAndTheKey) {
   EXPECT_THAT(InputErrorOf([&] { SummaryFromRunFiles({missing}); }), HasSubstr(missing.string()));
   const fs::path broken = WriteRun("broken", "{\"scenario\": \"x\",");
   EXPECT_THAT(InputErrorOf([&] { SummaryFromRunFiles({broken}); }),
-              HasSubstr(broken.string() + ": not valid JSON"));
+              HasSubstr(broken.string() + ": expected valid JSON"));
   json no_status = RunJson("s", "m", 1);
   no_status["outcome"].erase("status");
   const fs::path bad = WriteRun("bad", no_status.dump());
@@ -129,7 +129,7 @@ TEST_F(SummaryTest, HugeNumbersAndDeepNestingAreErrorsNamingTheFile) {
   const fs::path p = dir_ / "summary.json";
   std::ofstream(p) << "{\"runs\": [], \"x\": 1e999}";
   EXPECT_THAT(InputErrorOf([&] { ReadSummary(p); }),
-              AllOf(HasSubstr(p.string() + ": not valid JSON"), HasSubstr("1e999")));
+              AllOf(HasSubstr(p.string() + ": expected valid JSON"), HasSubstr("1e999")));
   const std::string deep = std::string(100000, '[') + std::string(100000, ']');
   std::ofstream(p, std::ios::trunc) << deep;
   EXPECT_THAT(InputErrorOf([&] { ReadSummary(p); }),
