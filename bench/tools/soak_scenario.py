@@ -10,7 +10,7 @@ blocks it, so the run lasts until the timeout or the goal.
 """
 import sys
 
-LENGTH = 3000.0   # m of route
+LENGTH = 5400.0   # m of route: at the ~2.6 m/s the rover averages, 35 simulated minutes
 WIDTH = 40.0      # m of strip
 PERIOD = 60.0     # m between blocks
 RESOLUTION = 0.1  # m, the heightfield
@@ -45,7 +45,7 @@ def main():
         k += 1
     out.write("rover:\n  start: [%.0f, 0, 0]\n  max_speed: 3.0\n"
               "  limits: {roll: 30, pitch: 30, obstacle_height: 0.3}\n" % (-half))
-    out.write("mission:\n  waypoints: [[%.0f, 0]]\n  goal_radius: 1.5\n  timeout: 1800\n" % half)
+    out.write("mission:\n  waypoints: [[%.0f, 0]]\n  goal_radius: 1.5\n  timeout: 2400\n" % half)
     out.write("lidar: {model: hdl32e, rate_hz: 10, max_range: 70, range_noise: 0.02}\n")
     out.write("map: {cell_size: 0.2, K: 1}\npta: {delta: 0.3}\ncontroller: {}\n")
 
