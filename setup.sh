@@ -12,6 +12,7 @@ packages=(
   build-essential cmake pkg-config git
   libeigen3-dev                                   # core/
   libopencv-imgcodecs-dev libopencv-imgproc-dev   # bench/: pictures, DEM input
+  libopencv-videoio-dev                           # bench/: run --video (FFmpeg H.264 / VP9)
   libtiff-dev                                     # bench/: float GeoTIFF layers
   libpng-dev                                      # bench/: 16-bit PNG DEMs
   libmujoco-dev libmujoco-samples                 # sim/: MuJoCo 2.2.2; mujoco-compile in tests
@@ -19,6 +20,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev      # tests/, bench/micro
   gdal-bin                                        # tests: gdalinfo reads our TIFFs
   pcl-tools                                       # tests: PCL's own tools read scan.pcd
+  chromium                                        # tests: the report and the films open in a browser
   parallel                                        # tests: suite shards through GNU Parallel
   clang-14 libclang-rt-14-dev                     # fuzz/: clang++, libFuzzer, ASan, UBSan
 )

@@ -2,9 +2,9 @@
 # (OpenCV lives here), and the Google Benchmark micro-benchmarks.
 
 # Debian ships OpenCV's modules as separate -dev packages; only the full libopencv-dev carries
-# OpenCVConfig.cmake, so the three modules used here are found directly.
+# OpenCVConfig.cmake, so the modules used here are found directly (videoio: `run --video`).
 find_path(OPENCV_INCLUDE_DIR opencv2/imgcodecs.hpp PATH_SUFFIXES opencv4 REQUIRED)
-foreach(module core imgproc imgcodecs)
+foreach(module core imgproc imgcodecs videoio)
   find_library(OPENCV_${module}_LIBRARY opencv_${module} REQUIRED)
   add_library(opencv::${module} UNKNOWN IMPORTED GLOBAL)
   set_target_properties(opencv::${module} PROPERTIES
@@ -44,6 +44,7 @@ add_library(rover_bench_lib
   run/closed_loop.cc
   run/lidar_stage.cc
   run/pose_error.cc
+  run/run_video.cc
   score/features.cc
   score/map_quality.cc
   score/outcome.cc
@@ -55,7 +56,7 @@ target_include_directories(rover_bench_lib PUBLIC
 target_link_libraries(rover_bench_lib
   PUBLIC rover::core rover_scenarios nlohmann_json::nlohmann_json
          opencv::core  # pictures are cv::Mat
-  PRIVATE opencv::imgcodecs opencv::imgproc TIFF::TIFF PNG::PNG)
+  PRIVATE opencv::imgcodecs opencv::imgproc opencv::videoio TIFF::TIFF PNG::PNG)
 target_link_libraries(rover_bench_lib PUBLIC rover_sim)  # scene (MuJoCo)
 
 add_executable(rover-bench cli/main.cc)

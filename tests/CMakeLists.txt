@@ -45,7 +45,7 @@ if(ROVER_BUILD_BENCH)
   file(GLOB bench_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_test.cc)
   add_executable(rover_bench_tests ${bench_test_sources})
   target_link_libraries(rover_bench_tests PRIVATE rover_bench_lib rover_test_support
-                        opencv::imgcodecs opencv::core TIFF::TIFF
+                        opencv::imgcodecs opencv::videoio opencv::core TIFF::TIFF
                         GTest::gmock GTest::gtest_main)
   target_compile_definitions(rover_bench_tests PRIVATE
     ROVER_BENCH_EXE="$<TARGET_FILE:rover-bench>"

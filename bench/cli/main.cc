@@ -151,6 +151,10 @@ int main(int argc, char** argv) {
                       MethodList() + ", a comma-separated list, or all (default roughness,pta)");
   run_cmd->add_option("--out", run.out, "output directory")->required();
   run_cmd->add_option("--jobs", run.jobs, "methods run at once (default 1)");
+  run_cmd->add_flag("--video", run.video,
+                    "also film each method's run: <method>/run.mp4 (H.264; run.webm, VP9, where "
+                    "H.264 cannot be encoded), the map as it builds, the last revolution's "
+                    "points, the rover and its plan, 10 frames per simulated second");
   run_cmd->add_flag("--quiet", run.quiet, "no progress and no table");
 
   rover::bench::SuiteOptions suite;

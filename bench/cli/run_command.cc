@@ -27,6 +27,7 @@
 #include "rover/bench/report/regions.h"
 #include "rover/bench/report/trajectory_image.h"
 #include "rover/bench/run/closed_loop.h"
+#include "rover/bench/run/run_video.h"
 #include "rover/bench/score/features.h"
 #include "rover/bench/score/map_quality.h"
 #include "rover/bench/score/outcome.h"
@@ -46,6 +47,7 @@ struct ScoredRun {
   RunRecord record;
   std::optional<MapQuality> quality;  // none for blind
   ordered_json json;                  // run.json
+  std::string video;                  // the film's file name in the method's directory, if any
 };
 
 ScoredRun Score(const World& world, RunRecord rec) {
@@ -211,6 +213,8 @@ void WriteRunFiles(StagedOutput& out, const fs::path& dir, const World& world,
   const RunRecord& rec = run.record;
   const MethodInfo& method = *FindMethod(rec.method);
   const fs::path m = dir / rec.method;
+  // The film is already in the staging folder (written as the run went): taken with the rest.
+  if (!run.video.empty()) out.Path(m / run.video);
   WriteText(out.Path(m / "trajectory.csv"), TrajectoryCsv(rec));
   WriteText(out.Path(m / "events.csv"), EventsCsv(rec));
   const std::vector<Region> regions = FeatureRegions(world.terrain);
@@ -309,11 +313,16 @@ struct WorldPlan {
 using WorldDone =
     std::function<void(const WorldPlan& plan, const World& world, std::vector<ScoredRun>& runs)>;
 
+// Where a run's film goes (the method's directory in a staging folder), or empty for none.
+// Called on the thread that runs it: calls may overlap.
+using VideoDir = std::function<fs::path(const WorldPlan& plan, const MethodInfo& method)>;
+
 // Runs the methods of every world, `jobs` runs at a time, in order. A world is built when its
 // first run starts and dropped once `done` has had its runs, so memory follows the worlds in
 // flight, not the suite. The first failure stops the taking of new runs and is rethrown after
 // the runs in flight have ended (their worlds, if complete, still reach `done`).
-void RunWorlds(const std::vector<WorldPlan>& plans, int jobs, bool quiet, const WorldDone& done) {
+void RunWorlds(const std::vector<WorldPlan>& plans, int jobs, bool quiet, const WorldDone& done,
+               const VideoDir& video_dir = {}) {
   struct Task {
     size_t world = 0;
     size_t method = 0;
@@ -365,7 +374,17 @@ void RunWorlds(const std::vector<WorldPlan>& plans, int jobs, bool quiet, const 
                          label.c_str(), t, world.scenario.mission.timeout, x, y, v);
           };
         }
+        std::optional<RunVideo> video;
+        if (video_dir) {
+          const fs::path dir = video_dir(plan, method);
+          if (!dir.empty()) {
+            video.emplace(dir, method, world.box, world.scenario.map.cell_size,
+                          1.0 / options.frame_period, label);
+            options.observe_frame = [&video](const LoopFrame& f) { video->Frame(f); };
+          }
+        }
         ScoredRun run = Score(world, RunClosedLoop(world, method, options));
+        if (video) run.video = video->Close();
         const size_t n = ++finished;
         if (!quiet) {
           std::lock_guard<std::mutex> lock(io);
@@ -478,14 +497,21 @@ int RunRun(const RunOptions& o) {
   // All or nothing: the world is staged with the summary and committed with it.
   StagedOutput out(o.out);
   std::vector<fs::path> run_files;
-  RunWorlds(plans, o.jobs, o.quiet,
-            [&](const WorldPlan& plan, const World& world, std::vector<ScoredRun>& runs) {
-              WriteWorld(out, plan.dir, world, runs);
-              for (const ScoredRun& run : runs) {
-                run_files.push_back(
-                    out.StagedPath(plan.dir / run.record.method / "run.json"));
-              }
-            });
+  VideoDir video_dir;
+  if (o.video) {
+    video_dir = [&out](const WorldPlan& plan, const MethodInfo& method) {
+      return out.StagedPath(plan.dir / method.name);
+    };
+  }
+  RunWorlds(
+      plans, o.jobs, o.quiet,
+      [&](const WorldPlan& plan, const World& world, std::vector<ScoredRun>& runs) {
+        WriteWorld(out, plan.dir, world, runs);
+        for (const ScoredRun& run : runs) {
+          run_files.push_back(out.StagedPath(plan.dir / run.record.method / "run.json"));
+        }
+      },
+      video_dir);
   const nlohmann::json summary = SummaryFromRunFiles(run_files, out.StagedPath(""));
   WriteSummary(out.Path("summary.json"), summary);
   WriteSummaryMarkdown(out.Path("summary.md"), summary);

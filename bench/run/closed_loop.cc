@@ -216,6 +216,11 @@ class ClosedLoop {
   double rate_hz_;
   int64_t revolution_ = 0;  // the revolution being filled
   Eigen::Isometry3d lidar_before_;
+  // For observe_frame: the points of the revolution being filled and of the last complete one.
+  std::vector<Point> revolution_points_, last_revolution_points_;
+  bool map_changed_ = true;
+  double next_frame_ = 0.0;
+  RoverFootprint footprint_;
 
   // Navigation.
   std::vector<Eigen::Vector2d> waypoints_;
@@ -279,7 +284,8 @@ bool ClosedLoop::Settle() {
 
   // Navigation.
   for (const scenarios::Waypoint& w : s_.mission.waypoints) waypoints_.emplace_back(w.x, w.y);
-  nav_.emplace(s_.controller, FootprintOf(rover_), waypoints_, s_.mission.goal_radius);
+  footprint_ = FootprintOf(rover_);
+  nav_.emplace(s_.controller, footprint_, waypoints_, s_.mission.goal_radius);
   nav_->SetBlind(!info_.has_map);
   // The planner's unknown-aware heuristic (navigation.h): plans of the same time, A* expanding
   // the cells along the way instead of most of an unknown field. Measured: every run.json,
@@ -405,10 +411,18 @@ void ClosedLoop::MapStep(const LidarStep& step) {
     }
     method_->AddPoints(map_points_);
     perf_.map_points += static_cast<int64_t>(map_points_.size());
+    if (o_.observe_frame) {
+      revolution_points_.insert(revolution_points_.end(), map_points_.begin(), map_points_.end());
+    }
   }
   const int64_t rev = RevolutionOf(step.t1);
   if (rev == revolution_) return;
   revolution_ = rev;
+  if (o_.observe_frame) {
+    std::swap(last_revolution_points_, revolution_points_);
+    revolution_points_.clear();
+    map_changed_ = true;
+  }
   // The speed map of the whole field, kept up to date cell by cell: only the cells the
   // method's update names can have a new speed (TerrainMethod::ChangedSpeeds). Before the
   // first update every cell is unknown.
@@ -517,6 +531,20 @@ void ClosedLoop::Score(int64_t step, double t1) {
     if (o_.progress) o_.progress(t1, pose.x, pose.y, rover_.Speed(d_));
     if (o_.observe_method) o_.observe_method(t1, *method_);
     next_progress_ += 1.0;
+  }
+  if (o_.observe_frame && t1 >= next_frame_ - 1e-9) {
+    LoopFrame f;
+    f.t = t1;
+    f.x = pose.x, f.y = pose.y, f.yaw = pose.yaw;
+    f.half_length = footprint_.half_length, f.half_width = footprint_.half_width;
+    f.speed = rover_.Speed(d_), f.commanded_speed = cmd_.speed, f.speed_limit = cmd_.speed_limit;
+    f.method = info_.has_map ? method_.get() : nullptr;
+    f.map_changed = map_changed_;
+    f.revolution = last_revolution_points_;
+    f.path = nav_->path();
+    o_.observe_frame(f);
+    map_changed_ = false;
+    next_frame_ += o_.frame_period;
   }
 }
 

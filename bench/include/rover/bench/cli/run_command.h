@@ -22,6 +22,7 @@ struct RunOptions {
   std::string command_line;
   int jobs = 1;        // methods run at once
   bool quiet = false;  // no progress and no final table
+  bool video = false;  // <method>/run.mp4 (rover/bench/run/run_video.h)
 };
 
 int RunRun(const RunOptions& options);

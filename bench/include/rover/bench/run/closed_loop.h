@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,20 @@ namespace rover::bench {
 // "roughness", "pta", ... (any registered method), a comma-separated list of them, or "all"
 // (every registered method, in registry order). Throws InputError naming the bad entry.
 std::vector<const MethodInfo*> ParseMethods(const std::string& list);
+
+// The run as it stands, handed to LoopOptions::observe_frame every frame_period of simulated
+// time (`run --video`, rover/bench/run/run_video.h). The spans and the method are valid only
+// during the call.
+struct LoopFrame {
+  double t = 0;                        // s since the start
+  double x = 0, y = 0, yaw = 0;        // the true chassis pose (m, m, rad from +x)
+  double half_length = 0, half_width = 0;  // the rover's outline (m), as the planner sees it
+  double speed = 0, commanded_speed = 0, speed_limit = 0;  // m/s
+  const TerrainMethod* method = nullptr;  // null for a method without a map (blind)
+  bool map_changed = true;  // the method has updated since the previous frame
+  std::span<const Point> revolution;      // the last complete revolution's points, as mapped
+  std::span<const Eigen::Vector2d> path;  // the navigator's current plan (world m)
+};
 
 struct LoopOptions {
   double control_period = 0.05;  // s: navigator control and trajectory.csv rows (20 Hz)
@@ -63,6 +78,10 @@ struct LoopOptions {
   // Called at the same times with the terrain method (its counters, memory and data bounds:
   // the soak's measurements, bench/tools/soak.cc); may be empty.
   std::function<void(double t, const TerrainMethod& method)> observe_method;
+  // Called after the first physics step and then every frame_period (s) of simulated time with
+  // the run as it stands; may be empty. It only reads: the run is the same with it or without.
+  std::function<void(const LoopFrame&)> observe_frame;
+  double frame_period = 0.1;
 };
 
 // One control step (trajectory.csv): true chassis pose and speed, and the commanded speed.
