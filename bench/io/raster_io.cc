@@ -367,6 +367,12 @@ void ReadSamples(TIFF* tif, const fs::path& path, const TiffLayout& layout,
         tile_bytes < static_cast<tmsize_t>(sizeof(T)) * tile_width * tile_height) {
       fail_read("the tile layout");
     }
+    // The tile buffer is declared apart from the image: a 3 x 2 image may declare 65535 x 4096
+    // tiles of doubles (2 GB).
+    CheckInputMemory(path.string(),
+                     "tiles of " + std::to_string(tile_width) + " x " +
+                         std::to_string(tile_height) + " pixels",
+                     static_cast<double>(tile_bytes));
     std::vector<T> tile(static_cast<size_t>(tile_bytes) / sizeof(T) + 1);
     for (uint32_t y0 = 0; y0 < layout.height; y0 += tile_height) {
       for (uint32_t x0 = 0; x0 < layout.width; x0 += tile_width) {

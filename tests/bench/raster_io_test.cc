@@ -25,6 +25,7 @@
 
 #include "rover/bench/common/input_error.h"
 #include "rover/core/raster.h"
+#include "rover/scenarios/memory_limit.h"
 
 namespace rover::bench {
 namespace {
@@ -230,6 +231,19 @@ TEST_F(RasterIoTest, TiledFloat64TiffIsRead) {
   for (int i = 0; i < width * height; ++i) {
     EXPECT_EQ(heights(i / width, i % width), static_cast<float>(values[i])) << i;
   }
+}
+
+// A tiny image may declare huge tiles (the fuzzer's 3 x 2 pixels in 65535 x 4096 tiles of
+// doubles took 2 GB): the tile buffer is checked against the memory limit before allocating.
+TEST_F(RasterIoTest, TilesLargerThanTheMemoryLimitAreRejectedBeforeAllocating) {
+  const fs::path path = dir_ / "huge_tiles.tif";
+  WriteTiffWithLibtiff(path, 3, 2, 1, SAMPLEFORMAT_IEEEFP, std::vector<double>(6, 1.0),
+                       /*tile=*/512);  // 2 MB a tile
+  EXPECT_EQ(ReadDem(path, 1.0, 0.0).cols(), 3);
+  const int64_t limit = InputMemoryLimit();
+  SetInputMemoryLimit(1 << 20);
+  ExpectInputError([&] { ReadDem(path, 1.0, 0.0); }, path, "tiles of 512 x 512 pixels");
+  SetInputMemoryLimit(limit);
 }
 
 TEST_F(RasterIoTest, GdalNoDataValueBecomesNaN) {
