@@ -66,9 +66,9 @@ class Slerp {
 
 }  // namespace
 
-// INTERFACE.md gives -30.67 to +10.67 degrees "in equal steps of 4/3 degree", which do not
-// meet (31 x 4/3 = 41.33, the span is 41.34): the end points are kept, in 31 equal steps of
-// 1.33355 degrees (the datasheet's "1.33").
+// The nominal -30.67 to +10.67 degrees "in equal steps of 4/3 degree" do not meet (31 x 4/3 =
+// 41.33, the span is 41.34): the end points are kept, in 31 equal steps of 1.33355 degrees (the
+// datasheet's "1.33"; docs/algorithms.md §11).
 // The product is formed as (degrees x pi) / 180, not degrees x kRadiansPerDegree: the two differ
 // in the last bit for 13 of the 32 rings, and this order is the one every recorded run used.
 double Hdl32eElevation(int ring) {

@@ -1,4 +1,4 @@
-// rover-bench: the command line of the bench (INTERFACE.md). Exit codes: 0 done, 1 regression
+// rover-bench: the command line of the bench (docs/cli.md). Exit codes: 0 done, 1 regression
 // found (check), 2 bad input, 3 internal failure.
 #include <CLI/CLI.hpp>
 #include <algorithm>

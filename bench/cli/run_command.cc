@@ -234,7 +234,7 @@ void WriteRunFiles(StagedOutput& out, const fs::path& dir, const World& world,
 void WriteComparisonFiles(StagedOutput& out, const fs::path& dir, const World& world,
                           const std::vector<const ScoredRun*>& runs) {
   PanelStyle truth_style;
-  truth_style.title = world.scenario.name + ": ground truth (ALGORITHMS.md 8)";
+  truth_style.title = world.scenario.name + ": ground truth (docs/algorithms.md section 8)";
   truth_style.kind = PanelKind::kTruthClass;
   PanelLayout layout;
   cv::Mat truth = RenderLayerPanel(world.truth.terrain_class, truth_style, &layout);

@@ -89,7 +89,8 @@ int RunTerrain(const TerrainOptions& o) {
   WritePng(out.Path("terrain.png"), relief_png);
   WritePng(out.Path("truth.png"), class_png);
   WriteGeoTiff(out.Path("truth.tif"), truth.terrain_class,
-               "ground truth class: 0 smooth, 1 rough, 2 hazard (ALGORITHMS.md 8), NaN unknown");
+               "ground truth class: 0 smooth, 1 rough, 2 hazard (docs/algorithms.md section 8), "
+               "NaN unknown");
   nlohmann::json j;
   j["scenario"] = s.name;
   j["seed"] = s.seed;

@@ -38,9 +38,10 @@ using Clock = std::chrono::steady_clock;
 // first meets flat ground 3.4 m from the mast, so a rover that has just been put down knows
 // nothing of the ground between its nose and there, and never will: those cells stay inside
 // the blind circle as it drives toward them. Unknown cells within the stopping distance are
-// blocked (§9), so without this the rover could not start. The disc is the blind circle on
-// flat ground around the mast plus this much (cells at its edge catch too few points to be
-// known). Cells the map knows keep the map's verdict (Navigator::CellSpeed).
+// blocked (docs/algorithms.md#unknown-ground), so without this the rover could not start. The
+// disc is the blind circle on flat ground around the mast plus this much (cells at its edge
+// catch too few points to be known). Cells the map knows keep the map's verdict
+// (Navigator::CellSpeed).
 constexpr double kStartKnownMargin = 1.0;  // m
 
 // Seconds of wall time since construction, added to `acc` (and of the thread's CPU time, to

@@ -367,7 +367,7 @@ void RoughnessMap::SmoothCell(const Grid::Neighborhood& nb, int o) const {
 
 RoughnessUpdateStats RoughnessMap::Update() {
   RoughnessUpdateStats stats;
-  // 1. Refit the cells that received points (§2-3).
+  // 1. Refit the cells that received points (docs/algorithms.md §2-3).
   // The sums were written at ingest, long enough ago to have left the cache: each is asked
   // for some cells ahead of its fit.
   stats.cells_fitted = Grid::ForEachMarkedPrefetched(

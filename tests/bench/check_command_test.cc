@@ -1,4 +1,4 @@
-// End-to-end tests of `rover-bench check BASELINE.json CURRENT.json` (INTERFACE.md): the real
+// End-to-end tests of `rover-bench check BASELINE.json CURRENT.json` (docs/cli.md#check): the real
 // binary compares summaries written here, each changed in one field, and its exit code and
 // report lines are checked against the regression rules of bench/cli/check_command.h.
 

@@ -1,6 +1,6 @@
-// End-to-end tests of `rover-bench map` (INTERFACE.md): the real binary runs on DEMs and point
+// End-to-end tests of `rover-bench map` (docs/cli.md#map): the real binary runs on DEMs and point
 // clouds the tests write into a fresh temporary directory, and its files are checked against
-// answers computed here: the geometry of the DEM, closed forms of ALGORITHMS.md, and the core
+// answers computed here: the geometry of the DEM, closed forms of docs/algorithms.md, and the core
 // maps fed the same points directly.
 #include <sys/wait.h>
 #include <unistd.h>
@@ -64,7 +64,7 @@ constexpr double kRockHeight = 0.4572;
 constexpr double kRockHalf = 0.3;  // 0.6 m wide
 // Asymmetric in x and y (a flipped or transposed DEM puts it elsewhere) and offset two pixels
 // from the cell grid, so that the rock's edges cut through cells as real rocks do (a rock
-// aligned with the cell boundaries scores only about 0.6: ALGORITHMS.md section 10's ledge).
+// aligned with the cell boundaries scores only about 0.6: docs/algorithms.md §10's ledge).
 constexpr double kRockX = 3.2;
 constexpr double kRockY = 1.4;
 
@@ -73,7 +73,7 @@ double GroundWithRock(double x, double y) {
   return kGround + (on_rock ? kRockHeight : 0.0);
 }
 
-// Pixel centres, computed from the DEM convention of INTERFACE.md: column c spans
+// Pixel centres, computed from the DEM convention of docs/cli.md#map: column c spans
 // [c R, (c + 1) R) east of the origin; row 0 is the northernmost row, so row r spans
 // [(rows - r - 1) R, (rows - r) R) north of the origin.
 double PixelX(int c) { return (c + 0.5) * kRes; }

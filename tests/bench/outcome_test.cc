@@ -1,4 +1,5 @@
-// Run status names and ranks, T_opt and the BARN score of INTERFACE.md (rover/bench/score/outcome.h).
+// Run status names and ranks, T_opt and the BARN score (docs/outputs.md#outcome,
+// rover/bench/score/outcome.h).
 #include "rover/bench/score/outcome.h"
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// `rover-bench run` and `rover-bench suite` end to end: the files INTERFACE.md promises, the
+// `rover-bench run` and `rover-bench suite` end to end: the files docs/outputs.md promises, the
 // fields of run.json, determinism, and bad input.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -62,7 +62,8 @@ TEST(RunCommandTest, WritesEveryPromisedFileAndField) {
   EXPECT_GT(j["perf"]["lidar_rays"].get<double>(), 4 * 694000 * 0.9);
   EXPECT_EQ(j["scenario_expanded"]["mission"]["timeout"], 4);
   EXPECT_TRUE(ReadJson(out / "blind" / "run.json")["map_quality"].is_null());
-  // trajectory.csv: INTERFACE.md's columns first, one row per 50 ms control step.
+  // trajectory.csv: the documented columns (docs/outputs.md#trajectorycsv), one row per 50 ms
+  // control step.
   const std::string csv = ReadFileText(out / "roughness" / "trajectory.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "t,x,y,z,roll,pitch,yaw,speed,commanded_speed,speed_limit");

@@ -1,4 +1,4 @@
-// End-to-end tests of `rover-bench scene` (INTERFACE.md): the real binary writes a scenario's
+// End-to-end tests of `rover-bench scene` (docs/cli.md#scene): the real binary writes a scenario's
 // world, which then loads from disk in MuJoCo and in the stock tools mujoco-compile and
 // mujoco-testspeed (installed by the setup script).
 #include <mujoco/mujoco.h>

@@ -223,7 +223,7 @@ TEST(RoughnessTest, GridAlignedStepIsCaughtByTheProjectedHeightTerm) {
     }
   }
   // The paper's formula averages the 3 failing neighbours with 5 good ones: a ledge taller
-  // than the obstacle height reaches only r ~ 0.52 (ALGORITHMS.md §10).
+  // than the obstacle height reaches only r ~ 0.52 (docs/algorithms.md §10).
   const RoughnessMap tall = MapOf(Step(2.0, 0.0, 0.0, 0.4));
   EXPECT_NEAR(At(tall, RoughnessLayer::kRoughness, 9, 10), 0.517, 1e-3);
 }

@@ -551,7 +551,7 @@ TEST(ScenarioDefaultsTest, OmittedKeysTakeTheDocumentedDefaults) {
   EXPECT_EQ(s.pta.b, pta.b);
   EXPECT_EQ(s.pta.M, pta.M);
   EXPECT_DOUBLE_EQ(s.pta.scan_period, 0.1);
-  // ALGORITHMS.md §9.
+  // docs/algorithms.md §9.
   EXPECT_EQ(s.controller.kappa, 1.0);
   EXPECT_EQ(s.controller.v_min, 0.2);
   EXPECT_EQ(s.controller.v_max, 3.0);

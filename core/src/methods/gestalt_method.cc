@@ -94,7 +94,8 @@ class Gestalt : public TerrainMethod {
     p.cell_size = cell_size;
     return p;
   }
-  // The speed map of §9 with the hazard as the roughness (a float, as the rasters hold it).
+  // The speed map (docs/algorithms.md §9) with the hazard as the roughness (a float, as the
+  // rasters hold it).
   float Speed(float hazard) const {
     if (std::isnan(hazard)) return hazard;
     if (hazard >= static_cast<float>(controller_.r_stop)) return 0.0f;

@@ -20,8 +20,8 @@ class Blind : public TerrainMethod {
 };
 
 // The ground truth as a roughness: hazard cells 1, every other cell its severity clamped to
-// 1, so that the speed map of §9 applies to it as to the roughness map. Known from the start;
-// the cells outside the truth's box are unknown.
+// 1, so that the speed map (docs/algorithms.md §9) applies to it as to the roughness map. Known
+// from the start; the cells outside the truth's box are unknown.
 class Oracle : public TerrainMethod {
  public:
   explicit Oracle(const MethodContext& c) : controller_(c.controller) {

@@ -1,5 +1,6 @@
-// The paper's roughness map (roughness.h) as a terrain method: the speed map of §9 from r,
-// cells without coverage unknown (SpeedMapFromRoughnessMap); hazard = r, threshold 0.5.
+// The paper's roughness map (roughness.h) as a terrain method: the speed map (docs/algorithms.md
+// §9) from r, cells without coverage unknown (SpeedMapFromRoughnessMap); hazard = r, threshold
+// 0.5.
 #include <optional>
 #include <stdexcept>
 #include <string>

@@ -1,6 +1,6 @@
 # CI: a 4 m x 6 m platform whose edges are 0.35 m ledges (above the 0.3 m obstacle height),
 # aligned with the map grid, across the path; there is room to drive around it. The grid-aligned
-# ledge is the roughness map's hard case (ALGORITHMS.md §10: r only about 0.5, Eq. 16) and
+# ledge is the roughness map's hard case (docs/algorithms.md §10: r only about 0.5, Eq. 16) and
 # PTA's easy one.
 version: 1
 name: ci_ledge

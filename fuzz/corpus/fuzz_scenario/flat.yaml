@@ -1,5 +1,6 @@
-# Flat ground and nothing else: the noise floor of each map (ALGORITHMS.md §10: flat r = 0.01;
-# about 10% of flat cells above r = 0.5 with 2 cm range noise) and the rover's top speed.
+# Flat ground and nothing else: the noise floor of each map (docs/algorithms.md §10: lone
+# rough cells from 2 cm range noise, single-scan-line cells at the start) and the rover's top
+# speed.
 version: 1
 name: flat
 description: "Flat ground, 40 m straight"

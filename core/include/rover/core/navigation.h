@@ -1,4 +1,4 @@
-// The navigation core that the maps drive (ALGORITHMS.md §9). The same Navigator serves every
+// The navigation core that the maps drive (docs/algorithms.md §9). The same Navigator serves every
 // terrain method; only the speed map differs. It is four parts and the recovery that ties them
 // together, each usable alone:
 //   rover/core/nav/cost_grid.h       the speed map and the ground driven over (what is known)
@@ -31,7 +31,7 @@
 //    freeze the rover. MarkDrivenDisc(start, 3.5) makes that blind disc driven ground: the rover
 //    stood there at the start and the scenario's start area is clear by construction. Beyond
 //    3.4 m the first scan sees the ground, so the rover can start. The acceleration limit
-//    a_accel (0.5 m/s^2) makes it start slowly, as §10 asks.
+//    a_accel (0.5 m/s^2) makes it start slowly (§10: the ground ahead fills in as it moves).
 //  * Far blocked cells. From a standing start most cells beyond about 5 m hold one scan line
 //    (coverage 0, r = 1 by Eq. 17: blocked) until the rover moves (§10). A planner that trusted
 //    them would find no path at the start. So a blocked cell is impassable (and inflated) only

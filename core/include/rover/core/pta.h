@@ -1,5 +1,5 @@
 // The PTA baseline: Probabilistic Terrain Analysis (Thrun et al., "Stanley", 2006) as the
-// roughness paper compares against it (ALGORITHMS.md §7). A cell is an obstacle when two
+// roughness paper compares against it (docs/algorithms.md §7). A cell is an obstacle when two
 // points in it or its 3 x 3 neighbourhood differ in height by more than the obstacle height
 // plus a margin that grows with the time between them (pose error grows with time).
 #ifndef ROVER_CORE_PTA_H_
@@ -18,7 +18,7 @@
 
 namespace rover {
 
-// Parameters of ALGORITHMS.md §7. Names follow the section's symbols (hence M).
+// Parameters of docs/algorithms.md §7. Names follow the section's symbols (hence M).
 struct PtaParams {
   double cell_size = 0.2;     // m, side of a square cell (§1)
   double delta = 0.3;         // m, obstacle height (the paper's comparison)

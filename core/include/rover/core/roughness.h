@@ -2,8 +2,8 @@
 // fitted to each cell's points from running sums, turned into a roughness in [0, 1] per cell
 // from surface-normal agreement, projected step height, slope, fit residual and coverage.
 //
-// Equation numbers (Eq. N) refer to the paper; section numbers (ALGORITHMS.md §N) to the
-// project's specification, which resolves the paper's ambiguities (marked [resolved]).
+// Equation numbers (Eq. N) refer to the paper; section numbers (§N) to docs/algorithms.md,
+// which gives every equation and the choices the paper leaves open (marked [resolved] here).
 //
 // Use:
 //   rover::RoughnessMap map(params);   // throws std::invalid_argument on a bad parameter
@@ -28,7 +28,7 @@
 
 namespace rover {
 
-// Parameters of ALGORITHMS.md §1-6. Defaults are the paper's. Names follow the paper's symbols
+// Parameters of docs/algorithms.md §1-6. Defaults are the paper's. Names follow the paper's symbols
 // (hence K); angles are radians here (files and flags give degrees).
 struct RoughnessParams {
   double cell_size = 0.2;          // m, side of a square cell (§1; the paper used 0.05-0.5)

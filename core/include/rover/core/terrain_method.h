@@ -16,7 +16,8 @@
 //
 //   const MethodInfo* info = FindMethod("roughness");
 //   std::unique_ptr<TerrainMethod> m = info->make(context);
-//   m->AddPoints(points);  ...  m->Update(box, &changed);  nav.UpdateSpeedMap(changed);
+//   m->AddPoints(points);  ...  m->Update();  m->ChangedSpeeds(box, &changed);
+//   nav.UpdateSpeedMap(changed);
 #ifndef ROVER_CORE_TERRAIN_METHOD_H_
 #define ROVER_CORE_TERRAIN_METHOD_H_
 

@@ -1,8 +1,9 @@
 // The parameters of the algorithms by the names files and flags use: `map.<name>`
-// (RoughnessParams, ALGORITHMS.md §1-6), `pta.<name>` (PtaParams, §7) and `controller.<name>`
-// (ControllerParams, §9, in rover/core/nav/controller_params.h). Values in files are in the
-// units INTERFACE.md gives (angles in degrees); the structs hold radians. scenarios/ owns this table because it is the vocabulary of
-// scenario files; bench/ uses it for `rover-bench map --set`.
+// (RoughnessParams, docs/algorithms.md §1-6), `pta.<name>` (PtaParams, §7) and
+// `controller.<name>` (ControllerParams, §9, in rover/core/nav/controller_params.h). Values in
+// files are in the units scenarios/FORMAT.md gives (angles in degrees); the structs hold
+// radians. scenarios/ owns this table because it is the vocabulary of scenario files; bench/
+// uses it for `rover-bench map --set`.
 #ifndef ROVER_SCENARIOS_PARAMS_TABLE_H_
 #define ROVER_SCENARIOS_PARAMS_TABLE_H_
 

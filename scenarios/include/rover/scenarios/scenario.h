@@ -1,4 +1,4 @@
-// Scenario files (INTERFACE.md, "Scenario file (YAML), version 1"; every key in FORMAT.md):
+// Scenario files (version 1; every key in scenarios/FORMAT.md):
 // parse, validate with file:line:column errors, apply `--set` overrides, fill the documented
 // defaults, and expand back to a document that reproduces the scenario on its own.
 //
@@ -132,7 +132,7 @@ struct Scenario {
   MissionConfig mission;
   LidarConfig lidar;
   LocalizationConfig localization;
-  RoughnessParams map;          // ALGORITHMS.md §1-6
+  RoughnessParams map;          // docs/algorithms.md §1-6
   PtaParams pta;                // §7
   ControllerParams controller;  // §9
   // The own sections of the registered methods beyond map and pta (MethodInfo::section, e.g.

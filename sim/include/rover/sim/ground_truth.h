@@ -1,8 +1,8 @@
-// Ground truth of ALGORITHMS.md section 8: per map cell, the hazard / rough / smooth class and
+// Ground truth (docs/algorithms.md §8): per map cell, the hazard / rough / smooth class and
 // a continuous severity, computed from the exact scene geometry (never from what a method
 // sees). Bench only: the methods never read it, except the `oracle` method which is its map.
 //
-// Definitions (section 8, with what the spec leaves open resolved here):
+// Definitions (docs/algorithms.md#ground-truth, with the choices left open resolved here):
 // - Sample lattice: the true surface is sampled at the points ((a + 0.5) h, (b + 0.5) h) for
 //   all integers a, b, with h = cell_size / m and m = ceil(cell_size / h_max) (so m >= 4),
 //   h_max = min(surface resolution, cell_size / 4, params.max_sample_spacing if > 0)
@@ -51,7 +51,7 @@
 
 namespace rover::sim {
 
-// Defaults are section 8's (and the rover limits of the scenario format).
+// Defaults are §8's (and the rover limits of the scenario format).
 struct GroundTruthParams {
   double wheel_radius = 0.35;    // m, (0, 10]: the window reaches this far beyond the cell
   double obstacle_height = 0.3;  // m, (0, 10]: step above this is a hazard
@@ -59,7 +59,7 @@ struct GroundTruthParams {
   double pitch_limit = 30.0 * kRadiansPerDegree;  // rad, (0, pi/2)
   double rough_rms = 0.03;           // m, (0, 10]: rms above this is rough (if not hazard)
   double severity_rms_scale = 0.06;  // m, (0, 10]: rms / this is the rms term of severity
-  // m, >= 0: a further cap on the sample spacing; 0 = only section 8's
+  // m, >= 0: a further cap on the sample spacing; 0 = only §8's
   // min(surface resolution, cell_size / 4).
   double max_sample_spacing = 0.0;
   int threads = 2;  // [1, 256] std::threads

@@ -1,7 +1,7 @@
-// A simulated Velodyne HDL-32E (INTERFACE.md): 32 lasers from -30.67 to +10.67 degrees in steps
-// of 4/3 degree, 10 revolutions per second, 2170 firings per revolution. Each physics step fires
-// the lasers due in it, each at its own time and from the sensor pose at that instant, so points
-// carry their own time and motion distortion is real.
+// A simulated Velodyne HDL-32E (docs/algorithms.md §11): 32 lasers from -30.67 to +10.67
+// degrees in steps of 4/3 degree, 10 revolutions per second, 2170 firings per revolution. Each
+// physics step fires the lasers due in it, each at its own time and from the sensor pose at that
+// instant, so points carry their own time and motion distortion is real.
 #ifndef ROVER_SIM_LIDAR_H_
 #define ROVER_SIM_LIDAR_H_
 

@@ -1,4 +1,4 @@
-// Marscape-like terrain: a deterministic generator of the feature types of INTERFACE.md's
+// Marscape-like terrain: a deterministic generator of the feature types of scenarios/FORMAT.md's
 // scenario format (hills, hill, crater, bumps, rough_slope, step, rock, rock_field) and an
 // exact geometry query (true surface height anywhere, rocks included).
 //

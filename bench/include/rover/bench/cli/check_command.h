@@ -1,4 +1,4 @@
-// `rover-bench check BASELINE.json CURRENT.json`: compares two summary.json (INTERFACE.md) and
+// `rover-bench check BASELINE.json CURRENT.json`: compares two summary.json (docs/cli.md#check) and
 // lists every regression of CURRENT against BASELINE.
 #ifndef ROVER_BENCH_CLI_CHECK_COMMAND_H_
 #define ROVER_BENCH_CLI_CHECK_COMMAND_H_

@@ -1,4 +1,4 @@
-// `rover-bench run` and `rover-bench suite` (INTERFACE.md): the closed loop per method (and per
+// `rover-bench run` and `rover-bench suite` (docs/cli.md#run): the closed loop per method (and per
 // scenario and seed for a suite), with run.json, trajectory.csv, pictures and summaries.
 #ifndef ROVER_BENCH_CLI_RUN_COMMAND_H_
 #define ROVER_BENCH_CLI_RUN_COMMAND_H_

@@ -1,4 +1,4 @@
-// `rover-bench scan` (INTERFACE.md): the rover is placed at its start pose and settles on the
+// `rover-bench scan` (docs/cli.md#scan): the rover is placed at its start pose and settles on the
 // ground; then the HDL-32E scans for N revolutions, each physics step firing the lasers due in
 // it. Writes DIR/scan.pcd (x y z intensity ring t) and DIR/scan.json.
 #ifndef ROVER_BENCH_CLI_SCAN_COMMAND_H_

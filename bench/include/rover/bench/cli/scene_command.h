@@ -1,5 +1,5 @@
 // `rover-bench scene`: the MuJoCo world of a scenario as files stock MuJoCo tools open
-// (INTERFACE.md): DIR/scene.xml, the heightfield it references and DIR/scene.json.
+// (docs/cli.md#scene): DIR/scene.xml, the heightfield it references and DIR/scene.json.
 #ifndef ROVER_BENCH_CLI_SCENE_COMMAND_H_
 #define ROVER_BENCH_CLI_SCENE_COMMAND_H_
 

@@ -1,5 +1,5 @@
 // `rover-bench terrain`: a scenario's terrain as a person reads it, before any simulation: a
-// shaded relief with the named features labelled, the ground truth of ALGORITHMS.md section 8
+// shaded relief with the named features labelled, the ground truth of docs/algorithms.md §8
 // (smooth / rough / hazard per map cell) and their numbers per feature.
 #ifndef ROVER_BENCH_CLI_TERRAIN_COMMAND_H_
 #define ROVER_BENCH_CLI_TERRAIN_COMMAND_H_

@@ -1,6 +1,6 @@
 // All-or-nothing output: files are written into a hidden staging folder beside the target and
 // moved into place only when the command succeeded, so a failed or interrupted command leaves
-// nothing half-written behind (INTERFACE.md, exit codes). The staging folder of a process that
+// nothing half-written behind (docs/cli.md#exit-codes). The staging folder of a process that
 // was killed (SIGKILL, a second Ctrl-C, a crash) is removed by the next command that stages
 // into the same directory on the same host.
 #ifndef ROVER_BENCH_COMMON_OUTPUT_DIR_H_

@@ -29,7 +29,7 @@ sim::SceneCasterParams LidarCasterParams();
 // The map cells covering the field (centred on the origin) at `cell_size`.
 CellBox FieldCells(const sim::TerrainSpec& spec, double cell_size);
 
-// Ground truth (ALGORITHMS.md §8) judged against the rover's limits.
+// Ground truth (docs/algorithms.md §8) judged against the rover's limits.
 sim::GroundTruthParams TruthParamsFor(const scenarios::Scenario& s);
 
 // What `method` is built from in the scenario: the grid, the standing map and pta sections,

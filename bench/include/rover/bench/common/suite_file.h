@@ -1,4 +1,4 @@
-// The suite file of `rover-bench suite` (INTERFACE.md): version 1, a name, a description and a
+// The suite file of `rover-bench suite` (docs/cli.md#suite): version 1, a name, a description and a
 // non-empty list `runs` of {scenario, methods, seeds, set}. Read here into its entries; the
 // suite command loads each entry's scenario and runs it.
 #ifndef ROVER_BENCH_COMMON_SUITE_FILE_H_

@@ -49,7 +49,7 @@ enum class PanelKind {
   kPta,         // PTA scores, obstacle / drivable / unknown swatches
   kContinuous,  // any other layer (height, slope, ...) on the perceptual ramp
   kRelief,      // heights in m: shaded relief (hypsometric colours lit from the north-west)
-  kTruthClass,  // ground truth classes: 0 smooth, 1 rough, 2 hazard (ALGORITHMS.md 8)
+  kTruthClass,  // ground truth classes: 0 smooth, 1 rough, 2 hazard (docs/algorithms.md §8)
 };
 
 struct PanelStyle {

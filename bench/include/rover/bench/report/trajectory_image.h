@@ -1,4 +1,4 @@
-// The trajectory of a closed-loop run drawn over a map panel (INTERFACE.md `run`,
+// The trajectory of a closed-loop run drawn over a map panel (docs/outputs.md, `run`'s
 // trajectory.png): the path coloured by speed, the start, waypoints and goal, the planned
 // paths, and the run's events (collisions, wheel strikes, hazard cells entered).
 #ifndef ROVER_BENCH_REPORT_TRAJECTORY_IMAGE_H_

@@ -1,4 +1,4 @@
-// The closed loop of ARCHITECTURE.md, one run of one method: each physics step the LiDAR fires
+// The closed loop (docs/architecture.md), one run of one method: each physics step the LiDAR fires
 // the lasers due in it and its points go into the method's map (built from the estimated pose);
 // each revolution the map is updated and turned into a speed map; the navigator replans at its
 // rate and steers and sets the speed at the control rate. Scored on the true state.

@@ -1,6 +1,6 @@
 // Per named feature of a scenario (the paper's Table I regions: a rock, a crater, a ledge),
 // how a method's map scored it beside what the ground truth says is there: run.json's
-// `features` (INTERFACE.md).
+// `features` (docs/outputs.md#features).
 #ifndef ROVER_BENCH_SCORE_FEATURES_H_
 #define ROVER_BENCH_SCORE_FEATURES_H_
 

@@ -1,4 +1,4 @@
-// Map quality of a method against the ground truth (ALGORITHMS.md section 8): ROC AUC of its
+// Map quality of a method against the ground truth (docs/algorithms.md §8): ROC AUC of its
 // score against hazard, precision / recall / F1 at its own threshold, and the Spearman rank
 // correlation of its score with severity.
 //

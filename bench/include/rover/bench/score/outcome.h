@@ -1,4 +1,5 @@
-// How a closed-loop run ended and its BARN-style score (INTERFACE.md, run.json `outcome`).
+// How a closed-loop run ended and its BARN-style score (docs/outputs.md#outcome, run.json
+// `outcome`).
 #ifndef ROVER_BENCH_SCORE_OUTCOME_H_
 #define ROVER_BENCH_SCORE_OUTCOME_H_
 
@@ -25,8 +26,9 @@ int RunStatusRank(RunStatus status);
 // length_m >= 0 and max_speed > 0, both finite.
 double OptimalTime(double length_m, double max_speed);
 
-// The BARN score (INTERFACE.md): (reached_goal and collisions == 0) * T_opt / clip(time_s,
-// 2 T_opt, 8 T_opt), in [0, 0.5]; 0 if the goal was not reached or there was any collision.
+// The BARN score (docs/algorithms.md §13): (reached_goal and collisions == 0) * T_opt /
+// clip(time_s, 2 T_opt, 8 T_opt), in [0, 0.5]; 0 if the goal was not reached or there was any
+// collision.
 // Throws std::invalid_argument if t_opt is not > 0 and finite, collisions < 0, or time_s is NaN
 // or negative.
 double BarnScore(bool reached_goal, int collisions, double time_s, double t_opt);

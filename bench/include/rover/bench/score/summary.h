@@ -1,4 +1,5 @@
-// summary.json and summary.md: the runs of a `run` or a `suite` side by side (INTERFACE.md).
+// summary.json and summary.md: the runs of a `run` or a `suite` side by side
+// (docs/outputs.md#summaryjson).
 //
 // summary.json = {"version": "<git describe of the writer>",
 //                 "runs": [{"scenario", "method", "seed", "dir", "outcome": {...},

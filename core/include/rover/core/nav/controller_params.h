@@ -1,6 +1,7 @@
-// The navigator's parameters and the geometry its parts share: ControllerParams (ALGORITHMS.md
-// §9, the planner and the path follower; the scenario's `controller` section), the rover's
-// footprint and a planar pose. Every part of rover/core/navigation.h reads these.
+// The navigator's parameters and the geometry its parts share: ControllerParams
+// (docs/algorithms.md §9, the planner and the path follower; the scenario's `controller`
+// section), the rover's footprint and a planar pose. Every part of rover/core/navigation.h reads
+// these.
 #ifndef ROVER_CORE_NAV_CONTROLLER_PARAMS_H_
 #define ROVER_CORE_NAV_CONTROLLER_PARAMS_H_
 
@@ -9,8 +10,8 @@
 
 namespace rover {
 
-// Parameters of ALGORITHMS.md §9, the planner and the path follower. Files name them
-// `controller.<name>` (scenarios/params_table.cc, FORMAT.md).
+// Parameters of docs/algorithms.md §9, the planner and the path follower. Files name them
+// `controller.<name>` (scenarios/params_table.cc, scenarios/FORMAT.md).
 struct ControllerParams {
   double kappa = 1.0;    // speed-map exponent: v(r) = v_min + (v_max - v_min) (1 - r)^kappa, > 0
   double v_min = 0.2;    // m/s, speed on the roughest drivable cell and on unknown ground
@@ -41,7 +42,7 @@ struct ControllerParams {
   double max_lateral_accel = 1.5;  // m/s^2, speed limit in turns: v^2 kappa <= it, (0, 100]
   // A blocked cell counts for the planner and the chassis rule only when at least this many of
   // its 8 neighbours are blocked too, [0, 8]. 1 (the default) leaves isolated single cells
-  // (range noise; §10: 10% of flat cells above r = 0.5) to the wheels' quantile; the planner
+  // (range noise; §10: lone rough cells on flat ground) to the wheels' quantile; the planner
   // then costs them as v_min. 0: every blocked cell.
   int min_blocked_neighbours = 1;
   // Recovery (file comment). recovery_attempts = 0 turns it off.

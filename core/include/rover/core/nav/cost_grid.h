@@ -1,7 +1,7 @@
 // The navigator's picture of the ground, the one thing its planner, speed governor and
 // recovery read: the terrain method's speed map (m/s per cell: 0 blocked, NaN unknown) and
 // the ground the rover has driven over. Driven ground the map does not know counts as known
-// and drivable at v_max (the LiDAR cannot see the ground near its mast, ALGORITHMS.md §9);
+// and drivable at v_max (the LiDAR cannot see the ground near its mast, docs/algorithms.md §9);
 // a map value always wins. The planner turns this into its costs; OMPL's split of a planner
 // from its validity checker is the model.
 //

@@ -1,4 +1,4 @@
-// The navigator's speed governor (ALGORITHMS.md §9 and the file comment of
+// The navigator's speed governor (docs/algorithms.md §9 and the file comment of
 // rover/core/navigation.h): how fast the rover may go here, from the cost grid ahead of it.
 // A wheel's speed is a quantile of the cell speeds under its ground patch, the chassis outline
 // may stand on no known obstacle, and every constraint ahead, along the path and along the arc

@@ -1,4 +1,4 @@
-// From a map to the navigator's speed map (ALGORITHMS.md §9): the speed of one cell, whole
+// From a map to the navigator's speed map (docs/algorithms.md §9): the speed of one cell, whole
 // speed rasters from a roughness or PTA raster or live map, and the incremental form (the cells
 // a map update may have changed). Speeds in m/s: 0 = blocked, NaN = unknown.
 #ifndef ROVER_CORE_NAV_SPEED_MAP_H_
@@ -25,11 +25,11 @@ Raster SpeedMapFromPta(const Raster& pta_score, double obstacle_threshold,  // s
                        const ControllerParams& p);                          // drivable: v_max
 // The speed map of a live roughness map over `box`. A cell whose own points lie on one scan
 // line (coverage 0, Eq. 9) has r = 1 by Eq. 17: the paper's "no confidence", not an observed
-// rough surface. From a standing start most cells beyond 5 m are such cells (ALGORITHMS.md
-// §10), and the planner, inflating every blocked cell by the rover's half width, would find
-// the rover walled in by them. So such a cell is unknown here (NaN: v_min, blocked within the
-// stopping distance) until more points arrive; every other cell is SpeedMapFromRoughness of
-// its r. The map itself is untouched.
+// rough surface. From a standing start most cells beyond 5 m are such cells
+// (docs/algorithms.md §10), and the planner, inflating every blocked cell by the rover's half
+// width, would find the rover walled in by them. So such a cell is unknown here (NaN: v_min,
+// blocked within the stopping distance) until more points arrive; every other cell is
+// SpeedMapFromRoughness of its r. The map itself is untouched.
 Raster SpeedMapFromRoughnessMap(const RoughnessMap& map, const CellBox& box,
                                 const ControllerParams& p);
 // The speed map of a live PTA map over `box` from its kObstacle layer (so it needs only
