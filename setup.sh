@@ -20,6 +20,7 @@ packages=(
   gdal-bin                                        # tests: gdalinfo reads our TIFFs
   pcl-tools                                       # tests: PCL's own tools read scan.pcd
   parallel                                        # tests: suite shards through GNU Parallel
+  python3                                         # tests: DocsTest (tests/docs_test.py)
   clang-14 libclang-rt-14-dev                     # fuzz/: clang++, libFuzzer, ASan, UBSan
 )
 

@@ -71,6 +71,20 @@ if(ROVER_BUILD_BENCH)
   set_tests_properties(CiSuite.NoRegressionAgainstBaseline PROPERTIES TIMEOUT 1500 PROCESSORS 2)
 endif()
 
+# The documentation against the repository (tests/docs_test.py): no pointer to the original
+# specification, every link and anchor of README.md, docs/ and scenarios/*.md (and every docs/
+# pointer in the code) resolves, every field of the output files is in docs/outputs.md (the
+# committed results and fresh short outputs of this build), and docs/img/ is current.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+if(ROVER_BUILD_BENCH)
+  add_test(NAME DocsTest COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/docs_test.py
+                                 ${CMAKE_SOURCE_DIR} $<TARGET_FILE:rover-bench>)
+else()
+  add_test(NAME DocsTest COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/docs_test.py
+                                 ${CMAKE_SOURCE_DIR})
+endif()
+set_tests_properties(DocsTest PROPERTIES TIMEOUT 120)
+
 # The fuzz targets (fuzz/), each run for 20 s on its seed corpus, two at a time, from a clang
 # build of their own (fuzz/run.sh builds it): a finding fails the test.
 if(ROVER_BUILD_BENCH AND NOT ROVER_FUZZ)
