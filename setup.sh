@@ -22,6 +22,7 @@ packages=(
   pcl-tools                                       # tests: PCL's own tools read scan.pcd
   chromium                                        # tests: the report and the films open in a browser
   parallel                                        # tests: suite shards through GNU Parallel
+  python3                                         # tests: DocsTest (tests/docs_test.py)
   clang-14 libclang-rt-14-dev                     # fuzz/: clang++, libFuzzer, ASan, UBSan
 )
 
