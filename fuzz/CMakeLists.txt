@@ -43,6 +43,7 @@ set(bench_dir ${CMAKE_SOURCE_DIR}/bench)
 add_library(rover_fuzz_readers STATIC
   ${bench_dir}/cli/check_command.cc
   ${bench_dir}/common/atomic_file.cc
+  ${bench_dir}/common/json_input.cc
   ${bench_dir}/common/suite_file.cc
   ${bench_dir}/io/point_cloud.cc
   ${bench_dir}/io/raster_io.cc
