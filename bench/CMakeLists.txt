@@ -48,6 +48,7 @@ add_library(rover_bench_lib
   score/outcome.cc
   score/statistics.cc
   score/summary.cc
+  score/summary_tables.cc
 )
 target_include_directories(rover_bench_lib PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_BINARY_DIR}/generated)

@@ -12,6 +12,7 @@
 #include "rover/bench/common/input_error.h"
 #include "rover/bench/score/outcome.h"
 #include "rover/bench/score/statistics.h"
+#include "rover/bench/score/summary_tables.h"
 #include "rover/bench/version.h"
 
 namespace rover::bench {
@@ -192,41 +193,12 @@ void WriteSummary(const fs::path& path, const json& summary) {
 
 namespace {
 
-// The names of the runs' features, in order of first appearance over the runs.
-std::vector<std::string> FeatureNames(const std::vector<const json*>& runs) {
-  std::vector<std::string> names;
-  std::set<std::string> named;
-  for (const json* r : runs) {
-    const auto f = r->find("features");
-    if (f == r->end() || !f->is_object()) continue;
-    for (const auto& [name, v] : f->items()) {
-      if (named.insert(name).second) names.push_back(name);
-    }
-  }
-  return names;
-}
-
 // A field of a run shown in a table: its label, and where it is in the run (group.name).
 struct FieldSpec {
   const char* label;
   const char* group;
   const char* name;
 };
-
-// A table cell: "n/a" for missing or null, integers as they are, other numbers to 4
-// significant digits.
-std::string Cell(const json* v) {
-  if (v == nullptr || v->is_null()) return "n/a";
-  if (v->is_string()) return v->get<std::string>();
-  if (v->is_boolean()) return v->get<bool>() ? "yes" : "no";
-  if (v->is_number_integer()) return std::to_string(v->get<int64_t>());
-  if (v->is_number()) {
-    char buf[32];
-    std::snprintf(buf, sizeof(buf), "%.4g", v->get<double>());
-    return buf;
-  }
-  return Found(*v);
-}
 
 const json* Field(const json& run, const char* group, const char* name) {
   const auto g = run.find(group);
@@ -244,192 +216,53 @@ void Row(std::ostringstream& md, const std::string& label, const std::vector<std
 // More than this many seeds in a scenario: its run table has one row per run.
 constexpr size_t kMaxSeedColumns = 4;
 
-const json* Key(const json& object, const char* name) {
-  if (!object.is_object()) return nullptr;
-  const auto it = object.find(name);
-  return it == object.end() ? nullptr : &*it;
-}
-
-// A number with printf format `format`, "n/a" for missing or null.
-std::string Formatted(const json* v, const char* format) {
-  if (v == nullptr || !v->is_number()) return "n/a";
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), format, v->get<double>());
-  return buf;
-}
-
-// "point [lo, hi]" from a statistics entry.
-std::string WithInterval(const json& entry, const char* point, const std::string& interval) {
-  std::string out = Cell(Key(entry, point));
-  const json* ci = Key(entry, interval.c_str());
-  if (ci != nullptr && ci->is_array() && ci->size() == 2) {
-    out += " [" + Cell(&(*ci)[0]) + ", " + Cell(&(*ci)[1]) + "]";
+// Markdown of a table: a header row, a separator row and its rows.
+void TableMarkdown(std::ostringstream& md, const SummaryTable& table) {
+  const std::vector<std::string> rest(table.heads.begin() + 1, table.heads.end());
+  Row(md, table.heads[0], rest);
+  Row(md, "---", std::vector<std::string>(rest.size(), "---"));
+  for (const std::vector<TableCell>& row : table.rows) {
+    std::vector<std::string> cells;
+    for (size_t k = 1; k < row.size(); ++k) cells.push_back(row[k].text);
+    Row(md, row[0].text, cells);
   }
-  return out;
-}
-
-std::string ScenarioLabel(const std::string& scenario) {
-  return scenario == "all" ? "all scenarios" : scenario;
-}
-
-// The short column label of a statistics metric.
-const char* MetricLabel(std::string_view name) {
-  static const std::pair<const char*, const char*> kLabels[] = {
-      {"reached_goal", "reached goal"},
-      {"time_s", "time, s (goal runs)"},
-      {"distance_m", "distance, m"},
-      {"collisions", "collisions"},
-      {"wheel_strikes", "wheel strikes"},
-      {"hazard_cells_entered", "hazard cells"},
-      {"vibration_rms", "vibration rms"},
-      {"recoveries", "recoveries"},
-      {"score", "BARN"},
-      {"map_quality.auc", "AUC"},
-      {"map_quality.spearman", "Spearman"},
-  };
-  for (const auto& [n, label] : kLabels) {
-    if (name == n) return label;
-  }
-  return "?";
-}
-
-// The entries of a statistics list grouped by scenario, in order of appearance.
-std::vector<std::pair<std::string, std::vector<const json*>>> ByScenario(const json* list) {
-  std::vector<std::pair<std::string, std::vector<const json*>>> groups;
-  if (list == nullptr || !list->is_array()) return groups;
-  for (const json& e : *list) {
-    const json* s = Key(e, "scenario");
-    if (s == nullptr || !s->is_string()) continue;
-    const std::string name = s->get<std::string>();
-    if (groups.empty() || groups.back().first != name) groups.push_back({name, {}});
-    groups.back().second.push_back(&e);
-  }
-  return groups;
-}
-
-std::string Name(const json& entry, const char* key) {
-  const json* v = Key(entry, key);
-  return v != nullptr && v->is_string() ? v->get<std::string>() : "?";
 }
 
 void VerdictsMarkdown(std::ostringstream& md, const json& stats) {
-  md << "## Verdicts\n\n"
-     << "Paired by seed: the differences A - B of the runs of both methods on the same seed "
-        "(time only where both reached the goal). \"<method> better\" only where the 95% "
-        "bootstrap interval of the mean paired difference excludes zero and the paired test "
-        "agrees at p < 0.05 (Wilcoxon signed-rank; McNemar's exact test for reached_goal; "
-        "definitions: rover/bench/score/statistics.h); distance has no direction and gets no "
-        "verdict.\n\n";
-  bool any = false;
-  for (const auto& [scenario, entries] : ByScenario(Key(stats, "paired"))) {
-    for (const json* pair : entries) {
-      const std::string a = Name(*pair, "a"), b = Name(*pair, "b");
-      const std::string head = "- " + ScenarioLabel(scenario) + ", " + a + " vs " + b + ": ";
-      const json* metrics = Key(*pair, "metrics");
-      std::vector<std::string> none;
-      for (const Metric& m : Metrics()) {
-        const json* e = metrics != nullptr ? Key(*metrics, m.name) : nullptr;
-        const json* verdict = e != nullptr ? Key(*e, "verdict") : nullptr;
-        if (verdict == nullptr || !verdict->is_string()) continue;
-        any = true;
-        if (*verdict == "no difference shown") {
-          none.push_back(m.name);
-          continue;
-        }
-        md << head << m.name << ": " << verdict->get<std::string>() << " (mean paired difference "
-           << WithInterval(*e, "mean_diff", "mean_diff_ci")
-           << (Key(*e, "mcnemar_p") != nullptr
-                   ? ", McNemar p = " + Formatted(Key(*e, "mcnemar_p"), "%.2g")
-                   : ", Wilcoxon p = " + Formatted(Key(*e, "wilcoxon_p"), "%.2g"))
-           << ", P(" << a
-           << " better) = " << Formatted(Key(*e, "p_improvement"), "%.2f") << ", "
-           << Cell(Key(*e, "n")) << " seeds)\n";
-      }
-      if (!none.empty()) {
-        md << head << "no difference shown: ";
-        for (size_t k = 0; k < none.size(); ++k) md << (k ? ", " : "") << none[k];
-        md << "\n";
-      }
+  md << "## Verdicts\n\n" << kVerdictsExplained << "\n\n";
+  const std::vector<VerdictLine> lines = VerdictLines(stats);
+  for (const VerdictLine& line : lines) {
+    md << "- " << line.scenario << ", " << line.a << " vs " << line.b << ": ";
+    if (line.verdict == "no difference shown") {
+      md << line.verdict << ": ";
+      for (size_t k = 0; k < line.metrics.size(); ++k) md << (k ? ", " : "") << line.metrics[k];
+      md << "\n";
+      continue;
     }
+    md << line.metrics[0] << ": " << line.verdict << " (mean paired difference "
+       << line.mean_diff.text << ", " << line.test << " p = " << line.p.text << ", P(" << line.a
+       << " better) = " << line.p_better.text << ", " << line.seeds.text << " seeds)\n";
   }
-  if (!any) md << "No two methods ran on the same seed.\n";
+  if (lines.empty()) md << "No two methods ran on the same seed.\n";
   md << "\n";
 }
 
 void PerMethodMarkdown(std::ostringstream& md, const json& stats) {
-  md << "## Statistics per method\n\n"
-     << "Goal rate: k/n (Wilson 95% interval); each metric: mean [95% bootstrap interval] over "
-        "the runs that have it (time only over the runs that reached the goal). \"all "
-        "scenarios\" pools the scenarios, the bootstrap stratified by scenario.\n\n";
-  for (const auto& [scenario, entries] : ByScenario(Key(stats, "per_method"))) {
-    std::vector<const char*> names;  // the metrics any method of the scenario has
-    for (const Metric& m : Metrics()) {
-      for (const json* e : entries) {
-        const json* metrics = Key(*e, "metrics");
-        if (metrics != nullptr && Key(*metrics, m.name) != nullptr) {
-          names.push_back(m.name);
-          break;
-        }
-      }
-    }
-    std::vector<std::string> heads = {"seeds", "goal rate"};
-    for (const char* n : names) heads.push_back(MetricLabel(n));
-    md << "### " << ScenarioLabel(scenario) << "\n\n";
-    Row(md, "method", heads);
-    Row(md, "---", std::vector<std::string>(heads.size(), "---"));
-    for (const json* e : entries) {
-      const json* goal = Key(*e, "goal");
-      std::string rate = "n/a";
-      if (goal != nullptr) {
-        rate = Cell(Key(*goal, "k")) + "/" + Cell(Key(*goal, "n"));
-        const json* w = Key(*goal, "wilson");
-        if (w != nullptr && w->is_array() && w->size() == 2) {
-          rate += " (" + Formatted(&(*w)[0], "%.2f") + "-" + Formatted(&(*w)[1], "%.2f") + ")";
-        }
-      }
-      std::vector<std::string> cells = {Cell(Key(*e, "n")), rate};
-      const json* metrics = Key(*e, "metrics");
-      for (const char* n : names) {
-        const json* m = metrics != nullptr ? Key(*metrics, n) : nullptr;
-        cells.push_back(m != nullptr ? WithInterval(*m, "mean", "mean_ci") : "n/a");
-      }
-      Row(md, Name(*e, "method"), cells);
-    }
+  md << "## Statistics per method\n\n" << kPerMethodExplained << "\n\n";
+  for (const SummaryTable& table : PerMethodTables(stats)) {
+    md << "### " << table.scenario << "\n\n";
+    TableMarkdown(md, table);
     md << "\n";
   }
 }
 
 void PairedMarkdown(std::ostringstream& md, const json& stats) {
-  const auto groups = ByScenario(Key(stats, "paired"));
-  if (groups.empty()) return;
-  md << "## Paired differences (A - B)\n\n"
-     << "Over the seeds both methods ran: mean and median of the differences [95% bootstrap "
-        "interval], the two-sided Wilcoxon signed-rank p (McNemar's exact p too for reached "
-        "goal), P(A better than B), the seeds needed to detect the mean difference with 80% "
-        "power at alpha 0.05.\n\n";
-  const std::vector<std::string> heads = {
-      "metric",     "n",           "mean diff [95%]", "median diff [95%]",
-      "Wilcoxon p", "P(A better)", "seeds needed",    "verdict"};
-  for (const auto& [scenario, entries] : groups) {
-    md << "### " << ScenarioLabel(scenario) << "\n\n";
-    Row(md, "A vs B", heads);
-    Row(md, "---", std::vector<std::string>(heads.size(), "---"));
-    for (const json* pair : entries) {
-      const std::string label = Name(*pair, "a") + " vs " + Name(*pair, "b");
-      const json* metrics = Key(*pair, "metrics");
-      for (const Metric& m : Metrics()) {
-        const json* e = metrics != nullptr ? Key(*metrics, m.name) : nullptr;
-        if (e == nullptr) continue;
-        std::string p = Formatted(Key(*e, "wilcoxon_p"), "%.2g");
-        if (const json* mc = Key(*e, "mcnemar_p")) p += " (McNemar " + Formatted(mc, "%.2g") + ")";
-        const json* verdict = Key(*e, "verdict");
-        Row(md, label,
-            {m.name, Cell(Key(*e, "n")), WithInterval(*e, "mean_diff", "mean_diff_ci"),
-             WithInterval(*e, "median_diff", "median_diff_ci"), p,
-             Formatted(Key(*e, "p_improvement"), "%.2f"), Cell(Key(*e, "seeds_needed")),
-             verdict != nullptr ? Cell(verdict) : "-"});
-      }
-    }
+  const std::vector<SummaryTable> tables = PairedTables(stats);
+  if (tables.empty()) return;
+  md << "## Paired differences (A - B)\n\n" << kPairedExplained << "\n\n";
+  for (const SummaryTable& table : tables) {
+    md << "### " << table.scenario << "\n\n";
+    TableMarkdown(md, table);
     md << "\n";
   }
 }
@@ -465,33 +298,15 @@ void TransposedRunsMarkdown(std::ostringstream& md, const std::string& scenario,
   for (const json* r : runs) {
     std::vector<std::string> cells = {r->at("method").get<std::string>(),
                                       std::to_string(r->at("seed").get<uint64_t>())};
-    for (const FieldSpec& c : kColumns) cells.push_back(Cell(Field(*r, c.group, c.name)));
+    for (const FieldSpec& c : kColumns) cells.push_back(CellText(Field(*r, c.group, c.name)));
     Row(md, scenario, cells);
   }
   md << "\n";
 
-  const std::vector<std::string> names = FeatureNames(runs);
-  if (names.empty()) return;
+  const SummaryTable features = FeatureTable(runs);
+  if (features.rows.empty()) return;
   md << "### " << scenario << ": features (score over the cells whose centre is inside)\n\n";
-  std::vector<std::string> fheads = {"seed"};
-  for (const std::string& n : names) {
-    fheads.push_back(n + " truth hazard fraction");
-    fheads.push_back(n + " mean");
-    fheads.push_back(n + " max");
-  }
-  Row(md, "method", fheads);
-  Row(md, "---", std::vector<std::string>(fheads.size(), "---"));
-  for (const json* r : runs) {
-    std::vector<std::string> cells = {std::to_string(r->at("seed").get<uint64_t>())};
-    for (const std::string& n : names) {
-      const json* f = Field(*r, "features", n.c_str());
-      const json* no = nullptr;
-      cells.push_back(Cell(f != nullptr ? Key(*f, "truth_hazard_fraction") : no));
-      cells.push_back(Cell(f != nullptr ? Key(*f, "mean_score") : no));
-      cells.push_back(Cell(f != nullptr ? Key(*f, "max_score") : no));
-    }
-    Row(md, r->at("method").get<std::string>(), cells);
-  }
+  TableMarkdown(md, features);
   md << "\n";
 }
 
@@ -527,19 +342,10 @@ std::string SummaryMarkdown(const json& summary) {
 
   std::ostringstream md;
   md << "# rover-bench summary\n\n";
-  if (summary.contains("version")) md << "rover-bench " << Cell(&summary["version"]) << "\n\n";
+  if (summary.contains("version")) md << "rover-bench " << CellText(&summary["version"]) << "\n\n";
 
   // Statistics first, when some method ran some scenario on several seeds.
-  std::map<std::pair<std::string, std::string>, int> seeds_of;
-  bool several = false;
-  for (const json& run : summary.at("runs")) {
-    const std::string scenario = run.at("scenario").get<std::string>();
-    several |= ++seeds_of[{scenario, run.at("method").get<std::string>()}] >= 2;
-  }
-  if (several) {
-    const json* attached = Key(summary, "statistics");
-    const json stats =
-        attached != nullptr && attached->is_object() ? *attached : SummaryStatistics(summary);
+  if (const json stats = TableStatistics(summary); !stats.is_null()) {
     VerdictsMarkdown(md, stats);
     PerMethodMarkdown(md, stats);
     PairedMarkdown(md, stats);
@@ -566,7 +372,7 @@ std::string SummaryMarkdown(const json& summary) {
     Row(md, "---", std::vector<std::string>(heads.size(), "---"));
     for (const FieldSpec& spec : kRows) {
       std::vector<std::string> cells;
-      for (const json* r : runs) cells.push_back(Cell(Field(*r, spec.group, spec.name)));
+      for (const json* r : runs) cells.push_back(CellText(Field(*r, spec.group, spec.name)));
       Row(md, spec.label, cells);
     }
     md << "\n";
@@ -595,10 +401,10 @@ std::string SummaryMarkdown(const json& summary) {
             truth = &(*f)["truth_hazard_fraction"];
           }
         }
-        cells.push_back(Cell(mean));
-        cells.push_back(Cell(max));
+        cells.push_back(CellText(mean));
+        cells.push_back(CellText(max));
       }
-      cells[0] = Cell(truth);
+      cells[0] = CellText(truth);
       Row(md, name, cells);
     }
     md << "\n";
