@@ -25,6 +25,7 @@ add_library(rover_bench_lib
   cli/map_command.cc
   cli/merge_command.cc
   cli/profile_command.cc
+  cli/report_command.cc
   cli/scan_command.cc
   cli/scene_command.cc
   cli/terrain_command.cc
@@ -36,6 +37,7 @@ add_library(rover_bench_lib
   io/point_cloud.cc
   io/raster_io.cc
   report/draw_internal.cc
+  report/html_report.cc
   report/map_image.cc
   report/plots.cc
   report/regions.cc

@@ -13,6 +13,7 @@
 #include "rover/bench/cli/map_command.h"
 #include "rover/bench/cli/merge_command.h"
 #include "rover/bench/cli/profile_command.h"
+#include "rover/bench/cli/report_command.h"
 #include "rover/bench/cli/run_command.h"
 #include "rover/bench/cli/scan_command.h"
 #include "rover/bench/cli/scene_command.h"
@@ -145,22 +146,26 @@ int main(int argc, char** argv) {
   ScenarioArgs run_args;
   CLI::App* run_cmd = app.add_subcommand(
       "run", "The closed loop, once per method: run.json, trajectory.csv and pictures per "
-             "method, truth.png, roc.png, speed.png, summary.json and summary.md");
+             "method, truth.png, roc.png, speed.png, summary.json, summary.md and index.html");
   AddScenarioOptions(run_cmd, &run.scenario, &run_args);
   run_cmd->add_option("--method", run.methods,
                       MethodList() + ", a comma-separated list, or all (default roughness,pta)");
   run_cmd->add_option("--out", run.out, "output directory")->required();
   run_cmd->add_option("--jobs", run.jobs, "methods run at once (default 1)");
   run_cmd->add_flag("--quiet", run.quiet, "no progress and no table");
+  run_cmd->add_flag("--no-report", run.no_report, "do not write index.html");
 
   rover::bench::SuiteOptions suite;
   CLI::App* suite_cmd = app.add_subcommand(
       "suite", "Every (scenario, method, seed) a suite file lists: one run directory each, "
-               "summary.json and summary.md");
+               "summary.json, summary.md and index.html (the report)");
   suite_cmd->add_option("suite", suite.suite, "suite file (YAML)")->required();
   suite_cmd->add_option("--out", suite.out, "output directory (required unless --list)");
   suite_cmd->add_option("--jobs", suite.jobs, "runs at once (default 1)");
   suite_cmd->add_flag("--quiet", suite.quiet, "no progress and no table");
+  suite_cmd->add_flag("--no-report", suite.no_report,
+                      "do not write index.html (the report; `rover-bench report DIR` writes it "
+                      "later)");
   std::string shard;
   CLI::Option* shard_opt = suite_cmd->add_option(
       "--shard", shard,
@@ -180,10 +185,20 @@ int main(int argc, char** argv) {
   CLI::App* merge_cmd = app.add_subcommand(
       "merge", "Joins the --out directories of suite shards into one that looks like the "
                "unsharded suite's: every world directory (hard links where possible), "
-               "summary.json and summary.md");
+               "summary.json, summary.md and index.html");
   merge_cmd->add_option("inputs", merge.inputs, "the shards' output directories")->required();
   merge_cmd->add_option("--out", merge.out, "output directory")->required();
   merge_cmd->add_flag("--quiet", merge.quiet, "no table");
+  merge_cmd->add_flag("--no-report", merge.no_report, "do not write index.html");
+
+  rover::bench::ReportOptions report;
+  CLI::App* report_cmd = app.add_subcommand(
+      "report", "DIR/index.html: the results of a suite, merge or run as one page for a "
+                "browser (statistics, verdicts, every run with links to its files, pictures, "
+                "videos), from DIR/summary.json and the run directories it names");
+  report_cmd->add_option("dir", report.dir, "the directory holding summary.json")->required();
+  report_cmd->add_option("--title", report.title, "the page's title (default: DIR's name)");
+  report_cmd->add_flag("--quiet", report.quiet, "print nothing on success");
 
   rover::bench::ProfileOptions profile;
   CLI::App* profile_cmd = app.add_subcommand(
@@ -251,6 +266,7 @@ int main(int argc, char** argv) {
       return rover::bench::RunSuite(suite);
     }
     if (merge_cmd->parsed()) return rover::bench::RunMerge(merge);
+    if (report_cmd->parsed()) return rover::bench::RunReport(report);
     if (scan_cmd->parsed()) {
       TakeScenarioArgs(scan_args, &scan);
       scan.command_line = command_line;

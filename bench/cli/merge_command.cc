@@ -13,6 +13,7 @@
 
 #include "rover/bench/common/input_error.h"
 #include "rover/bench/common/output_dir.h"
+#include "rover/bench/report/html_report.h"
 #include "rover/bench/score/summary.h"
 
 namespace rover::bench {
@@ -196,6 +197,10 @@ int RunMerge(const MergeOptions& options) {
   const json summary = SummaryFromRunFiles(run_files, out.StagedPath(""));
   WriteSummary(out.Path("summary.json"), summary);
   WriteSummaryMarkdown(out.Path("summary.md"), summary);
+  if (!o.no_report) {
+    WriteHtmlReport(out.Path("index.html"), summary, out.StagedPath(""), ReportTitle(o.out),
+                    (o.out / "summary.json").string());
+  }
   out.Commit();
   if (!o.quiet) {
     std::cerr << "merge: " << runs.size() << " runs in " << worlds.size() << " worlds from "

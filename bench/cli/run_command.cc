@@ -22,6 +22,7 @@
 #include "rover/bench/common/interrupt.h"
 #include "rover/bench/common/output_dir.h"
 #include "rover/bench/common/suite_file.h"
+#include "rover/bench/report/html_report.h"
 #include "rover/bench/report/map_image.h"
 #include "rover/bench/report/plots.h"
 #include "rover/bench/report/regions.h"
@@ -489,6 +490,10 @@ int RunRun(const RunOptions& o) {
   const nlohmann::json summary = SummaryFromRunFiles(run_files, out.StagedPath(""));
   WriteSummary(out.Path("summary.json"), summary);
   WriteSummaryMarkdown(out.Path("summary.md"), summary);
+  if (!o.no_report) {
+    WriteHtmlReport(out.Path("index.html"), summary, out.StagedPath(""), ReportTitle(o.out),
+                    (o.out / "summary.json").string());
+  }
   ThrowIfInterrupted("nothing was written");
   out.Commit();
   if (!o.quiet) std::cout << SummaryMarkdown(summary);
@@ -575,6 +580,7 @@ int RunSuite(const SuiteOptions& o) {
                   if (first_commit) {
                     fs::remove(o.out / "summary.json");
                     fs::remove(o.out / "summary.md");
+                    fs::remove(o.out / "index.html");
                     first_commit = false;
                   }
                 }
@@ -603,6 +609,10 @@ int RunSuite(const SuiteOptions& o) {
   const nlohmann::json summary = SummaryFromRunFiles(run_files, o.out);
   WriteSummary(out.Path("summary.json"), summary);
   WriteSummaryMarkdown(out.Path("summary.md"), summary);
+  if (!o.no_report) {
+    WriteHtmlReport(out.Path("index.html"), summary, o.out, ReportTitle(o.out),
+                    (o.out / "summary.json").string());
+  }
   if (const int sig = PendingInterrupt(); sig != 0) {
     throw Interrupted(sig, "the summary was not written; the " + std::to_string(mine.size()) +
                                " worlds are complete in " + o.out.string() +

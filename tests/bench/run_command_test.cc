@@ -36,9 +36,14 @@ TEST(RunCommandTest, WritesEveryPromisedFileAndField) {
   for (const char* f : {"roughness/run.json", "roughness/roughness.png",
                         "roughness/trajectory.png", "roughness/trajectory.csv", "blind/run.json",
                         "blind/trajectory.png", "blind/trajectory.csv", "truth.png",
-                        "summary.json", "summary.md", "speed.png"}) {
+                        "summary.json", "summary.md", "speed.png", "index.html"}) {
     EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
   }
+  // The report of a run: its world is the directory itself.
+  const std::string page = ReadFileText(out / "index.html");
+  EXPECT_THAT(page, HasSubstr("<a href=\"roughness/trajectory.png\"><img src="));
+  EXPECT_THAT(page, HasSubstr("<a href=\"truth.png\"><img src=\"truth.png\""));
+  EXPECT_THAT(page, HasSubstr("<a href=\"blind/run.json\">run.json</a>"));
   EXPECT_FALSE(fs::exists(out / "blind" / "roughness.png")) << "blind has no map";
   EXPECT_FALSE(fs::exists(out / "roc.png")) << "flat ground has no hazard: no ROC to draw";
   const nlohmann::json j = ReadJson(out / "roughness" / "run.json");

@@ -95,10 +95,12 @@ TEST_F(ShardCommandTest, TwoShardsThroughGnuParallelMergeIntoTheUnshardedOutput)
                           ShellQuoted((dir_ / "whole").string()),
                       dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = RunCommand("parallel --will-cite -j2 " + exe + " suite " + s + " --quiet --out " +
-                     ShellQuoted((dir_ / "shard").string()) + "{} --shard {}/2 ::: 1 2",
+  r = RunCommand("parallel --will-cite -j2 " + exe + " suite " + s + " --quiet --no-report " +
+                     "--out " + ShellQuoted((dir_ / "shard").string()) +
+                     "{} --shard {}/2 ::: 1 2",
                  dir_);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "shard1" / "index.html")) << "--no-report";
   // World k goes to shard (k mod 2) + 1: seeds 7 and 9 to shard 1, seed 8 to shard 2.
   EXPECT_TRUE(fs::is_directory(dir_ / "shard1" / "ci_flat_straight-seed7"));
   EXPECT_TRUE(fs::is_directory(dir_ / "shard1" / "ci_flat_straight-seed9"));
@@ -120,6 +122,16 @@ TEST_F(ShardCommandTest, TwoShardsThroughGnuParallelMergeIntoTheUnshardedOutput)
     EXPECT_EQ(merged["runs"][k]["suite_index"], k) << "runs in suite order";
   }
   EXPECT_EQ(FilesUnder(dir_ / "all"), FilesUnder(dir_ / "whole"));
+  // Both wrote the report, a row per run (tests/bench/html_report_test.cc tests the page).
+  for (const char* out : {"whole", "all"}) {
+    const std::string page = ReadFileText(dir_ / out / "index.html");
+    size_t rows = 0;
+    for (size_t at = page.find("<tr id=\"run-"); at != std::string::npos;
+         at = page.find("<tr id=\"run-", at + 1)) {
+      ++rows;
+    }
+    EXPECT_EQ(rows, 6u) << out;
+  }
   for (const char* f : {"ci_flat_straight-seed8/roughness/trajectory.csv",
                         "ci_flat_straight-seed9/blind/events.csv"}) {
     EXPECT_EQ(ReadFileText(dir_ / "all" / f), ReadFileText(dir_ / "whole" / f)) << f;

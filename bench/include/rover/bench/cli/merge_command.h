@@ -12,13 +12,15 @@ struct MergeOptions {
   std::vector<std::filesystem::path> inputs;
   std::filesystem::path out;
   bool quiet = false;  // no table
+  bool no_report = false;  // no index.html
 };
 
 // Finds each input's runs (from its summary.json, else from the run.json files under it),
 // refuses a (scenario, method, seed) or a world directory found in two inputs, links (or
-// copies) every world directory into `out` and writes summary.json and summary.md over all the
-// runs: in suite order (by "suite_index") when every run has one, else by scenario and method
-// in order of first appearance over the inputs as given, and seed. All or nothing: staged and
+// copies) every world directory into `out` and writes summary.json, summary.md and (unless
+// no_report) index.html over all the runs: in suite order (by "suite_index") when every run
+// has one, else by scenario and method in order of first appearance over the inputs as given,
+// and seed. All or nothing: staged and
 // moved into place at the end. Throws InputError on bad input.
 int RunMerge(const MergeOptions& options);
 

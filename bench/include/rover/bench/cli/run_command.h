@@ -22,8 +22,11 @@ struct RunOptions {
   std::string command_line;
   int jobs = 1;        // methods run at once
   bool quiet = false;  // no progress and no final table
+  bool no_report = false;  // no index.html
 };
 
+// Writes the world's directory, summary.json, summary.md and (unless no_report) index.html,
+// all or nothing.
 int RunRun(const RunOptions& options);
 
 // The part of a suite one machine runs: shard `index` of `count` (1 <= index <= count).
@@ -51,11 +54,12 @@ struct SuiteOptions {
   std::optional<std::string> shard;  // "I/N"; none: the whole suite
   bool resume = false;               // keep the worlds of `out` that are complete
   bool list = false;                 // print the world directories that would run, run nothing
+  bool no_report = false;            // no index.html
 };
 
 // Runs the worlds of the suite (of its shard), writing each world's directory as soon as its
-// runs are done (staged, run.json moved last), then summary.json and summary.md over every
-// world of the shard.
+// runs are done (staged, run.json moved last), then summary.json, summary.md and (unless
+// no_report) index.html (rover/bench/report/html_report.h) over every world of the shard.
 int RunSuite(const SuiteOptions& options);
 
 }  // namespace rover::bench
