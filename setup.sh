@@ -20,6 +20,7 @@ packages=(
   gdal-bin                                        # tests: gdalinfo reads our TIFFs
   pcl-tools                                       # tests: PCL's own tools read scan.pcd
   parallel                                        # tests: suite shards through GNU Parallel
+  chromium ffmpeg python3                         # tests: the report in headless Chromium, a test video
   clang-14 libclang-rt-14-dev                     # fuzz/: clang++, libFuzzer, ASan, UBSan
 )
 

@@ -71,6 +71,18 @@ if(ROVER_BUILD_BENCH)
   set_tests_properties(CiSuite.NoRegressionAgainstBaseline PROPERTIES TIMEOUT 1500 PROCESSORS 2)
 endif()
 
+# The report (index.html) of a small suite opened from disk by headless Chromium: a row per
+# run, every link on disk, nothing from the network, a screenshot that is not blank, the sort
+# and filter scripts, the <video> element (tests/report_browser_test.py).
+if(ROVER_BUILD_BENCH)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME Report.OpensInHeadlessChromium
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/report_browser_test.py
+                   $<TARGET_FILE:rover-bench> ${CMAKE_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/report_browser)
+  set_tests_properties(Report.OpensInHeadlessChromium PROPERTIES TIMEOUT 900 PROCESSORS 2)
+endif()
+
 # The fuzz targets (fuzz/), each run for 20 s on its seed corpus, two at a time, from a clang
 # build of their own (fuzz/run.sh builds it): a finding fails the test.
 if(ROVER_BUILD_BENCH AND NOT ROVER_FUZZ)
