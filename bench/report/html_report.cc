@@ -54,8 +54,9 @@ a:hover { text-decoration: underline; }
 .scroll { overflow-x: auto; max-width: 100%; }
 table { border-collapse: collapse; margin: 4px 0 12px; font-variant-numeric: tabular-nums;
         font-size: 13px; }
-th, td { border: 1px solid var(--line); padding: 3px 8px; text-align: right;
+th, td { border: 1px solid var(--line); padding: 3px 6px; text-align: right;
          white-space: nowrap; vertical-align: top; }
+th { white-space: normal; vertical-align: bottom; }
 th { background: var(--head); position: sticky; top: 0; cursor: pointer; user-select: none;
      font-weight: 600; }
 th:hover { background: #d7dee9; }
