@@ -313,6 +313,7 @@ struct World {
   fs::path dir;  // relative to the page, "." for a `run` output
   std::vector<size_t> runs;
   std::vector<std::pair<Linked, std::string>> pictures;  // with captions
+  bool media = false;  // it or one of its runs has a picture or a video
 };
 
 std::string LinkHtml(const Linked& l, const std::string& text = "") {
@@ -396,6 +397,301 @@ std::string WorldTitle(const json& first_run) {
          std::to_string(first_run.at("seed").get<uint64_t>());
 }
 
+// What the page shows: the summary's runs grouped, the files found, the tables.
+struct PageData {
+  const json* summary = nullptr;
+  std::vector<std::string> scenarios, methods;  // in order of appearance
+  std::map<std::string, std::vector<const json*>> runs_of_scenario;
+  std::vector<World> worlds;         // in order of appearance
+  std::vector<RunFiles> files;       // per run
+  std::vector<size_t> world_of_run;  // per run
+  size_t media_worlds = 0;
+  json stats;  // TableStatistics: null without statistics
+  std::vector<SummaryTable> per_method, paired;
+  std::vector<VerdictLine> verdicts;
+  std::vector<std::string> verdict_scenarios;                  // of the verdicts, in order
+  std::vector<std::pair<std::string, SummaryTable>> features;  // per scenario that has any
+};
+
+PageData Gather(const json& summary, const fs::path& dir, const std::string& where) {
+  PageData p;
+  p.summary = &summary;
+  const json& runs = summary.at("runs");
+  std::map<fs::path, size_t> world_of_dir;
+  for (size_t k = 0; k < runs.size(); ++k) {
+    const json& run = runs[k];
+    const std::string scenario = run.at("scenario").get<std::string>();
+    const std::string method = run.at("method").get<std::string>();
+    if (!p.runs_of_scenario.count(scenario)) p.scenarios.push_back(scenario);
+    p.runs_of_scenario[scenario].push_back(&run);
+    if (std::find(p.methods.begin(), p.methods.end(), method) == p.methods.end()) {
+      p.methods.push_back(method);
+    }
+    const fs::path run_dir = RunDir(run, k, where);
+    fs::path world_dir = run_dir.parent_path();
+    if (world_dir.empty()) world_dir = ".";
+    const auto [it, fresh] = world_of_dir.emplace(world_dir, p.worlds.size());
+    if (fresh) p.worlds.push_back({world_dir, {}, {}});
+    p.worlds[it->second].runs.push_back(k);
+    p.world_of_run.push_back(it->second);
+    p.files.push_back(FindRunFiles(dir, run_dir, method));
+  }
+  static const std::pair<const char*, const char*> kWorldPictures[] = {
+      {"truth.png", "ground truth"},
+      {"terrain.png", "terrain"},
+      {"roc.png", "ROC: hazard detection against the ground truth"},
+      {"speed.png", "speed along the run"},
+  };
+  for (World& world : p.worlds) {
+    for (const auto& [name, caption] : kWorldPictures) {
+      // "./truth.png" as "truth.png"
+      const fs::path rel = world.dir == "." ? fs::path(name) : world.dir / name;
+      if (std::optional<Linked> l = IfExists(dir, rel)) world.pictures.push_back({*l, caption});
+    }
+    world.media = !world.pictures.empty();
+    for (size_t k : world.runs) {
+      world.media |= !p.files[k].pictures.empty() || !p.files[k].videos.empty();
+    }
+    p.media_worlds += world.media ? 1 : 0;
+  }
+
+  p.stats = TableStatistics(summary);
+  if (!p.stats.is_null()) {
+    p.per_method = PerMethodTables(p.stats);
+    p.verdicts = VerdictLines(p.stats);
+    p.paired = PairedTables(p.stats);
+  }
+  for (const VerdictLine& v : p.verdicts) {
+    if (p.verdict_scenarios.empty() || p.verdict_scenarios.back() != v.scenario) {
+      p.verdict_scenarios.push_back(v.scenario);
+    }
+  }
+  for (const std::string& s : p.scenarios) {
+    SummaryTable t = FeatureTable(p.runs_of_scenario[s]);
+    if (!t.rows.empty()) p.features.emplace_back(s, std::move(t));
+  }
+  return p;
+}
+
+void AppendHeader(std::string& h, const PageData& p, const std::string& title) {
+  const json& summary = *p.summary;
+  h += "<header class=\"top\"><h1>rover-bench report: " + HtmlEscape(title) + "</h1>\n<p>" +
+       Plural(summary["runs"].size(), "run", "runs") + " of " +
+       Plural(p.scenarios.size(), "scenario", "scenarios") + " and " +
+       Plural(p.methods.size(), "method", "methods") + " in " +
+       Plural(p.worlds.size(), "world", "worlds") + " (a world: one scenario and seed)";
+  if (const auto v = summary.find("version"); v != summary.end() && v->is_string()) {
+    h += "; runs made by rover-bench <code>" + HtmlEscape(v->get<std::string>()) + "</code>";
+  }
+  h += ".</p>\n";
+  if (p.stats.contains("confidence") && p.stats.contains("bootstrap_resamples")) {
+    h += "<p>Intervals: " + HtmlEscape(CellText(&p.stats["confidence"])) + " confidence, " +
+         HtmlEscape(CellText(&p.stats["bootstrap_resamples"])) + " bootstrap resamples.</p>\n";
+  }
+  h += "<p class=\"legend\">";
+  for (const std::string& m : p.methods) h += "<span class=\"m\">" + MethodHtml(m) + "</span>";
+  h += "</p></header>\n";
+}
+
+// " <span><a href="#prefix0">label 0</a>...</span>": the links to a section's tables.
+std::string SubLinks(const std::string& prefix, const std::vector<std::string>& labels) {
+  std::string s = " <span>";
+  for (size_t k = 0; k < labels.size(); ++k) {
+    s += "<a href=\"#" + prefix + std::to_string(k) + "\">" + HtmlEscape(labels[k]) + "</a>";
+  }
+  return s + "</span>";
+}
+
+std::vector<std::string> ScenariosOf(const std::vector<SummaryTable>& tables) {
+  std::vector<std::string> labels;
+  for (const SummaryTable& t : tables) labels.push_back(t.scenario);
+  return labels;
+}
+
+void AppendContents(std::string& h, const PageData& p) {
+  h += "<nav class=\"toc\"><h2>Contents</h2><ol>\n";
+  if (!p.stats.is_null()) {
+    h += "<li><a href=\"#statistics\">Statistics per method</a>" +
+         SubLinks("statistics-", ScenariosOf(p.per_method)) + "</li>\n";
+    h += "<li><a href=\"#verdicts\">Verdicts</a>" + SubLinks("verdicts-", p.verdict_scenarios) +
+         "</li>\n";
+    h += "<li><a href=\"#paired\">Paired differences (A - B)</a>" +
+         SubLinks("paired-", ScenariosOf(p.paired)) + "</li>\n";
+  }
+  h +=
+      "<li><a href=\"#runs\">Runs</a> (" + std::to_string((*p.summary)["runs"].size()) + ")</li>\n";
+  if (!p.features.empty()) {
+    std::vector<std::string> labels;
+    for (const auto& f : p.features) labels.push_back(f.first);
+    h += "<li><a href=\"#features\">Feature scores</a>" + SubLinks("features-", labels) + "</li>\n";
+  }
+  h += "<li><a href=\"#pictures\">Pictures and videos</a> (" +
+       Plural(p.media_worlds, "world", "worlds") + ")</li>\n</ol></nav>\n";
+}
+
+void AppendVerdicts(std::string& h, const PageData& p) {
+  h += "<section id=\"verdicts\"><h2>Verdicts</h2>\n<p class=\"note\">" +
+       HtmlEscape(kVerdictsExplained) + "</p>\n";
+  if (p.verdicts.empty()) h += "<p>No two methods ran on the same seed.</p>\n";
+  for (size_t k = 0; k < p.verdict_scenarios.size(); ++k) {
+    h += "<h3 id=\"verdicts-" + std::to_string(k) + "\">" + HtmlEscape(p.verdict_scenarios[k]) +
+         "</h3>\n";
+    TableHead(h,
+              {"A", "B", "metric", "verdict", "mean paired difference [95%]", "test", "p",
+               "P(A better)", "seeds"},
+              "", {true, true, true, true, false, true});
+    for (const VerdictLine& v : p.verdicts) {
+      if (v.scenario != p.verdict_scenarios[k]) continue;
+      std::string metrics;
+      for (size_t m = 0; m < v.metrics.size(); ++m) metrics += (m ? ", " : "") + v.metrics[m];
+      std::string verdict = HtmlEscape(v.verdict);
+      for (const std::string* m : {&v.a, &v.b}) {
+        if (v.verdict == *m + " better") verdict = MethodHtml(*m) + " better";
+      }
+      h += v.verdict == "no difference shown" ? "<tr class=\"none\">" : "<tr>";
+      h += Td({v.a, std::nullopt, true}) + Td({v.b, std::nullopt, true}) + "<td class=\"t wrap\">" +
+           HtmlEscape(metrics) + "</td><td class=\"t\">" + verdict + "</td>" + Td(v.mean_diff) +
+           Td({v.test, std::nullopt}) + Td(v.p) + Td(v.p_better) + Td(v.seeds) + "</tr>\n";
+    }
+    TableEnd(h);
+  }
+  h += "</section>\n";
+}
+
+void AppendStatistics(std::string& h, const PageData& p) {
+  if (p.stats.is_null()) {
+    h += "<p class=\"note\">No statistics: no method ran a scenario on two or more seeds.</p>\n";
+    return;
+  }
+  h += "<section id=\"statistics\"><h2>Statistics per method</h2>\n<p class=\"note\">" +
+       HtmlEscape(kPerMethodExplained) + "</p>\n";
+  for (size_t k = 0; k < p.per_method.size(); ++k) {
+    h += "<h3 id=\"statistics-" + std::to_string(k) + "\">" + HtmlEscape(p.per_method[k].scenario) +
+         "</h3>\n";
+    TableHtml(h, p.per_method[k]);
+  }
+  h += "</section>\n";
+  AppendVerdicts(h, p);
+  h += "<section id=\"paired\"><h2>Paired differences (A - B)</h2>\n<p class=\"note\">" +
+       HtmlEscape(kPairedExplained) + "</p>\n";
+  for (size_t k = 0; k < p.paired.size(); ++k) {
+    h += "<details id=\"paired-" + std::to_string(k) + "\"><summary>" +
+         HtmlEscape(p.paired[k].scenario) + " (" + Plural(p.paired[k].rows.size(), "row", "rows") +
+         ")</summary>\n";
+    TableHtml(h, p.paired[k]);
+    h += "</details>\n";
+  }
+  h += "</section>\n";
+}
+
+void AppendRuns(std::string& h, const PageData& p) {
+  const json& runs = (*p.summary)["runs"];
+  h += "<section id=\"runs\"><h2>Runs</h2>\n<p class=\"note\">One row per run, in the order "
+       "they ran. The files are those of the run's directory; \"pictures\" goes to the "
+       "pictures of its world.</p>\n<div class=\"filter\"><input id=\"run-filter\" "
+       "type=\"search\" placeholder=\"filter: words of the row, e.g. crater pta timeout\" "
+       "aria-label=\"filter the runs\"><span id=\"run-count\">" +
+       std::to_string(runs.size()) + " of " + std::to_string(runs.size()) +
+       " runs shown</span></div>\n";
+  std::vector<std::string> heads = {"scenario", "seed", "method", "status"};
+  for (const RunColumn& c : kRunColumns) heads.push_back(c.label);
+  heads.push_back("end reason");
+  heads.push_back("files");
+  std::vector<bool> text_columns(heads.size(), false);
+  for (size_t k : {size_t{0}, size_t{2}, size_t{3}, heads.size() - 2, heads.size() - 1}) {
+    text_columns[k] = true;  // scenario, method, status, end reason, files
+  }
+  TableHead(h, heads, "runs-table", text_columns);
+  for (size_t k = 0; k < runs.size(); ++k) {
+    const json& run = runs[k];
+    const std::string status = run["outcome"]["status"].get<std::string>();
+    h += "<tr id=\"run-" + std::to_string(k) + "\">" +
+         Td({run["scenario"].get<std::string>(), std::nullopt}) + Td(NumberCell(&run["seed"])) +
+         Td({run["method"].get<std::string>(), std::nullopt, true}) +
+         Td({status, std::nullopt}, "st-" + status);
+    for (const RunColumn& c : kRunColumns) h += Td(NumberCell(FieldOf(run, c.group, c.name)));
+    const json* reason = FieldOf(run, "outcome", "end_reason");
+    h += Td(
+        {reason != nullptr && reason->is_string() ? reason->get<std::string>() : "", std::nullopt});
+    h += "<td class=\"t files\">";
+    const RunFiles& f = p.files[k];
+    if (f.run_json) h += LinkHtml(*f.run_json);
+    for (const std::vector<Linked>* group : {&f.pictures, &f.videos, &f.data}) {
+      for (const Linked& l : *group) h += LinkHtml(l);
+    }
+    if (p.worlds[p.world_of_run[k]].media) {
+      h += "<a href=\"#world-" + std::to_string(p.world_of_run[k]) + "\">pictures</a>";
+    }
+    h += "</td></tr>\n";
+  }
+  TableEnd(h);
+  h += "</section>\n";
+}
+
+void AppendFeatures(std::string& h, const PageData& p) {
+  if (p.features.empty()) return;
+  h += "<section id=\"features\"><h2>Feature scores</h2>\n<p class=\"note\">Per scenario "
+       "and run: each named feature's share of ground-truth hazard cells, and the run's mean "
+       "and max hazard score over the cells whose centre is inside it.</p>\n";
+  for (size_t k = 0; k < p.features.size(); ++k) {
+    h += "<details id=\"features-" + std::to_string(k) + "\"><summary>" +
+         HtmlEscape(p.features[k].first) + " (" +
+         Plural(p.features[k].second.rows.size(), "run", "runs") + ")</summary>\n";
+    TableHtml(h, p.features[k].second);
+    h += "</details>\n";
+  }
+  h += "</section>\n";
+}
+
+// One run's card: its video, then its pictures.
+void AppendRunMedia(std::string& h, const PageData& p, size_t k, const std::string& world) {
+  const RunFiles& f = p.files[k];
+  if (f.pictures.empty() && f.videos.empty()) return;
+  const std::string method = (*p.summary)["runs"][k]["method"].get<std::string>();
+  h += "<div class=\"card\" id=\"media-" + std::to_string(k) + "\"><h4>" + MethodHtml(method) +
+       " <a href=\"#run-" + std::to_string(k) + "\">(row)</a></h4><div class=\"gallery\">";
+  if (!f.videos.empty()) {
+    h += "<figure>" + VideoHtml(f.videos) + "<figcaption>";
+    for (const Linked& l : f.videos) h += LinkHtml(l) + " ";
+    h += "</figcaption></figure>";
+  }
+  for (const Linked& l : f.pictures) {
+    h += "<figure>" + ImgHtml(l, world + ", " + method + ": " + l.name) + "<figcaption>" +
+         HtmlEscape(l.name) + "</figcaption></figure>";
+  }
+  h += "</div></div>";
+}
+
+void AppendPictures(std::string& h, const PageData& p) {
+  h += "<section id=\"pictures\"><h2>Pictures and videos</h2>\n";
+  if (p.media_worlds == 0) {
+    h += "<p class=\"note\">No pictures or videos in the run directories.</p>\n";
+  } else {
+    h += "<p class=\"note\">Per world: the ground truth, the ROC and speed plots of its runs, "
+         "then each run's trajectory, map and video. A picture opens full size on a "
+         "click.</p>\n";
+  }
+  for (size_t w = 0; w < p.worlds.size(); ++w) {
+    const World& world = p.worlds[w];
+    if (!world.media) continue;
+    const std::string name = WorldTitle((*p.summary)["runs"][world.runs.front()]);
+    h += "<article id=\"world-" + std::to_string(w) + "\"><h3>" + HtmlEscape(name) + " <small>(" +
+         HtmlEscape(world.dir.generic_string()) + ")</small></h3>\n";
+    if (!world.pictures.empty()) {
+      h += "<div class=\"gallery\">";
+      for (const auto& [l, caption] : world.pictures) {
+        h += "<figure>" + ImgHtml(l, name + ": " + caption) + "<figcaption>" + HtmlEscape(caption) +
+             "</figcaption></figure>";
+      }
+      h += "</div>\n";
+    }
+    h += "<div class=\"gallery\">";
+    for (size_t k : world.runs) AppendRunMedia(h, p, k, name);
+    h += "</div></article>\n";
+  }
+  h += "</section>\n";
+}
+
 }  // namespace
 
 std::string HtmlEscape(std::string_view text) {
@@ -451,287 +747,21 @@ std::string ReportTitle(const fs::path& dir) {
 
 std::string HtmlReport(const json& summary, const fs::path& dir, const std::string& title,
                        const std::string& where) {
-  const json& runs = summary.at("runs");
-
-  // Scenarios and methods in order of appearance; worlds by directory, in order of appearance.
-  std::vector<std::string> scenarios, methods;
-  std::map<std::string, std::vector<const json*>> runs_of_scenario;
-  std::vector<World> worlds;
-  std::map<fs::path, size_t> world_of_dir;
-  std::vector<RunFiles> files;
-  std::vector<size_t> world_of_run;
-  for (size_t k = 0; k < runs.size(); ++k) {
-    const json& run = runs[k];
-    const std::string scenario = run.at("scenario").get<std::string>();
-    const std::string method = run.at("method").get<std::string>();
-    if (!runs_of_scenario.count(scenario)) scenarios.push_back(scenario);
-    runs_of_scenario[scenario].push_back(&run);
-    if (std::find(methods.begin(), methods.end(), method) == methods.end()) {
-      methods.push_back(method);
-    }
-    const fs::path run_dir = RunDir(run, k, where);
-    fs::path world_dir = run_dir.parent_path();
-    if (world_dir.empty()) world_dir = ".";
-    const auto [it, fresh] = world_of_dir.emplace(world_dir, worlds.size());
-    if (fresh) worlds.push_back({world_dir, {}, {}});
-    worlds[it->second].runs.push_back(k);
-    world_of_run.push_back(it->second);
-    files.push_back(FindRunFiles(dir, run_dir, method));
-  }
-  static const std::pair<const char*, const char*> kWorldPictures[] = {
-      {"truth.png", "ground truth"},
-      {"terrain.png", "terrain"},
-      {"roc.png", "ROC: hazard detection against the ground truth"},
-      {"speed.png", "speed along the run"},
-  };
-  std::vector<bool> world_has_media(worlds.size(), false);
-  for (size_t w = 0; w < worlds.size(); ++w) {
-    World& world = worlds[w];
-    for (const auto& [name, caption] : kWorldPictures) {
-      // "./truth.png" as "truth.png"
-      const fs::path rel = world.dir == "." ? fs::path(name) : world.dir / name;
-      if (std::optional<Linked> l = IfExists(dir, rel)) world.pictures.push_back({*l, caption});
-    }
-    bool media = !world.pictures.empty();
-    for (size_t k : world.runs) media |= !files[k].pictures.empty() || !files[k].videos.empty();
-    world_has_media[w] = media;
-  }
-  const size_t media_worlds =
-      static_cast<size_t>(std::count(world_has_media.begin(), world_has_media.end(), true));
-
-  const json stats = TableStatistics(summary);
-  const std::vector<SummaryTable> per_method =
-      stats.is_null() ? std::vector<SummaryTable>{} : PerMethodTables(stats);
-  const std::vector<VerdictLine> verdicts =
-      stats.is_null() ? std::vector<VerdictLine>{} : VerdictLines(stats);
-  const std::vector<SummaryTable> paired =
-      stats.is_null() ? std::vector<SummaryTable>{} : PairedTables(stats);
-  std::vector<std::string> verdict_scenarios;  // of the verdict lines, in order
-  for (const VerdictLine& v : verdicts) {
-    if (verdict_scenarios.empty() || verdict_scenarios.back() != v.scenario) {
-      verdict_scenarios.push_back(v.scenario);
-    }
-  }
-  std::vector<std::pair<std::string, SummaryTable>> features;  // per scenario
-  for (const std::string& s : scenarios) {
-    SummaryTable t = FeatureTable(runs_of_scenario[s]);
-    if (!t.rows.empty()) features.emplace_back(s, std::move(t));
-  }
-
+  const PageData p = Gather(summary, dir, where);
   std::string h;
-  h.reserve(64 * 1024 + runs.size() * 1500);
+  h.reserve(64 * 1024 + summary["runs"].size() * 2500);
   h += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
        "<title>rover-bench report: " +
        HtmlEscape(title) + "</title>\n<style>" + kStyle + "</style>\n</head>\n<body>\n";
-
-  // Header.
-  h += "<header class=\"top\"><h1>rover-bench report: " + HtmlEscape(title) + "</h1>\n<p>" +
-       Plural(runs.size(), "run", "runs") + " of " +
-       Plural(scenarios.size(), "scenario", "scenarios") + " and " +
-       Plural(methods.size(), "method", "methods") + " in " +
-       Plural(worlds.size(), "world", "worlds") + " (a world: one scenario and seed)";
-  if (const auto v = summary.find("version"); v != summary.end() && v->is_string()) {
-    h += "; runs made by rover-bench <code>" + HtmlEscape(v->get<std::string>()) + "</code>";
-  }
-  h += ".</p>\n";
-  if (!stats.is_null()) {
-    const json* confidence = stats.contains("confidence") ? &stats["confidence"] : nullptr;
-    const json* resamples =
-        stats.contains("bootstrap_resamples") ? &stats["bootstrap_resamples"] : nullptr;
-    if (confidence != nullptr && resamples != nullptr) {
-      h += "<p>Intervals: " + HtmlEscape(CellText(confidence)) + " confidence, " +
-           HtmlEscape(CellText(resamples)) + " bootstrap resamples.</p>\n";
-    }
-  }
-  h += "<p class=\"legend\">";
-  for (const std::string& m : methods) h += "<span class=\"m\">" + MethodHtml(m) + "</span>";
-  h += "</p></header>\n<main>\n";
-
-  // Contents.
-  const auto sub_links = [](const std::string& prefix, const std::vector<std::string>& labels) {
-    std::string s = " <span>";
-    for (size_t k = 0; k < labels.size(); ++k) {
-      s += "<a href=\"#" + prefix + std::to_string(k) + "\">" + HtmlEscape(labels[k]) + "</a>";
-    }
-    return s + "</span>";
-  };
-  const auto scenarios_of = [](const std::vector<SummaryTable>& tables) {
-    std::vector<std::string> labels;
-    for (const SummaryTable& t : tables) labels.push_back(t.scenario);
-    return labels;
-  };
-  h += "<nav class=\"toc\"><h2>Contents</h2><ol>\n";
-  if (!stats.is_null()) {
-    h += "<li><a href=\"#statistics\">Statistics per method</a>" +
-         sub_links("statistics-", scenarios_of(per_method)) + "</li>\n";
-    h += "<li><a href=\"#verdicts\">Verdicts</a>" + sub_links("verdicts-", verdict_scenarios) +
-         "</li>\n";
-    h += "<li><a href=\"#paired\">Paired differences (A - B)</a>" +
-         sub_links("paired-", scenarios_of(paired)) + "</li>\n";
-  }
-  h += "<li><a href=\"#runs\">Runs</a> (" + std::to_string(runs.size()) + ")</li>\n";
-  if (!features.empty()) {
-    std::vector<std::string> labels;
-    for (const auto& f : features) labels.push_back(f.first);
-    h +=
-        "<li><a href=\"#features\">Feature scores</a>" + sub_links("features-", labels) + "</li>\n";
-  }
-  h += "<li><a href=\"#pictures\">Pictures and videos</a> (" +
-       Plural(media_worlds, "world", "worlds") + ")</li>\n</ol></nav>\n";
-
-  // Statistics.
-  if (stats.is_null()) {
-    h += "<p class=\"note\">No statistics: no method ran a scenario on two or more seeds.</p>\n";
-  } else {
-    h += "<section id=\"statistics\"><h2>Statistics per method</h2>\n<p class=\"note\">" +
-         HtmlEscape(kPerMethodExplained) + "</p>\n";
-    for (size_t k = 0; k < per_method.size(); ++k) {
-      h += "<h3 id=\"statistics-" + std::to_string(k) + "\">" + HtmlEscape(per_method[k].scenario) +
-           "</h3>\n";
-      TableHtml(h, per_method[k]);
-    }
-    h += "</section>\n<section id=\"verdicts\"><h2>Verdicts</h2>\n<p class=\"note\">" +
-         HtmlEscape(kVerdictsExplained) + "</p>\n";
-    if (verdicts.empty()) h += "<p>No two methods ran on the same seed.</p>\n";
-    for (size_t k = 0; k < verdict_scenarios.size(); ++k) {
-      h += "<h3 id=\"verdicts-" + std::to_string(k) + "\">" + HtmlEscape(verdict_scenarios[k]) +
-           "</h3>\n";
-      TableHead(h,
-                {"A", "B", "metric", "verdict", "mean paired difference [95%]", "test", "p",
-                 "P(A better)", "seeds"},
-                "", {true, true, true, true, false, true});
-      for (const VerdictLine& v : verdicts) {
-        if (v.scenario != verdict_scenarios[k]) continue;
-        const bool none = v.verdict == "no difference shown";
-        std::string metrics;
-        for (size_t m = 0; m < v.metrics.size(); ++m) metrics += (m ? ", " : "") + v.metrics[m];
-        std::string verdict = HtmlEscape(v.verdict);
-        for (const std::string* m : {&v.a, &v.b}) {
-          if (v.verdict == *m + " better") verdict = MethodHtml(*m) + " better";
-        }
-        h += none ? "<tr class=\"none\">" : "<tr>";
-        h += Td({v.a, std::nullopt, true}) + Td({v.b, std::nullopt, true}) +
-             "<td class=\"t wrap\">" + HtmlEscape(metrics) + "</td><td class=\"t\">" + verdict +
-             "</td>" + Td(v.mean_diff) + Td({v.test, std::nullopt}) + Td(v.p) + Td(v.p_better) +
-             Td(v.seeds) + "</tr>\n";
-      }
-      TableEnd(h);
-    }
-    h += "</section>\n<section id=\"paired\"><h2>Paired differences (A - B)</h2>\n"
-         "<p class=\"note\">" +
-         HtmlEscape(kPairedExplained) + "</p>\n";
-    for (size_t k = 0; k < paired.size(); ++k) {
-      h += "<details id=\"paired-" + std::to_string(k) + "\"><summary>" +
-           HtmlEscape(paired[k].scenario) + " (" + Plural(paired[k].rows.size(), "row", "rows") +
-           ")</summary>\n";
-      TableHtml(h, paired[k]);
-      h += "</details>\n";
-    }
-    h += "</section>\n";
-  }
-
-  // Runs.
-  h += "<section id=\"runs\"><h2>Runs</h2>\n<p class=\"note\">One row per run, in the order "
-       "they ran. The files are those of the run's directory; \"pictures\" goes to the "
-       "pictures of its world.</p>\n<div class=\"filter\"><input id=\"run-filter\" "
-       "type=\"search\" placeholder=\"filter: words of the row, e.g. crater pta timeout\" "
-       "aria-label=\"filter the runs\"><span id=\"run-count\">" +
-       std::to_string(runs.size()) + " of " + std::to_string(runs.size()) +
-       " runs shown</span></div>\n";
-  std::vector<std::string> heads = {"scenario", "seed", "method", "status"};
-  for (const RunColumn& c : kRunColumns) heads.push_back(c.label);
-  heads.push_back("end reason");
-  heads.push_back("files");
-  std::vector<bool> text_columns(heads.size(), false);
-  for (size_t k : {size_t{0}, size_t{2}, size_t{3}, heads.size() - 2, heads.size() - 1}) {
-    text_columns[k] = true;  // scenario, method, status, end reason, files
-  }
-  TableHead(h, heads, "runs-table", text_columns);
-  for (size_t k = 0; k < runs.size(); ++k) {
-    const json& run = runs[k];
-    const std::string status = run["outcome"]["status"].get<std::string>();
-    h += "<tr id=\"run-" + std::to_string(k) + "\">" +
-         Td({run["scenario"].get<std::string>(), std::nullopt}) + Td(NumberCell(&run["seed"])) +
-         Td({run["method"].get<std::string>(), std::nullopt, true}) +
-         Td({status, std::nullopt}, "st-" + status);
-    for (const RunColumn& c : kRunColumns) h += Td(NumberCell(FieldOf(run, c.group, c.name)));
-    const json* reason = FieldOf(run, "outcome", "end_reason");
-    h += Td(
-        {reason != nullptr && reason->is_string() ? reason->get<std::string>() : "", std::nullopt});
-    h += "<td class=\"t files\">";
-    const RunFiles& f = files[k];
-    if (f.run_json) h += LinkHtml(*f.run_json);
-    for (const std::vector<Linked>* group : {&f.pictures, &f.videos, &f.data}) {
-      for (const Linked& l : *group) h += LinkHtml(l);
-    }
-    if (world_has_media[world_of_run[k]]) {
-      h += "<a href=\"#world-" + std::to_string(world_of_run[k]) + "\">pictures</a>";
-    }
-    h += "</td></tr>\n";
-  }
-  TableEnd(h);
-  h += "</section>\n";
-
-  // Feature scores.
-  if (!features.empty()) {
-    h += "<section id=\"features\"><h2>Feature scores</h2>\n<p class=\"note\">Per scenario "
-         "and run: each named feature's share of ground-truth hazard cells, and the run's mean "
-         "and max hazard score over the cells whose centre is inside it.</p>\n";
-    for (size_t k = 0; k < features.size(); ++k) {
-      h += "<details id=\"features-" + std::to_string(k) + "\"><summary>" +
-           HtmlEscape(features[k].first) + " (" +
-           Plural(features[k].second.rows.size(), "run", "runs") + ")</summary>\n";
-      TableHtml(h, features[k].second);
-      h += "</details>\n";
-    }
-    h += "</section>\n";
-  }
-
-  // Pictures and videos.
-  h += "<section id=\"pictures\"><h2>Pictures and videos</h2>\n";
-  if (media_worlds == 0) {
-    h += "<p class=\"note\">No pictures or videos in the run directories.</p>\n";
-  } else {
-    h += "<p class=\"note\">Per world: the ground truth, the ROC and speed plots of its runs, "
-         "then each run's trajectory, map and video. A picture opens full size on a "
-         "click.</p>\n";
-  }
-  for (size_t w = 0; w < worlds.size(); ++w) {
-    if (!world_has_media[w]) continue;
-    const World& world = worlds[w];
-    const std::string name = WorldTitle(runs[world.runs.front()]);
-    h += "<article id=\"world-" + std::to_string(w) + "\"><h3>" + HtmlEscape(name) + " <small>(" +
-         HtmlEscape(world.dir.generic_string()) + ")</small></h3>\n";
-    if (!world.pictures.empty()) {
-      h += "<div class=\"gallery\">";
-      for (const auto& [l, caption] : world.pictures) {
-        h += "<figure>" + ImgHtml(l, name + ": " + caption) + "<figcaption>" + HtmlEscape(caption) +
-             "</figcaption></figure>";
-      }
-      h += "</div>\n";
-    }
-    h += "<div class=\"gallery\">";
-    for (size_t k : world.runs) {
-      const RunFiles& f = files[k];
-      if (f.pictures.empty() && f.videos.empty()) continue;
-      const std::string method = runs[k]["method"].get<std::string>();
-      h += "<div class=\"card\" id=\"media-" + std::to_string(k) + "\"><h4>" + MethodHtml(method) +
-           " <a href=\"#run-" + std::to_string(k) + "\">(row)</a></h4>" + "<div class=\"gallery\">";
-      if (!f.videos.empty()) {
-        h += "<figure>" + VideoHtml(f.videos) + "<figcaption>";
-        for (const Linked& l : f.videos) h += LinkHtml(l) + " ";
-        h += "</figcaption></figure>";
-      }
-      for (const Linked& l : f.pictures) {
-        h += "<figure>" + ImgHtml(l, name + ", " + method + ": " + l.name) + "<figcaption>" +
-             HtmlEscape(l.name) + "</figcaption></figure>";
-      }
-      h += "</div></div>";
-    }
-    h += "</div></article>\n";
-  }
-  h += "</section>\n</main>\n<script>" + std::string(kScript) + "</script>\n</body>\n</html>\n";
+  AppendHeader(h, p, title);
+  h += "<main>\n";
+  AppendContents(h, p);
+  AppendStatistics(h, p);
+  AppendRuns(h, p);
+  AppendFeatures(h, p);
+  AppendPictures(h, p);
+  h += "</main>\n<script>" + std::string(kScript) + "</script>\n</body>\n</html>\n";
   return h;
 }
 
