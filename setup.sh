@@ -20,9 +20,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev      # tests/, bench/micro
   gdal-bin                                        # tests: gdalinfo reads our TIFFs
   pcl-tools                                       # tests: PCL's own tools read scan.pcd
-  chromium                                        # tests: the report and the films open in a browser
   parallel                                        # tests: suite shards through GNU Parallel
-  python3                                         # tests: DocsTest (tests/docs_test.py)
+  chromium ffmpeg python3                         # tests: report, films in headless Chromium; DocsTest
   clang-14 libclang-rt-14-dev                     # fuzz/: clang++, libFuzzer, ASan, UBSan
 )
 
