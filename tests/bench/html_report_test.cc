@@ -291,7 +291,7 @@ TEST_F(HtmlReportTest, ReportCommandWritesIndexHtmlOrExitsTwoNamingTheFile) {
   WriteFile(dir_ / "summary.json", "{\"runs\": [");
   r = RunTool(kExe, {"report", dir_.string()}, scratch);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_THAT(r.err, HasSubstr((dir_ / "summary.json").string() + ": not valid JSON"));
+  EXPECT_THAT(r.err, HasSubstr((dir_ / "summary.json").string() + ": expected valid JSON"));
   WriteFile(dir_ / "summary.json", "{\"runs\": [{\"scenario\": 3}]}");
   r = RunTool(kExe, {"report", dir_.string()}, scratch);
   EXPECT_EQ(r.exit_code, 2);
