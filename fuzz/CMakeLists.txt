@@ -50,6 +50,7 @@ add_library(rover_fuzz_readers STATIC
   ${bench_dir}/score/outcome.cc
   ${bench_dir}/score/statistics.cc
   ${bench_dir}/score/summary.cc
+  ${bench_dir}/score/summary_tables.cc
 )
 target_include_directories(rover_fuzz_readers PUBLIC
   ${bench_dir}/include ${CMAKE_BINARY_DIR}/bench/generated)
