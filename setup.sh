@@ -12,6 +12,7 @@ packages=(
   build-essential cmake pkg-config git
   libeigen3-dev                                   # core/
   libopencv-imgcodecs-dev libopencv-imgproc-dev   # bench/: pictures
+  libopencv-videoio-dev                           # bench/: run --video (FFmpeg H.264 / VP9)
   libgdal-dev                                     # scenarios/: DEMs in (GeoTIFF, PNG, PDS, ISIS3), GeoTIFF layers out
   libssl-dev                                      # scenarios/: SHA-256 of the DEM a run stood on
   libtiff-dev                                     # tests: TIFFs written without GDAL
@@ -21,6 +22,7 @@ packages=(
   gdal-bin                                        # tests: gdalinfo reads our TIFFs, gdal_translate makes PDS4/ISIS3
   pcl-tools                                       # tests: PCL's own tools read scan.pcd
   parallel                                        # tests: suite shards through GNU Parallel
+  chromium ffmpeg python3                         # tests: report, films in headless Chromium; DocsTest
   clang-14 libclang-rt-14-dev                     # fuzz/: clang++, libFuzzer, ASan, UBSan
 )
 

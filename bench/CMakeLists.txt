@@ -2,9 +2,9 @@
 # (OpenCV lives here), and the Google Benchmark micro-benchmarks.
 
 # Debian ships OpenCV's modules as separate -dev packages; only the full libopencv-dev carries
-# OpenCVConfig.cmake, so the three modules used here are found directly.
+# OpenCVConfig.cmake, so the modules used here are found directly (videoio: `run --video`).
 find_path(OPENCV_INCLUDE_DIR opencv2/imgcodecs.hpp PATH_SUFFIXES opencv4 REQUIRED)
-foreach(module core imgproc imgcodecs)
+foreach(module core imgproc imgcodecs videoio)
   find_library(OPENCV_${module}_LIBRARY opencv_${module} REQUIRED)
   add_library(opencv::${module} UNKNOWN IMPORTED GLOBAL)
   set_target_properties(opencv::${module} PROPERTIES
@@ -23,17 +23,20 @@ add_library(rover_bench_lib
   cli/map_command.cc
   cli/merge_command.cc
   cli/profile_command.cc
+  cli/report_command.cc
   cli/scan_command.cc
   cli/scene_command.cc
   cli/terrain_command.cc
   common/atomic_file.cc
   common/interrupt.cc
+  common/json_input.cc
   common/output_dir.cc
   common/scenario_setup.cc
   common/suite_file.cc
   io/point_cloud.cc
   io/raster_io.cc
   report/draw_internal.cc
+  report/html_report.cc
   report/map_image.cc
   report/plots.cc
   report/regions.cc
@@ -41,18 +44,20 @@ add_library(rover_bench_lib
   run/closed_loop.cc
   run/lidar_stage.cc
   run/pose_error.cc
+  run/run_video.cc
   score/features.cc
   score/map_quality.cc
   score/outcome.cc
   score/statistics.cc
   score/summary.cc
+  score/summary_tables.cc
 )
 target_include_directories(rover_bench_lib PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(rover_bench_lib
   PUBLIC rover::core rover_scenarios nlohmann_json::nlohmann_json
          opencv::core  # pictures are cv::Mat
-  PRIVATE opencv::imgcodecs opencv::imgproc)
+  PRIVATE opencv::imgcodecs opencv::imgproc opencv::videoio)
 target_link_libraries(rover_bench_lib PUBLIC rover_sim)  # scene (MuJoCo)
 
 add_executable(rover-bench cli/main.cc)

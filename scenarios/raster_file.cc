@@ -336,6 +336,17 @@ RasterValues ReadRasterValues(const RasterFile& f, const PixelWindow& w,
   const Dataset ds = OpenDataset(f.path);
   if (ds == nullptr) Fail(f.path, "cannot open again: " + errors.First("GDAL cannot open it"));
   GDALRasterBandH band = GDALGetRasterBand(ds.get(), 1);
+  {
+    // GDAL reads a file's tiles (or strips) whole, whatever the window: a few bytes of file can
+    // declare tiles of gigabytes (found by fuzz_dem_tiff).
+    int block_x = 0, block_y = 0;
+    GDALGetBlockSize(band, &block_x, &block_y);
+    CheckInputMemory(f.path,
+                     "its tiles of " + std::to_string(block_x) + " x " + std::to_string(block_y) +
+                         " pixels (read whole)",
+                     static_cast<double>(block_x) * static_cast<double>(block_y) *
+                         GDALGetDataTypeSizeBytes(GDALGetRasterDataType(band)));
+  }
   const bool identity = t.scale == 1.0 && t.offset == 0.0;
   const bool nodata = f.nodata && !std::isnan(*f.nodata);
   const double nodata_value = nodata ? *f.nodata : 0.0;

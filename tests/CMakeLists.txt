@@ -52,7 +52,7 @@ if(ROVER_BUILD_BENCH)
   file(GLOB bench_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_test.cc)
   add_executable(rover_bench_tests ${bench_test_sources})
   target_link_libraries(rover_bench_tests PRIVATE rover_bench_lib rover_test_support rover_test_gdal
-                        opencv::imgcodecs opencv::core TIFF::TIFF
+                        opencv::imgcodecs opencv::videoio opencv::core TIFF::TIFF
                         GTest::gmock GTest::gtest_main)
   target_compile_definitions(rover_bench_tests PRIVATE
     ROVER_BENCH_EXE="$<TARGET_FILE:rover-bench>"
@@ -76,6 +76,40 @@ if(ROVER_BUILD_BENCH)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ci_suite.sh $<TARGET_FILE:rover-bench>
                    ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/ci_suite)
   set_tests_properties(CiSuite.NoRegressionAgainstBaseline PROPERTIES TIMEOUT 1500 PROCESSORS 2)
+endif()
+
+# The README's bad-input table is what the binary says now, and every bad input ends in exit
+# 2 with one message and nothing written (bench/tools/bad_input_table.py).
+if(ROVER_BUILD_BENCH)
+  add_test(NAME BadInputTable
+           COMMAND python3 ${CMAKE_SOURCE_DIR}/bench/tools/bad_input_table.py
+                   $<TARGET_FILE:rover-bench> --check ${CMAKE_SOURCE_DIR}/README.md)
+endif()
+
+# The documentation against the repository (tests/docs_test.py): no pointer to the original
+# specification, every link and anchor of README.md, docs/ and scenarios/*.md (and every docs/
+# pointer in the code) resolves, every field of the output files is in docs/outputs.md (the
+# committed results and fresh short outputs of this build), and docs/img/ is current.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+if(ROVER_BUILD_BENCH)
+  add_test(NAME DocsTest COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/docs_test.py
+                                 ${CMAKE_SOURCE_DIR} $<TARGET_FILE:rover-bench>)
+else()
+  add_test(NAME DocsTest COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/docs_test.py
+                                 ${CMAKE_SOURCE_DIR})
+endif()
+set_tests_properties(DocsTest PROPERTIES TIMEOUT 120)
+
+# The report (index.html) of a small suite opened from disk by headless Chromium: a row per
+# run, every link on disk, nothing from the network, a screenshot that is not blank, the sort
+# and filter scripts, the <video> element (tests/report_browser_test.py).
+if(ROVER_BUILD_BENCH)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME Report.OpensInHeadlessChromium
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/report_browser_test.py
+                   $<TARGET_FILE:rover-bench> ${CMAKE_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/report_browser)
+  set_tests_properties(Report.OpensInHeadlessChromium PROPERTIES TIMEOUT 900 PROCESSORS 2)
 endif()
 
 # The fuzz targets (fuzz/), each run for 20 s on its seed corpus, two at a time, from a clang

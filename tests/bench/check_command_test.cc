@@ -1,4 +1,4 @@
-// End-to-end tests of `rover-bench check BASELINE.json CURRENT.json` (INTERFACE.md): the real
+// End-to-end tests of `rover-bench check BASELINE.json CURRENT.json` (docs/cli.md#check): the real
 // binary compares summaries written here, each changed in one field, and its exit code and
 // report lines are checked against the regression rules of bench/cli/check_command.h.
 
@@ -278,7 +278,7 @@ TEST_F(CheckCommandTest, BadJsonIsExit2NamingTheFile) {
   const RunResult r = Bench({"check", base.string(), bad.string()});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr(bad.string()));
-  EXPECT_THAT(r.err, HasSubstr("not valid JSON"));
+  EXPECT_THAT(r.err, HasSubstr("expected valid JSON"));
 }
 
 // 1e999 (exit 3 without the file's name before) and nesting 100,000 deep (a segfault before):

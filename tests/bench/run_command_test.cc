@@ -1,4 +1,4 @@
-// `rover-bench run` and `rover-bench suite` end to end: the files INTERFACE.md promises, the
+// `rover-bench run` and `rover-bench suite` end to end: the files docs/outputs.md promises, the
 // fields of run.json, determinism, and bad input.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -36,9 +36,14 @@ TEST(RunCommandTest, WritesEveryPromisedFileAndField) {
   for (const char* f : {"roughness/run.json", "roughness/roughness.png",
                         "roughness/trajectory.png", "roughness/trajectory.csv", "blind/run.json",
                         "blind/trajectory.png", "blind/trajectory.csv", "truth.png",
-                        "summary.json", "summary.md", "speed.png"}) {
+                        "summary.json", "summary.md", "speed.png", "index.html"}) {
     EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
   }
+  // The report of a run: its world is the directory itself.
+  const std::string page = ReadFileText(out / "index.html");
+  EXPECT_THAT(page, HasSubstr("<a href=\"roughness/trajectory.png\"><img src="));
+  EXPECT_THAT(page, HasSubstr("<a href=\"truth.png\"><img src=\"truth.png\""));
+  EXPECT_THAT(page, HasSubstr("<a href=\"blind/run.json\">run.json</a>"));
   EXPECT_FALSE(fs::exists(out / "blind" / "roughness.png")) << "blind has no map";
   EXPECT_FALSE(fs::exists(out / "roc.png")) << "flat ground has no hazard: no ROC to draw";
   const nlohmann::json j = ReadJson(out / "roughness" / "run.json");
@@ -62,7 +67,8 @@ TEST(RunCommandTest, WritesEveryPromisedFileAndField) {
   EXPECT_GT(j["perf"]["lidar_rays"].get<double>(), 4 * 694000 * 0.9);
   EXPECT_EQ(j["scenario_expanded"]["mission"]["timeout"], 4);
   EXPECT_TRUE(ReadJson(out / "blind" / "run.json")["map_quality"].is_null());
-  // trajectory.csv: INTERFACE.md's columns first, one row per 50 ms control step.
+  // trajectory.csv: the documented columns (docs/outputs.md#trajectorycsv), one row per 50 ms
+  // control step.
   const std::string csv = ReadFileText(out / "roughness" / "trajectory.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "t,x,y,z,roll,pitch,yaw,speed,commanded_speed,speed_limit");
