@@ -288,6 +288,14 @@ bool ClosedLoop::Settle() {
   footprint_ = FootprintOf(rover_);
   nav_.emplace(s_.controller, footprint_, waypoints_, s_.mission.goal_radius);
   nav_->SetBlind(!info_.has_map);
+  // The field's edge is a wall to the planner and the speed rule (navigation.h).
+  {
+    const double cs = s_.map.cell_size;
+    const CellBox& f = world_.box;
+    nav_->SetField(Eigen::AlignedBox2d(
+        Eigen::Vector2d(static_cast<double>(f.i_min) * cs, static_cast<double>(f.j_min) * cs),
+        Eigen::Vector2d(static_cast<double>(f.i_max) * cs, static_cast<double>(f.j_max) * cs)));
+  }
   // The planner's unknown-aware heuristic (navigation.h): plans of the same time, A* expanding
   // the cells along the way instead of most of an unknown field. Measured: every run.json,
   // trajectory.csv and events.csv of the CI suite, marscape roughness and PTA and the 240 m

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -106,6 +107,57 @@ TEST(CostGridTest, ALoneBlockedCellIsNoObstacle) {
   EXPECT_TRUE(grid.KnownAndFree({5.0, 0.0, 0.3}));
 }
 
+TEST(CostGridTest, OffTheFieldIsAWall) {
+  ControllerParams p;  // min_blocked_neighbours = 1
+  const RoverFootprint fp;
+  CostGrid grid(p, fp);
+  // The map covers more than the field, which is [-10, 30] x [-10, 6] m.
+  grid.SetField(Eigen::AlignedBox2d(Eigen::Vector2d(-10, -10), Eigen::Vector2d(30, 6)));
+  Raster r = Field(2.0f);
+  const CellIndex edge = CellOf(5.0, 5.9, kCs);  // the last row on the field
+  r.at(edge) = 0.0f;                             // a lone noisy cell by the edge
+  grid.SetSpeedMap(r);
+  EXPECT_DOUBLE_EQ(grid.MapSpeed(edge), 0.0);
+  EXPECT_DOUBLE_EQ(grid.MapSpeed(CellOf(5.0, 5.7, kCs)), 2.0);  // known, on the field
+  EXPECT_DOUBLE_EQ(grid.MapSpeed(CellOf(5.0, 6.1, kCs)), 0.0);  // known to the map, off the field
+  EXPECT_DOUBLE_EQ(grid.MapSpeed({1000, 0}), 0.0);              // off the map too
+  EXPECT_TRUE(grid.IsObstacle(CellOf(5.0, 6.1, kCs)));
+  EXPECT_TRUE(grid.IsObstacle({1000, 0}));
+  // The wall is no evidence that a blocked cell beside it is a rock.
+  EXPECT_FALSE(grid.IsObstacle(edge));
+  // Driven ground off the field stays off it.
+  grid.MarkDrivenDisc({5.0, 6.0}, 1.0);
+  EXPECT_DOUBLE_EQ(grid.CellSpeed(CellOf(5.0, 6.5, kCs)), 0.0);
+  EXPECT_DOUBLE_EQ(grid.CellSpeed(CellOf(5.0, 5.5, kCs)), 2.0);
+  // No recovery puts the outline over the edge, not even on the driven start disc.
+  EXPECT_TRUE(grid.KnownAndFree({0.0, 6.0 - fp.half_width - 0.25, 0.0}));
+  EXPECT_FALSE(grid.KnownAndFree({0.0, 6.0 - fp.half_width + 0.25, 0.0}));
+  grid.MarkDrivenDisc({0.0, 6.0}, 3.0);
+  EXPECT_TRUE(grid.KnownAndFree({0.0, 6.0 - fp.half_width - 0.25, 0.0}));
+  EXPECT_FALSE(grid.KnownAndFree({0.0, 6.0 - fp.half_width + 0.25, 0.0}));
+  // FieldCells is OnField's set of cells, for cell sizes and edges the grid does not share.
+  for (const double cs : {0.2, 0.15, 0.3, 0.07}) {
+    CostGrid g(p, fp);
+    const Eigen::AlignedBox2d field(Eigen::Vector2d(-3.05, -2.0), Eigen::Vector2d(4.45, 1.35));
+    g.SetField(field);
+    g.SetSpeedMap(Raster::Unknown({-5, -5, 5, 5}, cs));
+    const CellBox box = g.FieldCells(cs, {});
+    for (int64_t j = -100; j <= 100; ++j) {
+      for (int64_t i = -100; i <= 100; ++i) {
+        ASSERT_EQ(box.Contains({i, j}), g.OnField({i, j})) << cs << ": " << i << ", " << j;
+      }
+    }
+    EXPECT_FALSE(box.empty());
+  }
+  // Without a field every cell is on it, and FieldCells covers the box asked about.
+  CostGrid open(p, fp);
+  EXPECT_TRUE(open.OnField({1000000, -1000000}));
+  const CellBox around{-3, -4, 5, 6};
+  const CellBox all = open.FieldCells(kCs, around);
+  EXPECT_TRUE(all.Contains({-3, -4}) && all.Contains({4, 5}));
+  EXPECT_THROW(open.SetField(Eigen::AlignedBox2d()), std::invalid_argument);
+}
+
 TEST(PathPlannerTest, StraightAcrossAnOpenFieldInTheTimeItTakes) {
   ControllerParams p;
   CostGrid grid(p, RoverFootprint{});
@@ -148,6 +200,59 @@ TEST(PathPlannerTest, GoesRoundAWallKeepingItsInflation) {
   }
   EXPECT_GE(nearest, inflate - tolerance);
   EXPECT_LE(nearest, inflate + 2 * kCs);  // and it does not go far round
+}
+
+// A rock wall across the field from its south edge up to `gap` m short of its north edge at
+// y = 10 m: the way to the goal is through the gap or, to a planner that does not know where the
+// field ends, round the wall's end off the field (unknown ground, as cheap as any far unknown).
+struct GapCase {
+  double top = 0;  // m, the wall's north end
+  PlanStatus status = PlanStatus::kNoPath;
+  std::vector<Eigen::Vector2d> path;
+};
+GapCase PlanPastAWallToTheFieldsEdge(double gap, bool with_field) {
+  ControllerParams p;
+  const RoverFootprint fp;
+  CostGrid grid(p, fp);
+  if (with_field) {
+    grid.SetField(Eigen::AlignedBox2d(Eigen::Vector2d(-10, -10), Eigen::Vector2d(30, 10)));
+  }
+  Raster r = Field(2.0f);
+  GapCase c;
+  c.top = 10.0 - gap;
+  Block(r, 8.0, -10.0, 8.6, c.top);
+  grid.SetSpeedMap(r);
+  PathPlanner planner(p, fp);
+  c.status = planner.Plan(grid, {0.05, 0.05, 0.0}, 0.0, {16.05, 0.05}, 1.0, &c.path);
+  return c;
+}
+
+TEST(PathPlannerTest, KeepsItsInflationFromTheFieldsEdge) {
+  ControllerParams p;
+  const RoverFootprint fp;
+  const double inflate = fp.half_width + p.clearance;  // 1.05 m
+  const double tolerance = 0.5 * kCs * std::sqrt(2.0) + 1e-9;
+  // A gap wider than twice the inflation: through it, clear of the wall and of the edge.
+  const GapCase wide = PlanPastAWallToTheFieldsEdge(3.0, true);
+  ASSERT_EQ(wide.status, PlanStatus::kOk);
+  double north = -1e9;
+  for (size_t k = 0; k + 1 < wide.path.size(); ++k) {
+    for (int t = 0; t <= 200; ++t) {
+      const Eigen::Vector2d q = wide.path[k] + (wide.path[k + 1] - wide.path[k]) * (t / 200.0);
+      north = std::max(north, q.y());
+    }
+  }
+  EXPECT_LE(north, 10.0 - inflate + tolerance);
+  EXPECT_GE(north, wide.top + inflate - tolerance);  // it did go through the gap
+  // A gap narrower than that: no path on the field. Without the field the same map plans
+  // through it, its outline a few cm from the edge (the ground beyond is far unknown, never
+  // inflated): the plan the soak's rover followed to the edge and stuck at.
+  EXPECT_EQ(PlanPastAWallToTheFieldsEdge(2.0, true).status, PlanStatus::kNoPath);
+  const GapCase blind = PlanPastAWallToTheFieldsEdge(2.0, false);
+  ASSERT_EQ(blind.status, PlanStatus::kOk);
+  double blind_north = -1e9;
+  for (const Eigen::Vector2d& q : blind.path) blind_north = std::max(blind_north, q.y());
+  EXPECT_GT(blind_north, 10.0 - inflate);
 }
 
 TEST(PathFollowerTest, PurePursuitCurvatureOnAStraightPath) {
@@ -211,6 +316,25 @@ TEST(SpeedGovernorTest, BrakesToStopTheMarginBeforeTheOutlineTouches) {
   EXPECT_DOUBLE_EQ(gov.AlongPath(grid, path, pose, 1.0, 1.0, 0.0, true), p.v_max);
   // The arc straight ahead meets the same wall only beyond the stopping distance from rest.
   EXPECT_DOUBLE_EQ(gov.AlongArc(grid, pose, 0.0, 10.0, 0.0, false), p.v_max);
+}
+
+TEST(SpeedGovernorTest, StopsTheMarginBeforeTheFieldsEdge) {
+  ControllerParams p;  // a_brake 1, margin 1, v_max 3
+  const RoverFootprint fp;
+  CostGrid grid(p, fp);
+  const double edge_x = 6.0;  // the field ends here; the map goes on, known and fast
+  grid.SetField(Eigen::AlignedBox2d(Eigen::Vector2d(-10, -10), Eigen::Vector2d(edge_x, 10)));
+  grid.SetSpeedMap(Field(3.0f));
+  PathFollower path;
+  path.SetPath({{0.0, 0.0}, {20.0, 0.0}});
+  SpeedGovernor gov(p, fp);
+  const Pose2 pose{1.0, 0.0, 0.0};
+  const double limit = gov.AlongPath(grid, path, pose, 1.0, 1.0, 0.0, false);
+  // As before a wall of rock: the first cell off the field is the one whose centre is past the
+  // edge, so the outline touches it at d = edge_x - 1.1 - 1.0 m, to a step.
+  const double step = 0.5 * kCs, d_touch = edge_x - fp.half_length - pose.x;
+  EXPECT_GE(limit, std::sqrt(2.0 * p.a_brake * (d_touch - p.margin - step)) - 1e-9);
+  EXPECT_LE(limit, std::sqrt(2.0 * p.a_brake * (d_touch + step - p.margin - step)) + 1e-9);
 }
 
 TEST(SpeedGovernorTest, RateLimits) {

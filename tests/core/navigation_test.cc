@@ -821,7 +821,8 @@ TEST_P(PlannerReferenceTest, SameAsTheReferenceOnRandomMaps) {
   const bool aware = GetParam();
   std::mt19937 rng(20240917);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  int ok = 0, no_path = 0;
+  std::mt19937 field_rng(31);
+  int ok = 0, no_path = 0, walled_ok = 0;
   for (int trial = 0; trial < 50; ++trial) {
     ControllerParams p;
     // Every rule of the grid: far blocked cells as unknown (short horizons), every blocked cell
@@ -829,8 +830,20 @@ TEST_P(PlannerReferenceTest, SameAsTheReferenceOnRandomMaps) {
     p.block_horizon = trial % 3 == 0 ? 2.0 + 6.0 * u(rng) : 1e4;
     p.min_blocked_neighbours = trial % 4 == 1 ? 0 : 1;
     const Raster map = RandomSpeedMap(rng, -10, -8, 30, 16, p);
+    // Every fourth trial a field (its edge a wall) inside the map or across its side, its
+    // edges off the cell lines, with the start and the goal on it.
+    // (The field is drawn from its own generator: the other trials are those of the test as
+    // it was before fields, draw for draw.)
+    const bool walled = trial % 4 == 2;
+    const Eigen::AlignedBox2d field(Eigen::Vector2d(-10 + 6 * u(field_rng), -8 + 5 * u(field_rng)),
+                                    Eigen::Vector2d(12 + 12 * u(field_rng), 3 + 5 * u(field_rng)));
+    auto draw = [&]() -> Eigen::Vector2d {
+      if (!walled) return {-8 + 26 * u(rng), -7 + 14 * u(rng)};
+      return field.min() + (field.max() - field.min()).cwiseProduct(
+                               Eigen::Vector2d(u(rng), u(rng)));
+    };
     // Goals inside the map, in a rock (the goal-radius targets) or beyond the grid.
-    Eigen::Vector2d goal(-8 + 26 * u(rng), -7 + 14 * u(rng));
+    Eigen::Vector2d goal = draw();
     if (trial % 10 == 7) goal = {5000, 300};
     if (trial % 10 == 3) goal = {60, 30};  // in the grid, far out in unknown ground
     const double radius = 0.5 + 1.5 * u(rng);
@@ -839,17 +852,21 @@ TEST_P(PlannerReferenceTest, SameAsTheReferenceOnRandomMaps) {
     ref.set_reference_planner(true);
     fast.set_unknown_aware_heuristic(aware);
     ref.set_unknown_aware_heuristic(aware);
-    const Pose2 start{-8 + 26 * u(rng), -7 + 14 * u(rng), 6.3 * u(rng)};
+    const Eigen::Vector2d start_xy = draw();
+    const Pose2 start{start_xy.x(), start_xy.y(), 6.3 * u(rng)};
     for (Navigator* nav : {&fast, &ref}) {
+      if (walled) nav->SetField(field);
       nav->MarkDrivenDisc({start.x, start.y}, 2.0);
       nav->SetSpeedMap(map);
     }
     ExpectSamePlan(fast, ref, start, 3.0 * u(rng), "trial " + std::to_string(trial));
     (fast.last_plan_status() == PlanStatus::kOk ? ok : no_path) += 1;
+    if (walled && fast.last_plan_status() == PlanStatus::kOk) ++walled_ok;
   }
-  // Both outcomes were exercised.
+  // Both outcomes were exercised, with a field and without.
   EXPECT_GE(ok, 20);
   EXPECT_GE(no_path, 1);
+  EXPECT_GE(walled_ok, 5);
 }
 
 // One planner replanning as the map changes under it and the rover moves (the grids it keeps

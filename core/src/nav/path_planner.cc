@@ -313,6 +313,10 @@ PlanStatus PathPlanner::Search(const CostGrid& grid, const Pose2& pose, double s
   const double near_box = unknown_reach * (1.0 + 1e-9) + 1e-9;
   const float unknown_cost = static_cast<float>(1.0 / params_.unknown_speed);
   const bool map_rows = speed_map.values.size() != 0;
+  // The field's cells (CostGrid::SetField): every cell off them is lethal at any range (there is
+  // no ground there). Only those next to the field can be on the edge of the stamp set.
+  const CellBox field = grid.FieldCells(cs, box);
+  const CellBox ring{field.i_min - 1, field.j_min - 1, field.i_max + 1, field.j_max + 1};
   // The unknown-aware heuristic's inputs: the box of the cells cheaper than unknown ground, and
   // the least cost (s/m) of any cell in it.
   const bool aware = unknown_aware_heuristic_;
@@ -329,6 +333,11 @@ PlanStatus PathPlanner::Search(const CostGrid& grid, const Pose2& pose, double s
       row_i1 = speed_map.box.i_max;
     }
     const bool near_row = std::abs(dy) <= near_box;
+    // The row's cells on the field: [on_i0, on_i1).
+    const bool on_row = j >= field.j_min && j < field.j_max;
+    const int64_t on_i0 = on_row ? field.i_min : box.i_max;
+    const int64_t on_i1 = on_row ? field.i_max : box.i_max;
+    const bool ring_row = j >= ring.j_min && j < ring.j_max;
     Scratch::Cell* const row_cells = cell + (j - box.j_min) * nx;
     // The row's cells cheaper than unknown ground: [fast_i0, fast_i1), and their least cost.
     int64_t fast_i0 = box.i_max, fast_i1 = box.i_min;
@@ -336,6 +345,12 @@ PlanStatus PathPlanner::Search(const CostGrid& grid, const Pose2& pose, double s
     for (int64_t i = box.i_min; i < box.i_max; ++i) {
       Scratch::Cell& c = row_cells[i - box.i_min];
       c = Scratch::Cell{};
+      if (i < on_i0 || i >= on_i1) {  // off the field
+        c.cost = unknown_cost;
+        c.flags |= kLethal;
+        if (ring_row && i >= ring.i_min && i < ring.i_max) w.lethal.push_back(index(i, j));
+        continue;
+      }
       const double v = row != nullptr && i >= row_i0 && i < row_i1 ? row[i - row_i0] : kNaN;
       if (std::isnan(v)) {
         c.cost = unknown_cost;
@@ -607,7 +622,8 @@ PlanStatus PathPlanner::SearchReference(const CostGrid& grid, const Pose2& pose,
           cost[k] = static_cast<float>(1.0 / params_.v_min);  // a lone noisy cell
         } else {
           cost[k] = unknown_cost;
-          if (d <= lethal_range) flags[k] = kLethal;
+          // Off the field (CostGrid::SetField): lethal at any range.
+          if (d <= lethal_range || !grid.OnField({i, j})) flags[k] = kLethal;
         }
       } else {
         cost[k] = static_cast<float>(1.0 / v);

@@ -25,6 +25,13 @@
 //    beside the way holds the rover at rest in front of it on every replan. Cells the
 //    rover's footprint has covered (MarkDriven) and the start disc (MarkDrivenDisc) are known and
 //    drivable at v_max unless the map knows them (a map value always wins).
+//  * The field's edge. Beyond the terrain there is no ground: no return ever comes from it, so
+//    to the unknown rule it is unknown forever, cheap to plan across far away and impassable
+//    near. A plan that cuts a corner off the field leads the rover to its edge and holds it
+//    there (found by the 30-minute soak: stuck 0.8 m from the edge of a 40 m strip). With
+//    SetField, cells off the field are a known wall: blocked, an obstacle, lethal to the
+//    planner at any range and inflated like a rock, so no plan comes within the inflation of
+//    the edge, the speed rule stops the rover before it, and no recovery backs onto it.
 //  * The start. The lowest laser (-30.67 deg from the 2 m mast) first sees the ground about
 //    3.4 m from the mast, so at a standing start every cell between the rover's nose and 3.4 m
 //    is unknown, and "blocked within the stopping distance" (D = margin = 1 m at rest) would
@@ -150,6 +157,9 @@ class Navigator {
   // Replan through the remaining waypoints and the speed is v_max (acceleration-limited, and
   // limited in turns by max_lateral_accel like every method).
   void SetBlind(bool blind);
+  // The terrain's extent, world m (CostGrid::SetField): beyond it is a wall, never unknown
+  // ground to plan across. Called once, before the first Replan.
+  void SetField(const Eigen::AlignedBox2d& field) { grid_.SetField(field); }
   // The current speed map (CostGrid::SetSpeedMap). Called after each map update (10 Hz). Its
   // cell size is the planner's.
   void SetSpeedMap(Raster speed) { grid_.SetSpeedMap(std::move(speed)); }

@@ -6,6 +6,7 @@
 // from its validity checker is the model.
 //
 //   CostGrid grid(params, footprint);
+//   grid.SetField(field);                   // the terrain's extent: beyond it, a wall
 //   grid.MarkDrivenDisc(start, 3.5);        // the blind disc at a standing start
 //   grid.SetSpeedMap(Raster::Unknown(box, cs));
 //   every map update: grid.UpdateSpeedMap(changed_cells);
@@ -14,6 +15,7 @@
 #define ROVER_CORE_NAV_COST_GRID_H_
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <span>
 #include <unordered_set>
@@ -43,6 +45,17 @@ class CostGrid {
   // form of SetSpeedMap, after a SetSpeedMap that fixed the box and cell size. Throws
   // std::logic_error without a speed map.
   void UpdateSpeedMap(std::span<const SpeedCell> cells);
+  // The field (world m): a cell whose centre lies outside it is off the field, known ground
+  // the rover must never put a wheel on (there is no terrain there): MapSpeed 0, an obstacle
+  // whatever its neighbours, and lethal to the planner at any range (inflated like a rock).
+  // Without a field (the default) the ground beyond the speed map is unknown, as inside it.
+  void SetField(const Eigen::AlignedBox2d& field);
+  bool has_field() const { return has_field_; }
+  // True without a field.
+  bool OnField(CellIndex c) const;
+  // The cells on the field on a grid of `cs` m cells (OnField's cells at that size); without a
+  // field, every cell of `around` and a ring of cells beyond it.
+  CellBox FieldCells(double cs, const CellBox& around) const;
   // The cells the rover's outline at `pose` overlaps are driven from now on.
   void MarkDriven(const Pose2& pose);
   // The cells whose centres lie within `radius` m of `center` are driven (the start area).
@@ -53,16 +66,17 @@ class CostGrid {
   // m: the speed map's cell size, or kDefaultCellSize before one arrives.
   double cell_size() const { return have_map_ ? speed_.cell_size : kDefaultCellSize; }
 
-  // The speed map's value of c, m/s (NaN outside it or unknown).
+  // The speed map's value of c, m/s: 0 off the field, NaN outside the map or unknown.
   double MapSpeed(CellIndex c) const;
   bool IsDriven(CellIndex c) const;
   // The speed for the controller, m/s: the map's value if known, v_max if driven, else NaN.
   double CellSpeed(CellIndex c) const;
-  // A known blocked cell with at least min_blocked_neighbours blocked 8-neighbours (a lone
-  // blocked cell is range noise, left to the wheels' quantile).
+  // A cell off the field, or a known blocked cell with at least min_blocked_neighbours blocked
+  // 8-neighbours on the field (a lone blocked cell is range noise, left to the wheels'
+  // quantile; the wall beyond the field is no evidence about it).
   bool IsObstacle(CellIndex c) const;
-  // Every cell under the outline at `pose` is driven, or known to the map and not blocked:
-  // where a recovery may put the rover.
+  // Every cell under the outline at `pose` is on the field and driven, or known to the map
+  // and not blocked: where a recovery may put the rover.
   bool KnownAndFree(const Pose2& pose) const;
 
   // Calls mark(cell) for the driven cells inside `box` on a grid of `cs` m cells: the cells
@@ -85,6 +99,8 @@ class CostGrid {
   RoverFootprint footprint_;
   Raster speed_;
   bool have_map_ = false;
+  bool has_field_ = false;
+  Eigen::AlignedBox2d field_;  // world m
   std::vector<DrivenShape> driven_shapes_;  // all of them, to rasterise at the map's cell size
   double driven_cell_size_ = 0;             // the cell size of driven_ (0: none yet)
   std::unordered_set<uint64_t> driven_;     // ChunkKey-style keys of the driven cells
