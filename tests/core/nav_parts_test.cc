@@ -255,6 +255,36 @@ TEST(PathPlannerTest, KeepsItsInflationFromTheFieldsEdge) {
   EXPECT_GT(blind_north, 10.0 - inflate);
 }
 
+// A map larger than the planner's grid limit (2000 x 2000 cells) with the goal on it: the goal's
+// own cell is the target. (The 30-minute soak's 5.4 km strip: its goal was taken for one beyond
+// the grid, reached from the grid's edge, so every plan ran to the nearest edge first and, with
+// the field's edge a wall, none was found.)
+TEST(PathPlannerTest, AGoalOnAMapLargerThanTheGridLimitIsPlannedTo) {
+  ControllerParams p;
+  const RoverFootprint fp;
+  const double cs = 1.0;
+  const CellBox box{-20500, -50, 20500, 50};  // 4.1 million cells, 41 km x 100 m
+  ASSERT_GT(box.rows() * box.cols(), int64_t{2000} * 2000);
+  Raster r = Raster::Unknown(box, cs);
+  r.values.setConstant(2.0f);
+  for (const bool walled : {false, true}) {
+    SCOPED_TRACE(walled ? "with the field" : "without");
+    CostGrid grid(p, fp);
+    if (walled) {
+      grid.SetField(Eigen::AlignedBox2d(Eigen::Vector2d(-20500, -50), Eigen::Vector2d(20500, 50)));
+    }
+    grid.SetSpeedMap(r);
+    PathPlanner planner(p, fp);
+    std::vector<Eigen::Vector2d> path;
+    const Eigen::Vector2d goal(-19899.5, 0.5);  // 100 m east of the start, on the map
+    ASSERT_EQ(planner.Plan(grid, {-19999.5, 0.5, 0.0}, 0.0, goal, 1.0, &path), PlanStatus::kOk);
+    EXPECT_EQ(planner.cells().back(), CellOf(goal.x(), goal.y(), cs));
+    EXPECT_NEAR(planner.times().back(), 100.0 / 2.0, 1e-9);  // straight along the row at 2 m/s
+    ASSERT_EQ(path.size(), 2u);
+    EXPECT_NEAR((path.back() - goal).norm(), 0.0, 1e-12);
+  }
+}
+
 TEST(PathFollowerTest, PurePursuitCurvatureOnAStraightPath) {
   PathFollower f;
   f.SetPath({{0, 0}, {10, 0}, {20, 0}});

@@ -257,8 +257,14 @@ PathPlanner::Frame PathPlanner::Begin(const CostGrid& grid, const Pose2& pose,
   CellBox with_goal{std::min(box.i_min, goal.i), std::min(box.j_min, goal.j),
                     std::max(box.i_max, goal.i + 1), std::max(box.j_max, goal.j + 1)};
   with_goal = padded(with_goal);
-  f.goal_inside = with_goal.rows() * with_goal.cols() <= kMaxGridCells;
-  f.box = f.goal_inside ? with_goal : padded(box);
+  // The goal's cell joins the grid unless that makes the grid too large; a goal the map's box
+  // holds is always inside (the map's box alone may be larger than kMaxGridCells: a 5 km strip).
+  if (with_goal.rows() * with_goal.cols() <= kMaxGridCells) {
+    f.box = with_goal;
+  } else {
+    f.box = padded(box);
+  }
+  f.goal_inside = f.box.Contains(goal);
   return f;
 }
 
