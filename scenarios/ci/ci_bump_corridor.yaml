@@ -3,7 +3,7 @@
 # down" from "never enter": the paper's roughness scores the bumps near r_stop and finds no
 # path. The troughs behind the crests stay unseen until the rover is close (the LiDAR's blind
 # circle then hides them), so a map method is often held before the band and recovers first
-# (roughness_hazard, seeds 1-6: goal in 21-58 s, 0-2 recoveries).
+# (seeds 1-10: roughness_hazard goal on 9, in 35-58 s after 1-2 recoveries; roughness on 2).
 version: 1
 name: ci_bump_corridor
 description: "CI: the only way to the goal crosses a band of 0.15 m bumps"
