@@ -323,25 +323,37 @@ TEST(SpeedGovernorTest, FootprintSpeedIsTheWheelsQuantileAndZeroOnAnObstacle) {
   EXPECT_DOUBLE_EQ(gov.FootprintSpeed(grid, {5.1, 0.0, 0.0}, 0.0), 0.0);
 }
 
-TEST(SpeedGovernorTest, BrakesToStopTheMarginBeforeTheOutlineTouches) {
+// The speed the governor allows a rover at x = 1 m heading east along y = 0 on `grid`, whose
+// first blocked cells (a rock's, or the field's wall) start at x = wall_x: the outline (1.1 m
+// ahead of the centre) touches them after d = wall_x - 1.1 - 1.0 m; the first sample at or past
+// it is at most one step (half a cell) farther, and the envelope brings the stop back by
+// margin + step.
+void ExpectStopsTheMarginBefore(const CostGrid& grid, double wall_x) {
   ControllerParams p;  // a_brake 1, margin 1, v_max 3
+  const RoverFootprint fp;
+  PathFollower path;
+  path.SetPath({{0.0, 0.0}, {20.0, 0.0}});
+  SpeedGovernor gov(p, fp);
+  const Pose2 pose{1.0, 0.0, 0.0};
+  const double limit = gov.AlongPath(grid, path, pose, 1.0, 1.0, 0.0, false);
+  const double step = 0.5 * kCs, d_touch = wall_x - fp.half_length - pose.x;
+  EXPECT_GE(limit, std::sqrt(2.0 * p.a_brake * (d_touch - p.margin - step)) - 1e-9);
+  EXPECT_LE(limit, std::sqrt(2.0 * p.a_brake * (d_touch + step - p.margin - step)) + 1e-9);
+}
+
+TEST(SpeedGovernorTest, BrakesToStopTheMarginBeforeTheOutlineTouches) {
+  ControllerParams p;
   const RoverFootprint fp;
   CostGrid grid(p, fp);
   Raster r = Field(3.0f);
   const double wall_x = 6.0;
   Block(r, wall_x, -5.0, wall_x + 1.0, 5.0);
   grid.SetSpeedMap(r);
+  ExpectStopsTheMarginBefore(grid, wall_x);
   PathFollower path;
   path.SetPath({{0.0, 0.0}, {20.0, 0.0}});
   SpeedGovernor gov(p, fp);
   const Pose2 pose{1.0, 0.0, 0.0};
-  const double limit = gov.AlongPath(grid, path, pose, 1.0, 1.0, 0.0, false);
-  // The outline (1.1 m ahead of the centre) touches the wall's cells after d = wall_x - 1.1 -
-  // 1.0 m; the first sample at or past it is at most one step (half a cell) farther, and the
-  // envelope brings the stop back by margin + step.
-  const double step = 0.5 * kCs, d_touch = wall_x - fp.half_length - pose.x;
-  EXPECT_GE(limit, std::sqrt(2.0 * p.a_brake * (d_touch - p.margin - step)) - 1e-9);
-  EXPECT_LE(limit, std::sqrt(2.0 * p.a_brake * (d_touch + step - p.margin - step)) + 1e-9);
   // Blind: no map, no braking for it.
   EXPECT_DOUBLE_EQ(gov.AlongPath(grid, path, pose, 1.0, 1.0, 0.0, true), p.v_max);
   // The arc straight ahead meets the same wall only beyond the stopping distance from rest.
@@ -349,22 +361,14 @@ TEST(SpeedGovernorTest, BrakesToStopTheMarginBeforeTheOutlineTouches) {
 }
 
 TEST(SpeedGovernorTest, StopsTheMarginBeforeTheFieldsEdge) {
-  ControllerParams p;  // a_brake 1, margin 1, v_max 3
-  const RoverFootprint fp;
-  CostGrid grid(p, fp);
-  const double edge_x = 6.0;  // the field ends here; the map goes on, known and fast
+  ControllerParams p;
+  CostGrid grid(p, RoverFootprint{});
+  // The field ends at x = 6 m; the map goes on beyond it, known and fast. The first cell off
+  // the field is the one whose centre is past the edge: a wall of rock there, to a step.
+  const double edge_x = 6.0;
   grid.SetField(Eigen::AlignedBox2d(Eigen::Vector2d(-10, -10), Eigen::Vector2d(edge_x, 10)));
   grid.SetSpeedMap(Field(3.0f));
-  PathFollower path;
-  path.SetPath({{0.0, 0.0}, {20.0, 0.0}});
-  SpeedGovernor gov(p, fp);
-  const Pose2 pose{1.0, 0.0, 0.0};
-  const double limit = gov.AlongPath(grid, path, pose, 1.0, 1.0, 0.0, false);
-  // As before a wall of rock: the first cell off the field is the one whose centre is past the
-  // edge, so the outline touches it at d = edge_x - 1.1 - 1.0 m, to a step.
-  const double step = 0.5 * kCs, d_touch = edge_x - fp.half_length - pose.x;
-  EXPECT_GE(limit, std::sqrt(2.0 * p.a_brake * (d_touch - p.margin - step)) - 1e-9);
-  EXPECT_LE(limit, std::sqrt(2.0 * p.a_brake * (d_touch + step - p.margin - step)) + 1e-9);
+  ExpectStopsTheMarginBefore(grid, edge_x);
 }
 
 TEST(SpeedGovernorTest, RateLimits) {
