@@ -285,6 +285,40 @@ TEST(PathPlannerTest, AGoalOnAMapLargerThanTheGridLimitIsPlannedTo) {
   }
 }
 
+// On a field larger than the planning window (1000 cells from the rover along x and y) a goal
+// beyond the window is reached from the window's edge: the grid, and what a plan costs, stay
+// bounded whatever the field's size.
+TEST(PathPlannerTest, AGoalBeyondThePlanningWindowIsReachedFromItsEdge) {
+  ControllerParams p;
+  const RoverFootprint fp;
+  const double cs = 1.0;
+  const CellBox box{-20500, -50, 20500, 50};  // 41 km x 100 m
+  Raster r = Raster::Unknown(box, cs);
+  r.values.setConstant(2.0f);
+  CostGrid grid(p, fp);
+  grid.SetField(Eigen::AlignedBox2d(Eigen::Vector2d(-20500, -50), Eigen::Vector2d(20500, 50)));
+  grid.SetSpeedMap(r);
+  PathPlanner planner(p, fp);
+  std::vector<Eigen::Vector2d> path;
+  const Eigen::Vector2d start(-19999.5, 0.5), goal(-16999.5, 0.5);  // 3 km east, on the field
+  ASSERT_EQ(planner.Plan(grid, {start.x(), start.y(), 0.0}, 0.0, goal, 1.0, &path),
+            PlanStatus::kOk);
+  // A* ends on the window's east edge, 1000 cells from the rover's; the path goes on to the goal.
+  EXPECT_EQ(planner.cells().back(), (CellIndex{-20000 + 1000, 0}));
+  EXPECT_NEAR(planner.times().back(), 1000.0 / 2.0, 1e-9);
+  EXPECT_NEAR((path.back() - goal).norm(), 0.0, 1e-12);
+  // No more cells expanded than the window holds (2001 x 100 on this field).
+  EXPECT_LE(planner.nodes_expanded(), int64_t{2001} * 100);
+  // The reference planner plans the same.
+  PathPlanner reference(p, fp);
+  reference.set_reference(true);
+  std::vector<Eigen::Vector2d> ref_path;
+  ASSERT_EQ(reference.Plan(grid, {start.x(), start.y(), 0.0}, 0.0, goal, 1.0, &ref_path),
+            PlanStatus::kOk);
+  EXPECT_EQ(reference.cells(), planner.cells());
+  EXPECT_EQ(ref_path, path);
+}
+
 TEST(PathFollowerTest, PurePursuitCurvatureOnAStraightPath) {
   PathFollower f;
   f.SetPath({{0, 0}, {10, 0}, {20, 0}});

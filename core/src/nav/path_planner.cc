@@ -18,6 +18,11 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Largest planning grid that includes a far goal; beyond it the goal is reached from the edge.
 constexpr int64_t kMaxGridCells = int64_t{2000} * 2000;
+// The planning window: the grid never reaches farther than this many cells from the rover's
+// cell along x or y (200 m at 0.2 m cells, about three LiDAR ranges). A larger field (the
+// soak's 5.4 km strip: 5.4 million cells, 0.42 s a plan) is planned in the window around the
+// rover and a goal beyond it reached from the window's edge.
+constexpr int64_t kWindowHalfCells = 1000;
 constexpr int kMaxShortcut = 2000;  // path vertices one straight shortcut may skip
 
 // The grid a search ran on, as the path's construction reads it: cells of side cs, the box's
@@ -259,11 +264,11 @@ PathPlanner::Frame PathPlanner::Begin(const CostGrid& grid, const Pose2& pose,
   with_goal = padded(with_goal);
   // The goal's cell joins the grid unless that makes the grid too large; a goal the map's box
   // holds is always inside (the map's box alone may be larger than kMaxGridCells: a 5 km strip).
-  if (with_goal.rows() * with_goal.cols() <= kMaxGridCells) {
-    f.box = with_goal;
-  } else {
-    f.box = padded(box);
-  }
+  f.box = with_goal.rows() * with_goal.cols() <= kMaxGridCells ? with_goal : padded(box);
+  f.box = {std::max(f.box.i_min, start.i - kWindowHalfCells),
+           std::max(f.box.j_min, start.j - kWindowHalfCells),
+           std::min(f.box.i_max, start.i + kWindowHalfCells + 1),
+           std::min(f.box.j_max, start.j + kWindowHalfCells + 1)};
   f.goal_inside = f.box.Contains(goal);
   return f;
 }

@@ -32,7 +32,8 @@ class PathPlanner {
   // cells within the stopping distance are impassable, farther ones cost 1 / unknown_speed
   // s/m. The target is the goal's cell or, when it is impassable, the cheapest passable cell
   // within goal_radius of it; a goal beyond the planning grid (the map's box and the rover,
-  // padded) is reached from the grid's edge in a straight unknown line. The heuristic is
+  // padded, within 1000 cells of the rover along x and y) is reached from the grid's edge in
+  // a straight unknown line. The heuristic is
   // distance / max(v_max, unknown_speed) (admissible). Ties break on the cell index
   // (deterministic). `speed` (m/s) sets the stopping distance. On kOk, *path holds the world
   // path, the rover's position first; otherwise (kNoPath) *path is not touched.
