@@ -87,13 +87,14 @@ CellBox CostGrid::FieldCells(double cs, const CellBox& around) const {
   return {i0, j0, i1, j1};
 }
 
-double CostGrid::MapSpeed(CellIndex c) const {
-  if (has_field_ && !OnField(c)) return 0.0;
+double CostGrid::StoredSpeed(CellIndex c) const {
   if (speed_.values.size() == 0 || !speed_.box.Contains(c)) {
     return std::numeric_limits<double>::quiet_NaN();
   }
   return speed_.at(c);
 }
+
+double CostGrid::MapSpeed(CellIndex c) const { return OnField(c) ? StoredSpeed(c) : 0.0; }
 
 bool CostGrid::IsDriven(CellIndex c) const {
   return !driven_.empty() && driven_.count(CellKey(c)) > 0;
@@ -107,12 +108,12 @@ double CostGrid::CellSpeed(CellIndex c) const {
 
 bool CostGrid::IsObstacle(CellIndex c) const {
   if (!OnField(c)) return true;
-  if (!(MapSpeed(c) <= 0.0)) return false;
+  if (!(StoredSpeed(c) <= 0.0)) return false;
   int n = 0;
   for (int64_t dj = -1; dj <= 1; ++dj) {
     for (int64_t di = -1; di <= 1; ++di) {
       const CellIndex nb{c.i + di, c.j + dj};
-      if ((di != 0 || dj != 0) && OnField(nb) && MapSpeed(nb) <= 0.0) ++n;
+      if ((di != 0 || dj != 0) && OnField(nb) && StoredSpeed(nb) <= 0.0) ++n;
     }
   }
   return n >= params_.min_blocked_neighbours;

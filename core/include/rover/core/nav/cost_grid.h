@@ -91,6 +91,8 @@ class CostGrid {
     Pose2 pose;       // the outline at pose, or the disc's centre (x, y)
     double radius = 0;  // disc only
   };
+  // The speed map's value of c, m/s, field or not (NaN outside the map or unknown).
+  double StoredSpeed(CellIndex c) const;
   template <typename F>
   void ForEachShapeCell(const DrivenShape& s, double cs, F&& f) const;
   void Rasterize(const DrivenShape& s);
